@@ -1,0 +1,1 @@
+"""What the controller does not know: the arm, the tool, the wall, contact and the sensors."""

@@ -1,0 +1,49 @@
+"""Joint encoders: the arm's measured joint positions and velocities."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+
+class JointEncoders(LeafSystem):
+    """Measured joint state [q (rad); v (rad/s)] of the six arm joints.
+
+    Positions are quantized to ``position_resolution`` (rad per count; 0 = ideal);
+    velocities get Gaussian noise of ``velocity_noise_std``, redrawn every
+    ``sample_period`` from a stream seeded by ``seed``.
+
+    .. pydrake_system::
+
+        name: JointEncoders
+        input_ports:
+        - arm_state
+        output_ports:
+        - measured_state
+    """
+
+    def __init__(self, num_joints: int = 6, *, position_resolution: float = 0.0,
+                 velocity_noise_std: float = 0.0, sample_period: float = 1e-3, seed: int = 0):
+        super().__init__()
+        self._n = num_joints
+        self._resolution = position_resolution
+        self._noise_std = velocity_noise_std
+        self._seed = seed
+        self._state_in = self.DeclareVectorInputPort("arm_state", 2 * num_joints)
+        self._noise = self.DeclareDiscreteState(num_joints + 1)  # [noise (n), counter]
+        if velocity_noise_std > 0:
+            self.DeclarePeriodicDiscreteUpdateEvent(sample_period, 0.0, self._draw)
+        self.DeclareVectorOutputPort("measured_state", 2 * num_joints, self._measure)
+
+    def _draw(self, context, state):
+        k = context.get_discrete_state(self._noise).get_value()[-1]
+        rng = np.random.default_rng([self._seed, int(k)])
+        state.get_mutable_vector(self._noise).set_value(
+            np.r_[self._noise_std * rng.standard_normal(self._n), k + 1])
+
+    def _measure(self, context, output: BasicVector):
+        x = self._state_in.Eval(context).copy()
+        if self._resolution > 0:
+            x[:self._n] = self._resolution * np.round(x[:self._n] / self._resolution)
+        x[self._n:] += context.get_discrete_state(self._noise).get_value()[:-1]
+        output.SetFromVector(x)

@@ -1,0 +1,101 @@
+"""The wrist force/torque sensor: the weld joint's reaction, compensated as a driver does."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform
+from pydrake.multibody.math import SpatialAcceleration, SpatialForce
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from grinding.plant.arm import FT_JOINT, TOOL_BODY
+
+
+class ForceTorqueSensor(LeafSystem):
+    """The wrench the environment applies on the tool, measured by the wrist F/T sensor.
+
+    The sensor is the weld joint ``ft_sensor`` between flange and tool; its frame S is the
+    joint's child frame (the tool body frame, at the flange face). The plant reports the
+    flange's force on the tool, F_flange_So_S (``get_reaction_forces_output_port``). A real
+    sensor's driver removes the tool's own weight and inertia, known from its mass
+    properties and the tool's motion (an IMU or the encoders); here they come from the
+    plant's body accelerations. Newton-Euler for the tool about So::
+
+        F_ext = M_So (A_WT) + b(w) - F_gravity - F_flange
+
+    with b the velocity-dependent terms. Output = F_ext in S plus bias and noise, with the
+    noise redrawn every ``sample_period`` from a stream seeded by ``seed``.
+
+    .. pydrake_system::
+
+        name: ForceTorqueSensor
+        input_ports:
+        - reaction_forces
+        - body_poses
+        - body_spatial_velocities
+        - body_spatial_accelerations
+        output_ports:
+        - wrench
+
+    ``wrench`` (6): [torque (N m); force (N)] on the tool, at So, expressed in S. A tool
+    pushing on a wall with 90 N along +x_S reads a force of -90 N along x_S.
+    """
+
+    def __init__(self, plant: MultibodyPlant, *, bias=np.zeros(6), noise_std=np.zeros(6),
+                 sample_period: float = 1e-3, seed: int = 0):
+        super().__init__()
+        tool = plant.GetBodyByName(TOOL_BODY)
+        joint = plant.GetJointByName(FT_JOINT)
+        self._tool_index = int(tool.index())
+        self._joint_index = int(joint.index())
+        X_TJc = joint.frame_on_child().GetFixedPoseInBodyFrame()
+        if not X_TJc.IsExactlyIdentity():
+            raise ValueError("ft_sensor: the sensor frame must be the tool's body frame")
+        M = tool.default_spatial_inertia()
+        self._mass = M.get_mass()
+        self._p_ToTcm_T = M.get_com()
+        self._I_To_T = M.CalcRotationalInertia().CopyToFullMatrix3()
+        self._g_W = plant.gravity_field().gravity_vector()
+        self._bias = np.asarray(bias, float)
+        self._noise_std = np.asarray(noise_std, float)
+        self._seed = seed
+        self._reactions = self.DeclareAbstractInputPort(
+            "reaction_forces", AbstractValue.Make([SpatialForce()] * plant.num_joints()))
+        self._poses = self.DeclareAbstractInputPort(
+            "body_poses", AbstractValue.Make([RigidTransform()] * plant.num_bodies()))
+        self._velocities = self.DeclareAbstractInputPort(
+            "body_spatial_velocities", plant.get_body_spatial_velocities_output_port().Allocate())
+        self._accelerations = self.DeclareAbstractInputPort(
+            "body_spatial_accelerations",
+            AbstractValue.Make([SpatialAcceleration()] * plant.num_bodies()))
+        # Discrete state: [sample counter, noise (6)].
+        self._state = self.DeclareDiscreteState(7)
+        if np.any(self._noise_std > 0):
+            self.DeclarePeriodicDiscreteUpdateEvent(sample_period, 0.0, self._draw_noise)
+        self.DeclareVectorOutputPort("wrench", 6, self._calc_wrench)
+
+    def _draw_noise(self, context, state):
+        k = context.get_discrete_state(self._state).get_value()[0]
+        rng = np.random.default_rng([self._seed, int(k)])
+        state.get_mutable_vector(self._state).set_value(
+            np.concatenate([[k + 1], self._noise_std * rng.standard_normal(6)]))
+
+    def _calc_wrench(self, context, output: BasicVector):
+        X_WT = self._poses.Eval(context)[self._tool_index]
+        V_WT = self._velocities.Eval(context)[self._tool_index]
+        A_WT = self._accelerations.Eval(context)[self._tool_index]
+        F_flange_T = self._reactions.Eval(context)[self._joint_index]  # on the tool, in S = T
+        R_TW = X_WT.rotation().inverse()
+        w = R_TW @ V_WT.rotational()
+        alpha = R_TW @ A_WT.rotational()
+        a = R_TW @ A_WT.translational()
+        g = R_TW @ self._g_W
+        m, p, I = self._mass, self._p_ToTcm_T, self._I_To_T
+        # Rate of change of the tool's spatial momentum about To, in T.
+        f_inertia = m * (a + np.cross(alpha, p) + np.cross(w, np.cross(w, p)))
+        t_inertia = I @ alpha + np.cross(w, I @ w) + m * np.cross(p, a)
+        f_ext = f_inertia - m * g - F_flange_T.translational()
+        t_ext = t_inertia - np.cross(p, m * g) - F_flange_T.rotational()
+        noise = context.get_discrete_state(self._state).get_value()[1:]
+        output.SetFromVector(np.concatenate([t_ext, f_ext]) + self._bias + noise)

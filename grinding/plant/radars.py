@@ -1,0 +1,99 @@
+"""Four 1D radars: the range along each beam to the wall, sampled at the sensor's rate."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.geometry import QueryObject
+from pydrake.math import RigidTransform
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.systems.framework import LeafSystem
+
+from grinding.plant.arm import RADAR_FRAMES
+
+NO_RETURN = np.inf
+"""The reading of a beam that meets nothing within the maximum range."""
+
+
+class Radars(LeafSystem):
+    """Ranges along the four radar beams (+x of frames radar_1..4) to the wall's geometry.
+
+    The range is found by sphere tracing along the beam with the scene graph's signed
+    distance to a point, restricted to the wall's geometries (``target_ids``): step by the
+    distance to the nearest wall point until it is below ``tolerance``. The step never
+    crosses the surface, so the hit is the first one along the beam (exact for the convex
+    shapes of ``grinding.plant.wall``), not the nearest point of the wall. A beam that
+    travels ``max_range`` without a hit reads ``NO_RETURN`` (+inf).
+
+    Ranges are sampled every ``sample_period`` (a zero-order hold, as a real radar's bus),
+    with Gaussian noise of ``noise_std`` from a stream seeded by ``seed``.
+
+    .. pydrake_system::
+
+        name: Radars
+        input_ports:
+        - query_object
+        - body_poses
+        output_ports:
+        - ranges
+
+    ``ranges`` (4): m, radar 1..4.
+    """
+
+    def __init__(self, plant: MultibodyPlant, target_ids, *, max_range: float = 1.0,
+                 sample_period: float = 0.01, noise_std: float = 0.0, seed: int = 0,
+                 tolerance: float = 1e-6, max_steps: int = 100):
+        super().__init__()
+        frames = [plant.GetFrameByName(name) for name in RADAR_FRAMES]
+        self._body_indices = [int(f.body().index()) for f in frames]
+        self._X_BR = [f.GetFixedPoseInBodyFrame() for f in frames]
+        self._targets = set(target_ids)
+        self._max_range = max_range
+        self._noise_std = noise_std
+        self._seed = seed
+        self._tolerance = tolerance
+        self._max_steps = max_steps
+        self._query = self.DeclareAbstractInputPort(
+            "query_object", AbstractValue.Make(QueryObject()))
+        self._poses = self.DeclareAbstractInputPort(
+            "body_poses", AbstractValue.Make([RigidTransform()] * plant.num_bodies()))
+        # Discrete state: [ranges (4), sample counter].
+        self._state = self.DeclareDiscreteState(np.r_[np.full(4, NO_RETURN), 0.0])
+        self.DeclarePeriodicDiscreteUpdateEvent(sample_period, 0.0, self._sample)
+        self.DeclareInitializationDiscreteUpdateEvent(self._sample)
+        self.DeclareVectorOutputPort(
+            "ranges", 4, lambda context, out: out.SetFromVector(
+                context.get_discrete_state(self._state).get_value()[:4]))
+
+    def beam_ranges(self, context) -> np.ndarray:
+        """The noiseless ranges now, m (NO_RETURN where a beam misses)."""
+        query = self._query.Eval(context)
+        poses = self._poses.Eval(context)
+        return np.array([self._trace(query, poses[b] @ X_BR)
+                         for b, X_BR in zip(self._body_indices, self._X_BR)])
+
+    def _trace(self, query: QueryObject, X_WR: RigidTransform) -> float:
+        origin, beam = X_WR.translation(), X_WR.rotation().col(0)
+        t = 0.0
+        for _ in range(self._max_steps):
+            phi = self._distance(query, origin + t * beam)
+            if phi < self._tolerance:
+                return t if phi > -self._tolerance else 0.0
+            t += phi
+            if t > self._max_range:
+                return NO_RETURN
+        return NO_RETURN
+
+    def _distance(self, query: QueryObject, p_WQ) -> float:
+        threshold = self._max_range + 1.0
+        distances = [d.distance for d in query.ComputeSignedDistanceToPoint(p_WQ, threshold)
+                     if d.id_G in self._targets]
+        return min(distances, default=threshold)
+
+    def _sample(self, context, state):
+        k = context.get_discrete_state(self._state).get_value()[4]
+        ranges = self.beam_ranges(context)
+        if self._noise_std > 0:
+            rng = np.random.default_rng([self._seed, int(k)])
+            ranges = ranges + self._noise_std * rng.standard_normal(4)
+        state.get_mutable_vector(self._state).set_value(np.r_[ranges, k + 1])

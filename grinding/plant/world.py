@@ -1,0 +1,98 @@
+"""One builder for the simulated world: the arm, the wall, contact and the sensors.
+
+``build_world(scenario)`` returns a Diagram named ``world`` around a MultibodyPlant and its
+SceneGraph, with named ports:
+
+- inputs: ``actuation`` (6, N m, joints 1-6), ``disc_torque`` (1, N m about +x_T: the
+  grinding reaction torque applied to the tool);
+- sensor outputs, what the controller may read: ``measured_state`` (12: encoders, rad and
+  rad/s), ``wrench`` (6: F/T sensor, [N m; N] in the sensor frame), ``ranges`` (4: radars, m);
+- ground truth, for the grinding process, metrics and visualisation only: ``arm_state``,
+  ``contact_results``, ``body_poses``, ``query_object``, ``v_tool``, ``a_tool``, ``f_norm``.
+"""
+
+from __future__ import annotations
+
+from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant, MultibodyPlantConfig
+from pydrake.systems.framework import Diagram, DiagramBuilder
+
+from grinding.plant.arm import DISC_GEOMETRY, TOOL_BODY, add_arm
+from grinding.plant.encoders import JointEncoders
+from grinding.plant.force_torque_sensor import ForceTorqueSensor
+from grinding.plant.grinding_process import DiscTorqueApplier, ToolMotion
+from grinding.plant.radars import Radars
+from grinding.plant.wall import add_wall
+from grinding.scenario import Scenario
+
+PLANT_CONFIG = dict(discrete_contact_approximation="sap",
+                    contact_model="hydroelastic_with_fallback")
+
+
+def disc_geometry_id(plant: MultibodyPlant):
+    """The GeometryId of the grinding disc's collision geometry."""
+    for gid in plant.GetCollisionGeometriesForBody(plant.GetBodyByName(TOOL_BODY)):
+        return gid
+    raise RuntimeError(f"the tool has no collision geometry {DISC_GEOMETRY!r}")
+
+
+def build_world(scenario: Scenario) -> Diagram:
+    """The world Diagram of ``scenario`` (see the module docstring for its ports)."""
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlant(
+        MultibodyPlantConfig(time_step=scenario.plant.time_step, **PLANT_CONFIG), builder)
+    arm = add_arm(plant)
+    wall_ids = add_wall(plant, scenario.wall, scenario.contact)
+    plant.Finalize()
+    disc_id = disc_geometry_id(plant)
+    sensors = scenario.sensors
+    s = scenario.seed
+
+    encoders = builder.AddNamedSystem("joint_encoders", JointEncoders(
+        plant.num_positions(), position_resolution=sensors.encoders.position_resolution,
+        velocity_noise_std=sensors.encoders.velocity_noise_std, seed=s + 1))
+    builder.Connect(plant.get_state_output_port(arm), encoders.GetInputPort("arm_state"))
+
+    ft = sensors.force_torque
+    ft_sensor = builder.AddNamedSystem("force_torque_sensor", ForceTorqueSensor(
+        plant, bias=ft.bias, noise_std=ft.noise_std, sample_period=ft.sample_period,
+        seed=s + 2))
+    builder.Connect(plant.get_reaction_forces_output_port(),
+                    ft_sensor.GetInputPort("reaction_forces"))
+    radars = builder.AddNamedSystem("radars", Radars(
+        plant, wall_ids, max_range=sensors.radars.max_range,
+        sample_period=sensors.radars.sample_period, noise_std=sensors.radars.noise_std,
+        seed=s + 3))
+    builder.Connect(scene_graph.get_query_output_port(), radars.GetInputPort("query_object"))
+    tool_motion = builder.AddNamedSystem("tool_motion", ToolMotion(plant, disc_id))
+    builder.Connect(plant.get_contact_results_output_port(),
+                    tool_motion.GetInputPort("contact_results"))
+    applier = builder.AddNamedSystem("disc_torque_applier", DiscTorqueApplier(plant))
+    builder.Connect(applier.GetOutputPort("spatial_forces"),
+                    plant.get_applied_spatial_force_input_port())
+    for system in (ft_sensor, radars, tool_motion, applier):
+        builder.Connect(plant.get_body_poses_output_port(), system.GetInputPort("body_poses"))
+    for system in (ft_sensor, tool_motion):
+        builder.Connect(plant.get_body_spatial_velocities_output_port(),
+                        system.GetInputPort("body_spatial_velocities"))
+        builder.Connect(plant.get_body_spatial_accelerations_output_port(),
+                        system.GetInputPort("body_spatial_accelerations"))
+
+    builder.ExportInput(plant.get_actuation_input_port(arm), "actuation")
+    builder.ExportInput(applier.GetInputPort("torque"), "disc_torque")
+    builder.ExportOutput(encoders.GetOutputPort("measured_state"), "measured_state")
+    builder.ExportOutput(ft_sensor.GetOutputPort("wrench"), "wrench")
+    builder.ExportOutput(radars.GetOutputPort("ranges"), "ranges")
+    builder.ExportOutput(plant.get_state_output_port(arm), "arm_state")
+    builder.ExportOutput(plant.get_contact_results_output_port(), "contact_results")
+    builder.ExportOutput(plant.get_body_poses_output_port(), "body_poses")
+    builder.ExportOutput(scene_graph.get_query_output_port(), "query_object")
+    for name in ("v_tool", "a_tool", "f_norm"):
+        builder.ExportOutput(tool_motion.GetOutputPort(name), name)
+    world = builder.Build()
+    world.set_name("world")
+    return world
+
+
+def world_plant(world: Diagram) -> MultibodyPlant:
+    """The MultibodyPlant inside a world Diagram."""
+    return world.GetSubsystemByName("plant")

@@ -1,0 +1,253 @@
+"""The typed scenario: everything a run is built from, with the paper's scenario as defaults.
+
+A scenario is YAML read into these dataclasses (``load_scenario``). Every key is checked
+against the schema before Drake's ``yaml_load_typed`` builds the objects, so a misspelled key
+or a value of the wrong type fails with one message that names the field (``wall.distance``),
+the value and what is allowed. Units are SI (m, s, kg, N, rad) unless a name says otherwise.
+Frames: world W (z up, the arm's base at the origin, the wall in front of it along +x),
+tool T (origin at the disc face centre, +x along the disc axis towards the wall).
+"""
+
+from __future__ import annotations
+
+import dataclasses as dc
+import difflib
+import math
+import typing
+from pathlib import Path
+
+from pydrake.common.yaml import yaml_load, yaml_load_typed
+
+
+class ScenarioError(ValueError):
+    """A scenario that cannot be run; the message names the field and what is allowed."""
+
+
+@dc.dataclass
+class PlantConfig:
+    """The discrete MultibodyPlant (DESIGN.md section 4)."""
+
+    time_step: float = 1e-3
+    """Plant step, s. The SAP solver is used: the default approximation is not SAP."""
+
+
+@dc.dataclass
+class Wall:
+    """The wall the controller does not know. Its surface passes through ``surface_point``."""
+
+    shape: str = "flat"
+    """``flat`` (a box) or ``cylinder`` (a vertical cylinder section, convex towards the arm)."""
+    surface_point: list[float] = dc.field(default_factory=lambda: [1.5, 0.0, 1.2])
+    """A point of the surface in W, m, where the path starts."""
+    yaw_deg: float = 0.0
+    """Rotation of the surface normal about W's z, degrees (a tilted wall)."""
+    pitch_deg: float = 0.0
+    """Rotation of the surface normal about W's y, degrees."""
+    radius: float = 1.0
+    """Cylinder radius, m (``cylinder`` only)."""
+    width: float = 3.0
+    """Extent along the surface, horizontally, m."""
+    height: float = 3.0
+    """Extent along the surface, vertically, m."""
+    thickness: float = 0.2
+    """Depth of the flat wall's box, m: the compliant layer's pressure field scales with it."""
+
+
+@dc.dataclass
+class Contact:
+    """Compliant hydroelastic contact between the rigid disc and the wall (DESIGN.md 4, 4b).
+
+    The wall carries the compliance of the disc's backing pad and the plaster layer lumped
+    together: ``pressure_stiffness`` is the pressure per metre of penetration, so the whole
+    180 mm disc face pressed flat has a stiffness of ``pressure_stiffness * pi * 0.09**2``
+    (2.0e5 N/m by default: 90 N sinks it 0.44 mm).
+    """
+
+    pressure_stiffness: float = 8.0e6
+    """Pa/m. Drake's hydroelastic modulus is this times the shape's depth scale."""
+    relaxation_time: float = 0.005
+    """s. SAP's linear (Kelvin-Voigt) dissipation, d = relaxation_time * k: with the default
+    stiffness and ~10 kg of effective arm mass a damping ratio of ~0.35, that of a rubber pad."""
+    static_friction: float = 0.4
+    dynamic_friction: float = 0.3
+    """Abrasive disc on plaster: Coulomb coefficients."""
+    disc_resolution_hint: float = 0.02
+    """m. Mesh size of the rigid disc (DESIGN.md 4: coarser is cheaper)."""
+
+
+@dc.dataclass
+class ForceTorqueSensor:
+    """The wrist force/torque sensor between flange and tool, in its frame S (= tool frame
+    origin at the flange). Readings are [torque (N m); force (N)], Drake's order."""
+
+    bias: list[float] = dc.field(default_factory=lambda: [0.0] * 6)
+    noise_std: list[float] = dc.field(default_factory=lambda: [0.0] * 6)
+    """Gaussian noise per component, N m and N, drawn each ``sample_period``."""
+    sample_period: float = 1e-3
+    """s."""
+
+
+@dc.dataclass
+class Radars:
+    """Four 1D radars around the disc, beams along +x_T (frames radar_1..4 of the URDF)."""
+
+    sample_period: float = 0.01
+    """s (100 Hz, a typical 1D radar's rate)."""
+    max_range: float = 1.0
+    """m. Beyond it, or when a beam misses the wall, the reading is +inf (no return)."""
+    noise_std: float = 0.0
+    """m, Gaussian."""
+
+
+@dc.dataclass
+class Encoders:
+    """Joint encoders: measured joint positions and velocities."""
+
+    position_resolution: float = 0.0
+    """rad per count; 0 = ideal. (A 20-bit encoder is 6e-6 rad.)"""
+    velocity_noise_std: float = 0.0
+    """rad/s."""
+
+
+@dc.dataclass
+class Sensors:
+    force_torque: ForceTorqueSensor = dc.field(default_factory=ForceTorqueSensor)
+    radars: Radars = dc.field(default_factory=Radars)
+    encoders: Encoders = dc.field(default_factory=Encoders)
+
+
+@dc.dataclass
+class Arm:
+    q0: list[float] = dc.field(
+        default_factory=lambda: [0.0, 0.35198, -0.05166, 0.0, -0.30032, 0.0])
+    """Initial joint positions, rad: the tool 0.12 m in front of the default wall, level."""
+
+
+@dc.dataclass
+class Scenario:
+    """One run. ``load_scenario`` reads it from YAML; the defaults are the paper's scenario."""
+
+    plant: PlantConfig = dc.field(default_factory=PlantConfig)
+    wall: Wall = dc.field(default_factory=Wall)
+    contact: Contact = dc.field(default_factory=Contact)
+    sensors: Sensors = dc.field(default_factory=Sensors)
+    arm: Arm = dc.field(default_factory=Arm)
+    seed: int = 0
+    """Seeds every random draw of a run (sensor noise, disturbance): same seed, same run."""
+
+
+def load_scenario(path: str | Path | None = None, *, text: str | None = None,
+                  schema: type = Scenario):
+    """Reads a scenario from a YAML file (or ``text``); no file and no text give the defaults.
+
+    Raises ScenarioError naming the field for an unknown key, a wrong type or a bad value.
+    """
+    if path is not None:
+        path = Path(path)
+        if not path.is_file():
+            raise ScenarioError(f"scenario file {str(path)!r} does not exist")
+        text = path.read_text()
+    if text is None or not text.strip():
+        scenario = schema()
+    else:
+        try:
+            data = yaml_load(data=text)
+        except RuntimeError as e:
+            raise ScenarioError(f"scenario is not valid YAML: {e}") from None
+        if data is None:
+            data = {}
+        _check(data, schema, "")
+        scenario = yaml_load_typed(schema=schema, data=text)
+    check_ranges(scenario)
+    return scenario
+
+
+def _check(data, schema, where: str) -> None:
+    """Walks ``data`` against the dataclass ``schema``, naming the first bad field."""
+    name = where or "the scenario"
+    if not isinstance(data, dict):
+        raise ScenarioError(f"{name}: expected a mapping of fields, got {data!r}")
+    hints = typing.get_type_hints(schema)
+    fields = {f.name for f in dc.fields(schema)}
+    for key, value in data.items():
+        path = f"{where}.{key}" if where else str(key)
+        if key not in fields:
+            close = difflib.get_close_matches(str(key), sorted(fields), n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            raise ScenarioError(
+                f"{path}: unknown field{hint} (fields of {name}: {', '.join(sorted(fields))})")
+        _check_value(value, hints[key], path)
+
+
+def _check_value(value, hint, path: str) -> None:
+    if dc.is_dataclass(hint):
+        _check(value, hint, path)
+        return
+    origin = typing.get_origin(hint)
+    if origin is list:
+        (item,) = typing.get_args(hint)
+        if not isinstance(value, list):
+            raise ScenarioError(f"{path}: expected a list of {item.__name__}, got {value!r}")
+        for i, v in enumerate(value):
+            _check_value(v, item, f"{path}[{i}]")
+        return
+    ok = {
+        float: isinstance(value, (int, float)) and not isinstance(value, bool),
+        int: isinstance(value, int) and not isinstance(value, bool),
+        str: isinstance(value, str),
+        bool: isinstance(value, bool),
+    }[hint]
+    if not ok:
+        raise ScenarioError(f"{path}: expected a {hint.__name__}, got {value!r}")
+
+
+def _require(ok: bool, field: str, value, allowed: str) -> None:
+    if not ok:
+        raise ScenarioError(f"{field} = {value!r}: must be {allowed}")
+
+
+def check_ranges(s: Scenario) -> None:
+    """Physical range checks, each naming the field, the value and what is allowed."""
+    finite = math.isfinite
+    _require(finite(s.plant.time_step) and 0 < s.plant.time_step <= 0.01,
+             "plant.time_step", s.plant.time_step, "in (0, 0.01] s")
+    _require(s.wall.shape in ("flat", "cylinder"), "wall.shape", s.wall.shape,
+             "'flat' or 'cylinder'")
+    _require(len(s.wall.surface_point) == 3 and all(map(finite, s.wall.surface_point)),
+             "wall.surface_point", s.wall.surface_point, "3 finite coordinates, m")
+    for f in ("yaw_deg", "pitch_deg"):
+        v = getattr(s.wall, f)
+        _require(finite(v) and abs(v) <= 45, f"wall.{f}", v, "within [-45, 45] degrees")
+    for f in ("radius", "width", "height", "thickness"):
+        v = getattr(s.wall, f)
+        _require(finite(v) and v > 0, f"wall.{f}", v, "a positive length, m")
+    c = s.contact
+    _require(finite(c.pressure_stiffness) and c.pressure_stiffness > 0,
+             "contact.pressure_stiffness", c.pressure_stiffness, "positive, Pa/m")
+    _require(finite(c.relaxation_time) and c.relaxation_time > 0, "contact.relaxation_time",
+             c.relaxation_time, "positive, s (0 makes SAP fail to converge)")
+    _require(0 <= c.dynamic_friction <= c.static_friction, "contact.dynamic_friction",
+             c.dynamic_friction, f"in [0, static_friction = {c.static_friction}]")
+    _require(c.disc_resolution_hint > 0, "contact.disc_resolution_hint",
+             c.disc_resolution_hint, "positive, m")
+    ft = s.sensors.force_torque
+    for f in ("bias", "noise_std"):
+        v = getattr(ft, f)
+        _require(len(v) == 6 and all(map(finite, v)), f"sensors.force_torque.{f}", v,
+                 "6 finite numbers [torque N m; force N]")
+    _require(all(x >= 0 for x in ft.noise_std), "sensors.force_torque.noise_std",
+             ft.noise_std, "non-negative")
+    _require(ft.sample_period > 0, "sensors.force_torque.sample_period", ft.sample_period,
+             "positive, s")
+    r = s.sensors.radars
+    _require(r.sample_period > 0, "sensors.radars.sample_period", r.sample_period,
+             "positive, s")
+    _require(r.max_range > 0, "sensors.radars.max_range", r.max_range, "positive, m")
+    _require(r.noise_std >= 0, "sensors.radars.noise_std", r.noise_std, "non-negative, m")
+    e = s.sensors.encoders
+    _require(e.position_resolution >= 0, "sensors.encoders.position_resolution",
+             e.position_resolution, "non-negative, rad")
+    _require(e.velocity_noise_std >= 0, "sensors.encoders.velocity_noise_std",
+             e.velocity_noise_std, "non-negative, rad/s")
+    _require(len(s.arm.q0) == 6 and all(map(finite, s.arm.q0)), "arm.q0", s.arm.q0,
+             "6 finite joint positions, rad")
