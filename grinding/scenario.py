@@ -8,7 +8,6 @@ Frames: world W (z up, the arm's base at the origin, the wall in front of it alo
 tool T (origin at the disc face centre, +x along the disc axis towards the wall).
 """
 
-from __future__ import annotations
 
 import dataclasses as dc
 import difflib
@@ -136,7 +135,7 @@ class Scenario:
     """Seeds every random draw of a run (sensor noise, disturbance): same seed, same run."""
 
 
-def load_scenario(path: str | Path | None = None, *, text: str | None = None,
+def load_scenario(path=None, *, text=None,
                   schema: type = Scenario):
     """Reads a scenario from a YAML file (or ``text``); no file and no text give the defaults.
 

@@ -1,0 +1,83 @@
+"""The arm model: structure, mass properties and holding still under gravity compensation."""
+
+import numpy as np
+import pytest
+from pydrake.multibody.tree import JointIndex
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.controllers import InverseDynamics
+from pydrake.systems.framework import DiagramBuilder
+
+from grinding.plant.arm import JOINTS, RADAR_FRAMES, TCP_FRAME, make_arm_model
+from grinding.plant.world import build_world, world_plant
+from grinding.scenario import Scenario
+
+
+@pytest.fixture(scope="module")
+def plant():
+    return make_arm_model()
+
+
+def test_six_actuated_revolute_joints(plant):
+    assert plant.num_positions() == 6 and plant.num_velocities() == 6
+    assert plant.num_actuators() == 6
+    for name in JOINTS:
+        joint = plant.GetJointByName(name)
+        assert joint.type_name() == "revolute"
+        assert joint.position_lower_limits()[0] < 0 < joint.position_upper_limits()[0]
+        assert joint.velocity_upper_limits()[0] > 0
+        assert joint.default_damping() > 0
+    for i in range(plant.num_actuators()):
+        assert plant.get_joint_actuator(plant.GetJointActuatorIndices()[i]).effort_limit() > 0
+
+
+def test_mass_properties_physically_valid(plant):
+    total = 0.0
+    for index in plant.GetBodyIndices(plant.GetModelInstanceByName("grinding_arm")):
+        body = plant.get_body(index)
+        M = body.default_spatial_inertia()
+        assert M.IsPhysicallyValid(), body.name()
+        I = M.CalcRotationalInertia().CopyToFullMatrix3()
+        eig = np.linalg.eigvalsh(I)
+        assert eig.min() > 0, body.name()
+        # Triangle inequality of principal moments.
+        assert eig[0] + eig[1] >= eig[2] - 1e-12, body.name()
+        if body.name() != "base_link":
+            total += body.default_mass()
+    # Industrial scale: tens of kg moving, a tool of several kg (the URDF's sum: 25 + 15 + 8
+    # + 5 + 1.5 + 1 + 5 kg).
+    assert total == pytest.approx(60.5)
+    assert plant.GetBodyByName("tool").default_mass() == pytest.approx(5.0)
+
+
+def test_tool_frames(plant):
+    context = plant.CreateDefaultContext()
+    X_WT = plant.GetFrameByName(TCP_FRAME).CalcPoseInWorld(context)
+    # By hand at q = 0: shoulder (0.15, 0, 0.75), elbow + 0.7 up, forearm 0.25 + 0.45,
+    # flange 0.1, tcp 0.22 further along x: (1.17, 0, 1.45).
+    np.testing.assert_allclose(X_WT.translation(), [1.17, 0.0, 1.45], atol=1e-12)
+    for name in RADAR_FRAMES:
+        X_WR = plant.GetFrameByName(name).CalcPoseInWorld(context)
+        # 5 cm behind the disc face, 0.12 m from the axis: outside the 90 mm disc.
+        assert X_WR.translation()[0] == pytest.approx(1.12)
+        assert np.hypot(*X_WR.translation()[1:] - [0, 1.45]) == pytest.approx(0.085 * 2**0.5)
+
+
+def test_gravity_compensation_holds_still():
+    """With tau = g(q) from the model the arm stays within 1e-6 rad over 2 s."""
+    scenario = Scenario()
+    builder = DiagramBuilder()
+    world = builder.AddSystem(build_world(scenario))
+    model = make_arm_model()
+    gravity = builder.AddSystem(InverseDynamics(
+        model, InverseDynamics.InverseDynamicsMode.kGravityCompensation))
+    builder.Connect(world.GetOutputPort("measured_state"), gravity.get_input_port_estimated_state())
+    builder.Connect(gravity.get_output_port_generalized_force(), world.GetInputPort("actuation"))
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    world_plant(world).SetPositions(world_plant(world).GetMyMutableContextFromRoot(context),
+                                    scenario.arm.q0)
+    world.GetInputPort("disc_torque").FixValue(world.GetMyMutableContextFromRoot(context), [0.0])
+    simulator = Simulator(diagram, context)
+    simulator.AdvanceTo(2.0)
+    q = world.GetOutputPort("arm_state").Eval(world.GetMyContextFromRoot(context))[:6]
+    assert np.max(np.abs(q - scenario.arm.q0)) < 1e-6

@@ -1,0 +1,61 @@
+"""The disc pressed into the wall: contact force and the compensated F/T reading."""
+
+import numpy as np
+import pytest
+from pydrake.multibody.tree import JacobianWrtVariable
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
+
+from grinding.plant.arm import TCP_FRAME, make_arm_model
+from grinding.plant.grinding_process import disc_force_on_tool_W
+from grinding.plant.world import build_world, disc_geometry_id, world_plant
+from grinding.scenario import Scenario, Wall
+
+
+class PushAtTcp(LeafSystem):
+    """tau = g(q) + J_tcp^T [0; F x_W] - K_d v: the tcp pushes with F along +x of W."""
+
+    def __init__(self, model, force):
+        super().__init__()
+        self._model, self._force = model, force
+        self._context = model.CreateDefaultContext()  # test scaffolding only
+        self.DeclareVectorInputPort("state", 12)
+        self.DeclareVectorOutputPort("tau", 6, self._calc)
+
+    def _calc(self, context, output):
+        m, c = self._model, self._context
+        x = self.get_input_port(0).Eval(context)
+        m.SetPositionsAndVelocities(c, x)
+        J = m.CalcJacobianSpatialVelocity(c, JacobianWrtVariable.kV, m.GetFrameByName(TCP_FRAME),
+                                          [0, 0, 0], m.world_frame(), m.world_frame())
+        wrench = np.r_[0, 0, 0, self._force, 0, 0]
+        output.SetFromVector(-m.CalcGravityGeneralizedForces(c) + J.T @ wrench - 5.0 * x[6:])
+
+
+@pytest.mark.parametrize("force", [40.0, 90.0])
+def test_pressed_disc_settles_at_force_and_ft_agrees(force):
+    # The default arm pose puts the disc face at x = 1.38 m, level; the wall 0.5 mm ahead.
+    scenario = Scenario(wall=Wall(surface_point=[1.3805, 0.0, 1.2]))
+    builder = DiagramBuilder()
+    world = builder.AddSystem(build_world(scenario))
+    push = builder.AddSystem(PushAtTcp(make_arm_model(), force))
+    builder.Connect(world.GetOutputPort("arm_state"), push.get_input_port(0))
+    builder.Connect(push.get_output_port(0), world.GetInputPort("actuation"))
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    plant = world_plant(world)
+    plant.SetPositions(plant.GetMyMutableContextFromRoot(context), scenario.arm.q0)
+    world_context = world.GetMyMutableContextFromRoot(context)
+    world.GetInputPort("disc_torque").FixValue(world_context, [0.0])
+    Simulator(diagram, context).AdvanceTo(1.5)
+
+    contact = world.GetOutputPort("contact_results").Eval(world_context)
+    F_W, patches = disc_force_on_tool_W(contact, disc_geometry_id(plant))
+    assert len(patches) == 1
+    # The wall pushes back on the tool along -x of W with the applied force.
+    assert -F_W.translational()[0] == pytest.approx(force, rel=0.01)
+    wrench = world.GetOutputPort("wrench").Eval(world_context)
+    # Sensor frame = tool frame, level: the contact force reads along -x_S.
+    assert -wrench[3] == pytest.approx(-F_W.translational()[0], rel=0.01)
+    np.testing.assert_allclose(wrench[4:], F_W.translational()[1:], atol=0.01 * force)
+    assert world.GetOutputPort("f_norm").Eval(world_context)[0] == pytest.approx(force, rel=0.01)
