@@ -1,0 +1,234 @@
+"""Force control loop and force reference (paper Fig. 2, green; eqs. 7 and 14)."""
+
+import math
+
+import numpy as np
+from pydrake.systems.framework import LeafSystem
+
+# Indices into the discrete state vector.
+_T_IMPACT = 0
+_INTEGRAL = 1
+
+
+def _number(value, name, *, minimum=None, strict=False, allow_inf=False):
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number, got {value!r}") from None
+    if math.isnan(value) or (math.isinf(value) and not allow_inf):
+        raise ValueError(f"{name} must be a finite number, got {value!r}")
+    if minimum is not None:
+        if strict and not value > minimum:
+            raise ValueError(f"{name} must be > {minimum}, got {value}")
+        if not strict and not value >= minimum:
+            raise ValueError(f"{name} must be >= {minimum}, got {value}")
+    return value
+
+
+class ForceLoop(LeafSystem):
+    r"""Normal-force reference (eq. 14, corrected) and force loop (eq. 7, plus an
+    optional integral term) of Mohy El Dine et al. (ROBIO 2017), Sec. II-B/II-C.
+
+    .. pydrake_system::
+
+        name: ForceLoop
+        input_ports:
+        - normal_force_measured
+        - s_f
+        output_ports:
+        - f_cmd
+        - f_d
+        - t_impact
+        - force_error_integral
+
+    All forces are scalars along the wall normal (the force-controlled direction of
+    the hybrid law, eq. 1), positive when the tool pushes into the wall.
+
+    Inputs:
+
+    - ``normal_force_measured`` (1, N): F_res, from the wrist force/torque sensor
+      (compensated for the tool's weight and inertia upstream). NaN = no measurement.
+    - ``s_f`` (1): S_f from the SelectionBlender.
+
+    Outputs:
+
+    - ``f_cmd`` (1, N): F_cmd, for the hybrid law's S_f F_cmd term (eq. 1).
+    - ``f_d`` (1, N): the force reference F_d(t) of eq. (14).
+    - ``t_impact`` (1, s): the latched contact time, NaN until contact is established.
+    - ``force_error_integral`` (1, N s): the anti-windup-clamped integral of
+      F_d - F_res since contact (0 before), i.e. the rest of the discrete state.
+
+    **Contact** (t_impact of eq. 14). DESIGN.md section 2 asks which criterion: we use
+    *either*: t_impact is latched to the current time at the first periodic update at
+    which ``s_f >= s_f_contact`` (the paper's "when S_f reaches 1"; with the smooth
+    blender this is the radar saying the disc is at the wall) **or** the measured force
+    ``>= force_threshold`` (the sensor saying so; this is what closes the loop in the
+    direct-switching mode, where S_f only becomes 1 on a force threshold, and covers a
+    radar that reads short of d_initial). Once latched it never resets.
+
+    **Force reference** (eq. 14 with the corrected rate r_f = (F_final - F_0) / w, so
+    the ramp ends exactly at F_final and does not jump at t_impact + w when F_0 != 0)::
+
+        F_d = 0                                before contact (t_impact NaN, or t < t_impact)
+        F_d = F_0 + r_f (t - t_impact)         for t_impact <= t <= t_impact + w
+        F_d = F_final                          for t > t_impact + w
+
+    with t the context time. At t = t_impact itself we take the ramp's value F_0 (eq. 14
+    prints 0 there; the two agree for the paper's F_0 = 0). F_d is computed from the
+    context time and the t_impact held in the state, never from a hard-coded time.
+
+    **Force law** (eq. 7, plus integral action)::
+
+        F_cmd = F_d + K_PF (F_d - F_res) + K_IF * I,    I = integral of (F_d - F_res) dt
+
+    K_IF = 0 (the default) is the paper's proportional law. The integral term is our
+    addition (DESIGN.md 4b: friction while sliding leaks into the normal axis and the
+    proportional law leaves a steady error). I accumulates only after t_impact: at each
+    periodic update at t_k > t_impact, I <- clip(I + h (F_d(t_k) - F_res(t_k)),
+    -integral_limit, +integral_limit) with h = ``control_period_s`` (a backward
+    rectangle rule, so I = 0 at t_impact); the clamp is the anti-windup.
+    Before contact F_cmd = 0: in free space F_res = 0 and F_cmd = (1 + K_PF) F_d would
+    drive the tool into the wall (DESIGN.md 4b), which is why the ramp starts only at
+    contact.
+
+    **Missing measurements.** A non-finite ``normal_force_measured`` (NaN, or +-inf)
+    is treated as "no new measurement": it cannot latch contact, the integral is held
+    (not updated), and the command drops the proportional feedback term,
+    F_cmd = F_d + K_IF * I with the held I (exactly F_d for the paper's K_IF = 0). We
+    keep the held integral in the command because it is memory of earlier
+    measurements, and dropping it would make F_cmd jump by K_IF I on each missing
+    sample. F_cmd is never NaN.
+
+    ``f_cmd`` is direct-feedthrough from ``normal_force_measured`` only; ``s_f`` acts
+    only through the periodic update (it sets the latch), so it has no direct
+    feedthrough.
+
+    Arguments: ``f_final`` >= 0 (N), ``ramp_duration_s`` = w > 0 (s), ``K_PF`` >= 0,
+    ``f_0`` >= 0 (N), ``K_IF`` >= 0 (1/s), ``integral_limit`` > 0 (N s, may be inf
+    for no clamp), ``s_f_contact`` in (0, 1], ``force_threshold`` > 0 (N),
+    ``control_period_s`` > 0 (s).
+    """
+
+    def __init__(
+        self,
+        f_final,
+        ramp_duration_s,
+        K_PF,
+        f_0=0.0,
+        K_IF=0.0,
+        integral_limit=10.0,
+        s_f_contact=0.99,
+        force_threshold=5.0,
+        control_period_s=1e-3,
+    ):
+        super().__init__()
+        self._f_final = _number(f_final, "f_final", minimum=0.0)
+        self._w = _number(ramp_duration_s, "ramp_duration_s", minimum=0.0, strict=True)
+        self._K_PF = _number(K_PF, "K_PF", minimum=0.0)
+        self._f_0 = _number(f_0, "f_0", minimum=0.0)
+        self._K_IF = _number(K_IF, "K_IF", minimum=0.0)
+        self._integral_limit = _number(
+            integral_limit, "integral_limit", minimum=0.0, strict=True, allow_inf=True
+        )
+        self._s_f_contact = _number(s_f_contact, "s_f_contact", minimum=0.0, strict=True)
+        if self._s_f_contact > 1.0:
+            raise ValueError(f"s_f_contact must be in (0, 1], got {self._s_f_contact}")
+        self._force_threshold = _number(
+            force_threshold, "force_threshold", minimum=0.0, strict=True
+        )
+        self._h = _number(control_period_s, "control_period_s", minimum=0.0, strict=True)
+        self._r_f = (self._f_final - self._f_0) / self._w  # corrected rate of eq. (14)
+
+        self._force_port = self.DeclareVectorInputPort(name="normal_force_measured", size=1)
+        self._s_f_port = self.DeclareVectorInputPort(name="s_f", size=1)
+
+        # [t_impact (s, NaN = no contact yet), integral of F_d - F_res (N s)]
+        self._state_index = self.DeclareDiscreteState(np.array([math.nan, 0.0]))
+        self.DeclarePeriodicDiscreteUpdateEvent(
+            period_sec=self._h, offset_sec=0.0, update=self._update
+        )
+
+        state_and_time = {self.xd_ticket(), self.time_ticket()}
+        self._f_cmd_port = self.DeclareVectorOutputPort(
+            name="f_cmd",
+            size=1,
+            calc=self._calc_f_cmd,
+            prerequisites_of_calc=state_and_time | {self._force_port.ticket()},
+        )
+        self._f_d_port = self.DeclareVectorOutputPort(
+            name="f_d", size=1, calc=self._calc_f_d, prerequisites_of_calc=state_and_time
+        )
+        self._t_impact_port = self.DeclareVectorOutputPort(
+            name="t_impact",
+            size=1,
+            calc=self._calc_t_impact,
+            prerequisites_of_calc={self.xd_ticket()},
+        )
+        self._integral_port = self.DeclareVectorOutputPort(
+            name="force_error_integral",
+            size=1,
+            calc=self._calc_integral,
+            prerequisites_of_calc={self.xd_ticket()},
+        )
+
+    @property
+    def r_f(self):
+        """Force rate r_f = (F_final - F_0) / w of eq. (14), corrected (N/s)."""
+        return self._r_f
+
+    def force_reference(self, t, t_impact):
+        """F_d(t) of eq. (14) (corrected) for a contact time ``t_impact`` (NaN = none)."""
+        if math.isnan(t_impact) or t < t_impact:
+            return 0.0
+        elapsed = t - t_impact
+        if elapsed <= self._w:
+            return self._f_0 + self._r_f * elapsed
+        return self._f_final
+
+    def _state(self, context):
+        x = context.get_discrete_state(self._state_index).get_value()
+        return x[_T_IMPACT], x[_INTEGRAL]
+
+    def _update(self, context, discrete_state):
+        t = context.get_time()
+        t_impact, integral = self._state(context)
+        force = self._force_port.Eval(context)[0]
+        measured = math.isfinite(force)
+        if math.isnan(t_impact):
+            s_f = self._s_f_port.Eval(context)[0]
+            if s_f >= self._s_f_contact or (measured and force >= self._force_threshold):
+                t_impact = t  # contact established; the integral starts from 0 here
+        elif measured:
+            error = self.force_reference(t, t_impact) - force
+            integral = min(
+                max(integral + self._h * error, -self._integral_limit), self._integral_limit
+            )
+        # else: no new measurement, hold the integral.
+        discrete_state.get_mutable_vector(self._state_index).set_value(
+            np.array([t_impact, integral])
+        )
+
+    def _calc_f_d(self, context, output):
+        t_impact, _ = self._state(context)
+        output.SetAtIndex(0, self.force_reference(context.get_time(), t_impact))
+
+    def _calc_f_cmd(self, context, output):
+        t_impact, integral = self._state(context)
+        if math.isnan(t_impact):
+            output.SetAtIndex(0, 0.0)  # no force command before contact (DESIGN 4b)
+            return
+        f_d = self.force_reference(context.get_time(), t_impact)
+        f_cmd = f_d + self._K_IF * integral
+        force = self._force_port.Eval(context)[0]
+        if math.isfinite(force):
+            f_cmd += self._K_PF * (f_d - force)  # eq. (7)
+        output.SetAtIndex(0, f_cmd)
+
+    def _calc_t_impact(self, context, output):
+        output.SetAtIndex(0, self._state(context)[0])
+
+    def _calc_integral(self, context, output):
+        output.SetAtIndex(0, self._state(context)[1])
+
+
+__all__ = ["ForceLoop"]

@@ -1,0 +1,129 @@
+"""Position control loop of the hybrid controller (paper Fig. 2, blue; eq. 8)."""
+
+import numpy as np
+from pydrake.systems.framework import LeafSystem
+
+_N = 3  # operational-space dimension handled by joints 1-3 (paper, Sec. II-A)
+
+
+def _diagonal_gain(value, name):
+    """Returns a gain given as a scalar or a length-3 vector as a (3,) float array.
+
+    Raises ValueError naming the argument unless every entry is finite and positive.
+    """
+    try:
+        gain = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(
+            f"{name} must be a positive scalar or a length-3 vector, got {value!r}"
+        ) from None
+    if gain.ndim == 0:
+        gain = np.full(_N, float(gain))
+    if gain.shape != (_N,):
+        raise ValueError(
+            f"{name} must be a positive scalar or a length-3 vector (the diagonal), "
+            f"got shape {gain.shape}"
+        )
+    if not np.all(np.isfinite(gain)) or not np.all(gain > 0.0):
+        raise ValueError(f"{name} must be finite and positive, got {gain.tolist()}")
+    return gain
+
+
+class PositionLoop(LeafSystem):
+    r"""Position control loop, eq. (8) of Mohy El Dine et al. (ROBIO 2017).
+
+    .. math::
+
+        \alpha_v = \ddot r_d + K_{Dr} (\dot r_d - V_{res}) + K_{Pr} (r_d - P_{res})
+
+    .. pydrake_system::
+
+        name: PositionLoop
+        input_ports:
+        - r_d
+        - dr_d
+        - ddr_d
+        - p_measured
+        - v_measured
+        output_ports:
+        - alpha_v
+
+    All vectors are 3-vectors expressed in the world frame W and refer to the tool
+    centre point T (the point the hybrid law, eq. 1, controls):
+
+    - ``r_d`` (m): desired position p_WT_desired, from the trajectory generator.
+    - ``dr_d`` (m/s): desired velocity v_WT_desired.
+    - ``ddr_d`` (m/s^2): desired acceleration a_WT_desired (feed-forward).
+    - ``p_measured`` (m): P_res, the TCP position from direct kinematics of the
+      joint encoders.
+    - ``v_measured`` (m/s): V_res, the TCP velocity from direct kinematics.
+    - ``alpha_v`` (m/s^2): the acceleration command alpha_v, which the hybrid law
+      multiplies by Lambda(q) S_v (eq. 1).
+
+    The gains are diagonal matrices: ``K_Pr`` in 1/s^2 and ``K_Dr`` in 1/s, each given
+    as a positive scalar (same on all axes) or a length-3 vector (the diagonal, W
+    axes x, y, z). With a perfectly decoupled plant (eq. 1) the error e = r_d - p obeys
+    e'' + K_Dr e' + K_Pr e = 0 on each axis; ``gains_from_bandwidth`` picks them from a
+    natural frequency and damping ratio.
+
+    The block is stateless and direct-feedthrough: alpha_v is a pure function of the
+    current inputs, evaluated at the control rate by the discrete-time law that reads
+    it.
+    """
+
+    def __init__(self, K_Pr, K_Dr):
+        super().__init__()
+        self._K_Pr = _diagonal_gain(K_Pr, "K_Pr")
+        self._K_Dr = _diagonal_gain(K_Dr, "K_Dr")
+
+        self._r_d_port = self.DeclareVectorInputPort(name="r_d", size=_N)
+        self._dr_d_port = self.DeclareVectorInputPort(name="dr_d", size=_N)
+        self._ddr_d_port = self.DeclareVectorInputPort(name="ddr_d", size=_N)
+        self._p_port = self.DeclareVectorInputPort(name="p_measured", size=_N)
+        self._v_port = self.DeclareVectorInputPort(name="v_measured", size=_N)
+        self._alpha_v_port = self.DeclareVectorOutputPort(
+            name="alpha_v", size=_N, calc=self._calc_alpha_v
+        )
+
+    @property
+    def K_Pr(self):
+        """Diagonal of the position gain K_Pr (1/s^2), a copy."""
+        return self._K_Pr.copy()
+
+    @property
+    def K_Dr(self):
+        """Diagonal of the velocity gain K_Dr (1/s), a copy."""
+        return self._K_Dr.copy()
+
+    @staticmethod
+    def gains_from_bandwidth(omega_n, zeta=1.0):
+        """Returns (K_Pr, K_Dr) = (omega_n^2, 2 zeta omega_n) for eq. (8).
+
+        These place both closed-loop poles of e'' + K_Dr e' + K_Pr e = 0 at natural
+        frequency ``omega_n`` (rad/s) with damping ratio ``zeta`` (1 = critically
+        damped). Scalars give floats; length-3 vectors give (3,) arrays.
+        """
+        omega = np.asarray(omega_n, dtype=float)
+        damping = np.asarray(zeta, dtype=float)
+        if not np.all(np.isfinite(omega)) or not np.all(omega > 0.0):
+            raise ValueError(f"omega_n must be finite and positive (rad/s), got {omega_n!r}")
+        if not np.all(np.isfinite(damping)) or not np.all(damping > 0.0):
+            raise ValueError(f"zeta must be finite and positive, got {zeta!r}")
+        omega, damping = np.broadcast_arrays(omega, damping)
+        K_Pr = omega**2
+        K_Dr = 2.0 * damping * omega
+        if K_Pr.ndim == 0:
+            return float(K_Pr), float(K_Dr)
+        return K_Pr, K_Dr
+
+    def _calc_alpha_v(self, context, output):
+        r_d = self._r_d_port.Eval(context)
+        dr_d = self._dr_d_port.Eval(context)
+        ddr_d = self._ddr_d_port.Eval(context)
+        p = self._p_port.Eval(context)
+        v = self._v_port.Eval(context)
+        # eq. (8)
+        output.SetFromVector(ddr_d + self._K_Dr * (dr_d - v) + self._K_Pr * (r_d - p))
+
+
+__all__ = ["PositionLoop"]

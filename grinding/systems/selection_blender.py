@@ -1,0 +1,184 @@
+"""Selection blender: smooth position-to-force transition (paper Sec. II-C, eqs. 9-13)."""
+
+import math
+
+import numpy as np
+from pydrake.systems.framework import LeafSystem
+
+_MODES = ("smooth", "direct")
+
+
+def _finite(value, name):
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a finite number, got {value!r}") from None
+    if not math.isfinite(value):
+        raise ValueError(f"{name} must be a finite number, got {value!r}")
+    return value
+
+
+class SelectionBlender(LeafSystem):
+    r"""The force-direction element S_f = S(1,1) of the selection matrices and S_v = 1 - S_f.
+
+    Mohy El Dine et al. (ROBIO 2017), Sec. II-C, eqs. (10)-(13) as corrected in
+    DESIGN.md section 2, plus the paper's "direct switching" baseline (Figs. 11a, 12a).
+
+    .. pydrake_system::
+
+        name: SelectionBlender
+        input_ports:
+        - d_wall
+        - normal_force_measured
+        output_ports:
+        - s_f
+        - s_v
+
+    Inputs:
+
+    - ``d_wall`` (1, m): D_wall = min of the four radar ranges (eq. 9, computed
+      upstream), measured from the radars, which sit behind the disc face, to the wall
+      along the tool axis. ``+inf`` or NaN means "no radar return".
+    - ``normal_force_measured`` (1, N): normal contact force from the force/torque
+      sensor, positive when the tool pushes on the wall. Used only in ``direct`` mode.
+
+    Outputs (dimensionless, in [0, 1]):
+
+    - ``s_f``: S_f, weight of the force-controlled normal direction in eq. (1).
+    - ``s_v``: S_v = 1 - S_f (eq. 11), weight of the position-controlled direction.
+
+    **smooth** mode (eqs. 10, 12, 13 corrected). The printed eq. (12) gives k_a > 0,
+    so S_f would grow with distance. We implement the reading DESIGN.md section 2 gives::
+
+        S_f = clip(s_f0 * exp(k_a (D_wall - d_initial)), 0, 1),
+        k_a = ln(s_f_final / s_f0) / (d_final - d_initial) < 0,
+
+    so S_f = s_f0 at D_wall = d_initial (the range at contact, non-zero because the
+    radars sit behind the disc), S_f = s_f_final at D_wall = d_final, and S_f decreases
+    strictly between them. Below d_initial S_f keeps growing and is clipped at 1.
+    In this mode the block is stateless and direct-feedthrough from ``d_wall``.
+    D_wall = +inf gives S_f = 0, and so does a NaN D_wall: a missing reading must never
+    put NaN into the control law, and "no return" means "no wall in range".
+
+    **direct** mode: S_f jumps from 0 to 1 the first time the measured normal force
+    strictly exceeds ``force_threshold`` (N) and stays 1 afterwards, even if the force
+    drops again (a latch in discrete state, sampled by a periodic discrete update every
+    ``control_period_s``; ``s_f`` reads only the latch, so it has no direct feedthrough).
+    A NaN force never sets the latch. ``d_wall`` is ignored.
+
+    Arguments: ``d_initial`` (m), ``d_final`` (m) with d_final > d_initial >= 0;
+    ``s_f_final`` and ``s_f0`` with 0 < s_f_final < s_f0 <= 1 (the paper uses
+    s_f0 = 1 and a small s_f_final); ``mode`` "smooth" or "direct";
+    ``force_threshold`` > 0 (N); ``control_period_s`` > 0 (s). All are validated in
+    both modes.
+    """
+
+    def __init__(
+        self,
+        d_initial,
+        d_final,
+        s_f_final=0.01,
+        s_f0=1.0,
+        mode="smooth",
+        force_threshold=5.0,
+        control_period_s=1e-3,
+    ):
+        super().__init__()
+        d_initial = _finite(d_initial, "d_initial")
+        d_final = _finite(d_final, "d_final")
+        s_f_final = _finite(s_f_final, "s_f_final")
+        s_f0 = _finite(s_f0, "s_f0")
+        force_threshold = _finite(force_threshold, "force_threshold")
+        control_period_s = _finite(control_period_s, "control_period_s")
+        if d_initial < 0.0:
+            raise ValueError(f"d_initial must be >= 0 (m), got {d_initial}")
+        if not d_final > d_initial:
+            raise ValueError(
+                f"d_final must be greater than d_initial, got d_final={d_final}, "
+                f"d_initial={d_initial}"
+            )
+        if not 0.0 < s_f0 <= 1.0:
+            raise ValueError(f"s_f0 must be in (0, 1], got {s_f0}")
+        if not 0.0 < s_f_final < s_f0:
+            raise ValueError(
+                f"s_f_final must be in (0, s_f0) = (0, {s_f0}), got {s_f_final}"
+            )
+        if mode not in _MODES:
+            raise ValueError(f"mode must be one of {_MODES}, got {mode!r}")
+        if force_threshold <= 0.0:
+            raise ValueError(f"force_threshold must be > 0 (N), got {force_threshold}")
+        if control_period_s <= 0.0:
+            raise ValueError(f"control_period_s must be > 0 (s), got {control_period_s}")
+
+        self._d_initial = d_initial
+        self._d_final = d_final
+        self._s_f_final = s_f_final
+        self._s_f0 = s_f0
+        self._mode = mode
+        self._force_threshold = force_threshold
+        self._k_a = math.log(s_f_final / s_f0) / (d_final - d_initial)  # corrected (12)
+        self._log_s_f0 = math.log(s_f0)
+
+        self._d_wall_port = self.DeclareVectorInputPort(name="d_wall", size=1)
+        self._force_port = self.DeclareVectorInputPort(name="normal_force_measured", size=1)
+
+        if mode == "smooth":
+            prerequisites = {self._d_wall_port.ticket()}
+        else:
+            # Latch: 0 until the force first exceeds the threshold, then 1.
+            self._latch_index = self.DeclareDiscreteState(1)
+            self.DeclarePeriodicDiscreteUpdateEvent(
+                period_sec=control_period_s, offset_sec=0.0, update=self._update_latch
+            )
+            prerequisites = {self.xd_ticket()}
+        self._s_f_port = self.DeclareVectorOutputPort(
+            name="s_f", size=1, calc=self._calc_s_f, prerequisites_of_calc=prerequisites
+        )
+        self._s_v_port = self.DeclareVectorOutputPort(
+            name="s_v", size=1, calc=self._calc_s_v, prerequisites_of_calc=prerequisites
+        )
+
+    @property
+    def k_a(self):
+        """Decay rate k_a = ln(s_f_final / s_f0) / (d_final - d_initial) (1/m, negative)."""
+        return self._k_a
+
+    @property
+    def mode(self):
+        """``"smooth"`` or ``"direct"``."""
+        return self._mode
+
+    def smooth_s_f(self, d_wall):
+        """S_f of the smooth law (corrected eqs. 10-13) for a range ``d_wall`` (m).
+
+        A pure function: +inf and NaN give 0, ranges below d_initial are clipped to 1.
+        """
+        d_wall = float(d_wall)
+        if math.isnan(d_wall):
+            return 0.0  # no radar return
+        # ln S_f = ln s_f0 + k_a (d - d_initial); evaluated in log space so that very
+        # short (even negative) ranges cannot overflow exp().
+        exponent = self._log_s_f0 + self._k_a * (d_wall - self._d_initial)
+        if exponent >= 0.0:
+            return 1.0
+        return math.exp(exponent)  # exp(-inf) = 0 for d_wall = +inf
+
+    def _update_latch(self, context, discrete_state):
+        latched = context.get_discrete_state(self._latch_index).GetAtIndex(0)
+        force = self._force_port.Eval(context)[0]
+        if latched < 0.5 and force > self._force_threshold:  # False for NaN
+            discrete_state.get_mutable_vector(self._latch_index).SetAtIndex(0, 1.0)
+
+    def _s_f_value(self, context):
+        if self._mode == "smooth":
+            return self.smooth_s_f(self._d_wall_port.Eval(context)[0])
+        return context.get_discrete_state(self._latch_index).GetAtIndex(0)
+
+    def _calc_s_f(self, context, output):
+        output.SetFromVector(np.array([self._s_f_value(context)]))
+
+    def _calc_s_v(self, context, output):
+        output.SetFromVector(np.array([1.0 - self._s_f_value(context)]))  # eq. (11)
+
+
+__all__ = ["SelectionBlender"]

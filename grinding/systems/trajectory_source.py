@@ -1,0 +1,276 @@
+"""Jerk-limited Cartesian reference for the tool centre point (paper, Section II-B)."""
+
+import dataclasses
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, LeafSystem
+from ruckig import (
+    InputParameter,
+    Result,
+    Ruckig,
+    RuckigError,
+    Synchronization,
+    Trajectory,
+)
+
+# Floor for the per-axis limits, relative to the Cartesian limit, for an axis that does
+# not move in a segment. ruckig 0.19.4 accepts zero limits (it checks >= 0), but the floor
+# avoids relying on that; a rest-to-rest axis with zero displacement stays exactly still
+# whatever its limits.
+_IDLE_AXIS_LIMIT = 1e-12
+# A segment whose samples leave the straight line by more than this (m) is rejected.
+_LINE_TOL_M = 1e-9
+
+
+@dataclasses.dataclass(frozen=True)
+class _Segment:
+    """A rest-to-rest constant-jerk profile of 7 phases, copied out of ruckig.
+
+    ruckig's objects are not kept: a LeafSystem with output ports is never freed, and
+    nanobind then warns at exit about every ruckig object it still holds.
+    """
+
+    t: np.ndarray  # (8,) phase start times (s) from departure; t[-1] is the duration.
+    p: np.ndarray  # (8, 3) position at each phase start (m).
+    v: np.ndarray  # (8, 3) velocity (m/s).
+    a: np.ndarray  # (8, 3) acceleration (m/s^2).
+    j: np.ndarray  # (7, 3) constant jerk in each phase (m/s^3).
+
+    @property
+    def duration(self):
+        return float(self.t[-1])
+
+    @staticmethod
+    def from_ruckig(trajectory, where):
+        profiles = trajectory.profiles[0]  # one section: no intermediate positions.
+        times = [np.array(profile.t) for profile in profiles]
+        synchronised = all(np.array_equal(t, times[0]) for t in times)
+        plain = all(pr.brake.duration == 0.0 and pr.accel.duration == 0.0 for pr in profiles)
+        if not (synchronised and plain):
+            raise RuntimeError(f"ruckig did not phase-synchronise {where}")
+        return _Segment(
+            t=np.concatenate([[0.0], np.cumsum(times[0])]),
+            p=np.array([profile.p for profile in profiles]).T,
+            v=np.array([profile.v for profile in profiles]).T,
+            a=np.array([profile.a for profile in profiles]).T,
+            j=np.array([profile.j for profile in profiles]).T,
+        )
+
+    def at(self, tau):
+        """(p, v, a) at time tau (s) after departure, 0 <= tau <= duration."""
+        k = min(max(int(np.searchsorted(self.t, tau, side="right")) - 1, 0), 6)
+        h = tau - self.t[k]
+        p, v, a, j = self.p[k], self.v[k], self.a[k], self.j[k]
+        return (
+            p + h * (v + h * (a / 2.0 + h * j / 6.0)),
+            v + h * (a + h * j / 2.0),
+            a + h * j,
+        )
+
+
+def _positive(name, value):
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a positive finite number, got {value!r}") from None
+    if not (np.isfinite(x) and x > 0.0):
+        raise ValueError(f"{name} must be a positive finite number, got {value!r}")
+    return x
+
+
+def _non_negative(name, value):
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a non-negative finite number, got {value!r}") from None
+    if not (np.isfinite(x) and x >= 0.0):
+        raise ValueError(f"{name} must be a non-negative finite number, got {value!r}")
+    return x
+
+
+def _non_negative_array(name, value, shape):
+    try:
+        x = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be an array of shape {shape}, got {value!r}") from None
+    if x.shape != shape:
+        raise ValueError(f"{name} must have shape {shape}, got shape {x.shape}")
+    if not (np.all(np.isfinite(x)) and np.all(x >= 0.0)):
+        raise ValueError(f"{name} must be finite and non-negative, got {value!r}")
+    return x
+
+
+class TrajectorySource(LeafSystem):
+    """Trapezoidal trajectory generator with continuous acceleration through waypoints.
+
+    The paper's position loop, eq. (8), takes the desired position, velocity and
+    acceleration r_d, dr_d, ddr_d of the end effector "from the trapezoidal trajectory
+    generator with continuous acceleration as detailed in [54]" (Section II-B). This source
+    produces them for the tool centre point in the world frame W: a jerk-limited
+    ("7-phase") profile that moves rest to rest along the straight line between each pair
+    of consecutive waypoints: first the approach to the wall, then the path on it.
+
+    Each segment is one offline ruckig computation with three degrees of freedom. The
+    per-axis limits are the Cartesian limits scaled by the direction cosines,
+    ``v_max |d_i| / |d|`` (likewise for a and j), with phase synchronization. So all three
+    axes follow the same normalised profile, the motion stays on the line, and the norms
+    of the Cartesian velocity, acceleration and jerk reach at most v_max, a_max, j_max.
+    The constructor checks this on each segment. ruckig's ``intermediate_positions`` is not
+    used (it calls a cloud service); the segments are chained instead.
+
+    Timeline: at rest on ``waypoints[0]`` for ``start_delay_s``, then segment i, then at
+    rest on ``waypoints[i+1]`` for ``dwell_s[i]``, and so on; after the end, at rest on the
+    last waypoint. The outputs are a pure function of the context's time.
+
+    .. pydrake_system::
+
+        name: TrajectorySource
+        output_ports:
+        - r_d
+        - dr_d
+        - ddr_d
+
+    Output ports (all 3-vectors, expressed in the world frame W):
+
+    - ``r_d``: desired tool centre point position p_WT (m).
+    - ``dr_d``: desired velocity v_WT (m/s).
+    - ``ddr_d``: desired acceleration a_WT (m/s^2).
+
+    Args:
+        waypoints: N >= 2 points p_WT (m), shape (N, 3); consecutive points must differ.
+        v_max: limit on the Cartesian speed (m/s), > 0.
+        a_max: limit on the Cartesian acceleration norm (m/s^2), > 0.
+        j_max: limit on the Cartesian jerk norm (m/s^3), > 0.
+        dwell_s: N-1 times (s, >= 0) to wait at rest after reaching waypoints 1..N-1;
+            zeros when None.
+        start_delay_s: time (s, >= 0) at rest on waypoints[0] before the first segment.
+
+    Raises:
+        ValueError: on a bad argument (the message names it).
+        RuntimeError: if ruckig fails on a segment or leaves its straight line.
+    """
+
+    def __init__(self, waypoints, v_max, a_max, j_max, dwell_s=None, start_delay_s=0.0):
+        super().__init__()
+        try:
+            points = np.array(waypoints, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(
+                f"waypoints must be a sequence of N >= 2 points of 3 floats, got {waypoints!r}"
+            ) from None
+        if points.ndim != 2 or points.shape[0] < 2 or points.shape[1] != 3:
+            raise ValueError(
+                f"waypoints must have shape (N, 3) with N >= 2, got shape {points.shape}"
+            )
+        if not np.all(np.isfinite(points)):
+            raise ValueError("waypoints must be finite")
+        lengths = np.linalg.norm(np.diff(points, axis=0), axis=1)
+        if np.any(lengths == 0.0):
+            i = int(np.flatnonzero(lengths == 0.0)[0])
+            raise ValueError(
+                f"waypoints[{i}] and waypoints[{i + 1}] coincide; consecutive waypoints "
+                "must differ (use dwell_s to wait at a point)"
+            )
+        limits = np.array(
+            [_positive("v_max", v_max), _positive("a_max", a_max), _positive("j_max", j_max)]
+        )
+        n_seg = points.shape[0] - 1
+        dwell = (
+            np.zeros(n_seg)
+            if dwell_s is None
+            else _non_negative_array("dwell_s", dwell_s, (n_seg,))
+        )
+        delay = _non_negative("start_delay_s", start_delay_s)
+
+        self._waypoints = points
+        self._segments = [
+            self._plan_segment(i, points[i], points[i + 1], limits) for i in range(n_seg)
+        ]
+        # Departure time of each segment and arrival time at each waypoint.
+        self._t_depart = np.empty(n_seg)
+        self._t_arrive = np.zeros(n_seg + 1)
+        t = delay
+        for i, segment in enumerate(self._segments):
+            self._t_depart[i] = t
+            t += segment.duration
+            self._t_arrive[i + 1] = t
+            t += dwell[i]
+        self._duration = t
+
+        self._r_d_port = self.DeclareVectorOutputPort(
+            name="r_d",
+            model_value=BasicVector(3),
+            calc=lambda context, out: out.SetFromVector(self.evaluate(context.get_time())[0]),
+            prerequisites_of_calc={self.time_ticket()},
+        )
+        self._dr_d_port = self.DeclareVectorOutputPort(
+            name="dr_d",
+            model_value=BasicVector(3),
+            calc=lambda context, out: out.SetFromVector(self.evaluate(context.get_time())[1]),
+            prerequisites_of_calc={self.time_ticket()},
+        )
+        self._ddr_d_port = self.DeclareVectorOutputPort(
+            name="ddr_d",
+            model_value=BasicVector(3),
+            calc=lambda context, out: out.SetFromVector(self.evaluate(context.get_time())[2]),
+            prerequisites_of_calc={self.time_ticket()},
+        )
+
+    @staticmethod
+    def _plan_segment(index, p_start, p_end, limits):
+        """One rest-to-rest ruckig trajectory on the line p_start -> p_end."""
+        d = p_end - p_start
+        u = d / np.linalg.norm(d)
+        v_max, a_max, j_max = limits
+        cosines = np.abs(u)
+        inp = InputParameter(3)
+        inp.current_position = p_start.tolist()
+        inp.current_velocity = [0.0] * 3
+        inp.current_acceleration = [0.0] * 3
+        inp.target_position = p_end.tolist()
+        inp.target_velocity = [0.0] * 3
+        inp.target_acceleration = [0.0] * 3
+        inp.max_velocity = np.maximum(v_max * cosines, _IDLE_AXIS_LIMIT * v_max).tolist()
+        inp.max_acceleration = np.maximum(a_max * cosines, _IDLE_AXIS_LIMIT * a_max).tolist()
+        inp.max_jerk = np.maximum(j_max * cosines, _IDLE_AXIS_LIMIT * j_max).tolist()
+        inp.synchronization = Synchronization.Phase
+        trajectory = Trajectory(3)
+        where = f"segment {index} ({p_start.tolist()} -> {p_end.tolist()})"
+        try:
+            result = Ruckig(3).calculate(inp, trajectory)
+        except RuckigError as e:
+            raise RuntimeError(f"ruckig rejected {where}: {e}".strip()) from e
+        if result not in (Result.Working, Result.Finished):
+            raise RuntimeError(f"ruckig failed on {where}: {result}")
+        segment = _Segment.from_ruckig(trajectory, where)
+        # Phase synchronisation must have kept the motion on the line, and the copied
+        # profile must reproduce ruckig's: check both at every phase switch and halfway.
+        times = np.union1d(segment.t, 0.5 * (segment.t[1:] + segment.t[:-1]))
+        for t in times:
+            expected = np.array(trajectory.at_time(t))
+            if not np.allclose(np.array(segment.at(t)), expected, rtol=0.0, atol=1e-12):
+                raise RuntimeError(f"copy of ruckig's profile disagrees on {where} at t = {t} s")
+            e = expected[0] - p_start
+            if np.linalg.norm(e - np.dot(e, u) * u) > _LINE_TOL_M:
+                raise RuntimeError(f"ruckig left the straight line on {where} at t = {t} s")
+        return segment
+
+    def duration(self):
+        """Total time (s) from t = 0 to rest on the last waypoint, delays and dwells included."""
+        return self._duration
+
+    def arrival_times(self):
+        """Times (s) at which each waypoint is reached (element 0 is 0), shape (N,)."""
+        return self._t_arrive.copy()
+
+    def evaluate(self, t):
+        """Desired (r, dr, ddr) in W at time t (s): three arrays of shape (3,)."""
+        rest = np.zeros(3)
+        i = int(np.searchsorted(self._t_depart, t, side="right")) - 1
+        if i < 0:
+            return self._waypoints[0].copy(), rest, rest.copy()
+        tau = t - self._t_depart[i]
+        segment = self._segments[i]
+        if tau >= segment.duration:
+            return self._waypoints[i + 1].copy(), rest, rest.copy()
+        return segment.at(tau)

@@ -1,0 +1,212 @@
+"""ForceLoop (eqs. 7 and 14, corrected; integral term per DESIGN.md 4b) against hand numbers."""
+
+import math
+
+import pytest
+from pydrake.systems.analysis import Simulator
+
+from grinding.systems.force_loop import ForceLoop
+
+H = 1e-3  # s, control period
+
+
+def _fix(system, context, force, s_f):
+    system.GetInputPort("normal_force_measured").FixValue(context, [force])
+    system.GetInputPort("s_f").FixValue(context, [s_f])
+
+
+def _update_at(system, context, t, force, s_f):
+    """The periodic update at time t with the given inputs, copied into the context.
+
+    As in Drake's simulator, outputs evaluated afterwards at the same t see the new state.
+    """
+    context.SetTime(t)
+    _fix(system, context, force, s_f)
+    # the result of the system's (unique) periodic discrete update at the context time
+    new_state = system.EvalUniquePeriodicDiscreteUpdate(context)
+    context.SetDiscreteState(new_state)
+
+
+def _out(system, context, name):
+    return system.GetOutputPort(name).Eval(context)[0]
+
+
+def _at(system, context, t, force, s_f=1.0):
+    """Outputs (f_cmd, f_d) at time t with the given inputs, state unchanged."""
+    context.SetTime(t)
+    _fix(system, context, force, s_f)
+    return _out(system, context, "f_cmd"), _out(system, context, "f_d")
+
+
+def test_no_command_before_contact():
+    system = ForceLoop(f_final=90.0, ramp_duration_s=0.5, K_PF=0.5, f_0=10.0)
+    context = system.CreateDefaultContext()
+    for k, (force, s_f) in enumerate([(0.0, 0.0), (2.0, 0.5), (4.99, 0.98)]):
+        _update_at(system, context, k * H, force, s_f)
+        assert math.isnan(_out(system, context, "t_impact"))
+        # F_d = 0 and F_cmd = 0 (not (1 + K_PF) F_d, not K_PF * (0 - 4.99))
+        assert _out(system, context, "f_d") == 0.0
+        assert _out(system, context, "f_cmd") == 0.0
+        assert _out(system, context, "force_error_integral") == 0.0
+
+
+def test_contact_latched_by_s_f_and_ramp_by_hand():
+    # F_0 = 10 N, F_final = 90 N, w = 0.5 s: r_f = (90 - 10) / 0.5 = 160 N/s
+    system = ForceLoop(f_final=90.0, ramp_duration_s=0.5, K_PF=0.5, f_0=10.0)
+    assert system.r_f == pytest.approx(160.0)
+    context = system.CreateDefaultContext()
+    _update_at(system, context, 1.399, force=0.0, s_f=0.98)
+    assert math.isnan(_out(system, context, "t_impact"))
+    _update_at(system, context, 1.4, force=0.0, s_f=0.995)  # s_f >= 0.99, force 0 < 5
+    assert _out(system, context, "t_impact") == 1.4
+    # at t_impact: F_d = F_0 = 10; F_cmd = 10 + 0.5 * (10 - 0) = 15
+    assert _out(system, context, "f_d") == pytest.approx(10.0)
+    assert _out(system, context, "f_cmd") == pytest.approx(15.0)
+    # mid-ramp t = 1.65: F_d = 10 + 160 * 0.25 = 50 = (F_0 + F_final) / 2;
+    # with F_res = 45: F_cmd = 50 + 0.5 * (50 - 45) = 52.5
+    assert _at(system, context, 1.65, force=45.0) == pytest.approx((52.5, 50.0))
+    # end of the ramp t = 1.9: F_d = 10 + 160 * 0.5 = 90, no jump at t_impact + w
+    assert _at(system, context, 1.9, force=90.0) == pytest.approx((90.0, 90.0))
+    # after w, t = 2.5: F_d = F_final = 90; F_res = 92: F_cmd = 90 + 0.5 * (90 - 92) = 89
+    assert _at(system, context, 2.5, force=92.0) == pytest.approx((89.0, 90.0))
+    # the latch holds when S_f and the force fall again
+    _update_at(system, context, 2.6, force=0.0, s_f=0.0)
+    assert _out(system, context, "t_impact") == 1.4
+    assert _out(system, context, "f_d") == pytest.approx(90.0)
+
+
+def test_contact_latched_by_force():
+    system = ForceLoop(f_final=90.0, ramp_duration_s=0.5, K_PF=1.0, force_threshold=5.0)
+    context = system.CreateDefaultContext()
+    _update_at(system, context, 0.199, force=4.9, s_f=0.0)
+    assert math.isnan(_out(system, context, "t_impact"))
+    _update_at(system, context, 0.2, force=5.0, s_f=0.0)  # force >= threshold, S_f = 0
+    assert _out(system, context, "t_impact") == 0.2
+    # F_0 = 0 (paper): F_d(t_impact) = 0; F_cmd = 0 + 1 * (0 - 5) = -5 (back off)
+    assert _out(system, context, "f_d") == 0.0
+    assert _out(system, context, "f_cmd") == pytest.approx(-5.0)
+    # t = 0.45: F_d = 180 N/s * 0.25 s = 45 = F_final / 2
+    assert _at(system, context, 0.45, force=40.0) == pytest.approx((50.0, 45.0))
+
+
+def _integral_system(integral_limit=10.0):
+    # F_0 = 0, F_final = 90, w = 0.5: r_f = 180 N/s; K_PF = 0.5, K_IF = 20 1/s
+    return ForceLoop(
+        f_final=90.0,
+        ramp_duration_s=0.5,
+        K_PF=0.5,
+        K_IF=20.0,
+        integral_limit=integral_limit,
+        control_period_s=H,
+    )
+
+
+def test_integral_hand_sum():
+    system = _integral_system()
+    context = system.CreateDefaultContext()
+    _update_at(system, context, 0.0, force=2.0, s_f=1.0)  # contact at t = 0, I = 0
+    assert _out(system, context, "t_impact") == 0.0
+    assert _out(system, context, "force_error_integral") == 0.0
+    for k in range(1, 6):
+        _update_at(system, context, k * H, force=2.0, s_f=1.0)
+    # e_k = F_d(t_k) - F_res = 0.18 k - 2 for k = 1..5:
+    # I = 1e-3 * (0.18 * (1 + 2 + 3 + 4 + 5) - 5 * 2) = 1e-3 * (2.7 - 10) = -7.3e-3 N s
+    assert _out(system, context, "force_error_integral") == pytest.approx(-7.3e-3)
+    # t = 5 ms: F_d = 0.9; F_cmd = 0.9 + 0.5 * (0.9 - 2) + 20 * (-7.3e-3)
+    #   = 0.9 - 0.55 - 0.146 = 0.204
+    assert _out(system, context, "f_cmd") == pytest.approx(0.204)
+
+
+def test_integral_in_simulator_runs_at_the_control_period():
+    system = _integral_system()
+    simulator = Simulator(system)
+    context = simulator.get_mutable_context()
+    _fix(system, context, force=2.0, s_f=1.0)
+    simulator.AdvanceTo(0.0055)  # updates at 0 (contact), 1, ..., 5 ms
+    assert _out(system, context, "t_impact") == 0.0
+    assert _out(system, context, "force_error_integral") == pytest.approx(-7.3e-3)
+    # t = 5.5 ms: F_d = 180 * 0.0055 = 0.99; F_cmd = 0.99 + 0.5 * (0.99 - 2) - 0.146 = 0.339
+    assert _out(system, context, "f_d") == pytest.approx(0.99)
+    assert _out(system, context, "f_cmd") == pytest.approx(0.339)
+
+
+def test_integral_clamped_without_windup():
+    system = _integral_system(integral_limit=0.004)
+    context = system.CreateDefaultContext()
+    _update_at(system, context, 0.0, force=2.0, s_f=1.0)
+    # k = 1: e = -1.82 -> I = -0.00182;  k = 2: e = -1.64 -> I = -0.00346
+    # k = 3: e = -1.46 -> -0.00492, clamped to -0.004;  k = 4: e = -1.28 -> stays -0.004
+    expected = [-0.00182, -0.00346, -0.004, -0.004]
+    for k, value in enumerate(expected, start=1):
+        _update_at(system, context, k * H, force=2.0, s_f=1.0)
+        assert _out(system, context, "force_error_integral") == pytest.approx(value)
+    # k = 5: F_d = 0.9, F_res = -0.1 -> e = +1.0: I = -0.004 + 0.001 = -0.003 at once
+    _update_at(system, context, 5 * H, force=-0.1, s_f=1.0)
+    assert _out(system, context, "force_error_integral") == pytest.approx(-0.003)
+
+
+def test_nan_force_is_no_measurement():
+    system = _integral_system()
+    context = system.CreateDefaultContext()
+    # before contact: NaN cannot latch contact, and the command stays 0
+    _update_at(system, context, 0.0, force=math.nan, s_f=0.0)
+    assert math.isnan(_out(system, context, "t_impact"))
+    assert _out(system, context, "f_cmd") == 0.0
+    # S_f alone still latches contact while the sensor is silent
+    _update_at(system, context, 0.0, force=math.nan, s_f=1.0)
+    assert _out(system, context, "t_impact") == 0.0
+    for k in range(1, 6):
+        _update_at(system, context, k * H, force=2.0, s_f=1.0)
+    assert _out(system, context, "force_error_integral") == pytest.approx(-7.3e-3)
+    for bad in (math.nan, math.inf):
+        _update_at(system, context, 6 * H, force=bad, s_f=1.0)
+        # integral held at -7.3e-3; F_d(6 ms) = 1.08;
+        # F_cmd = F_d + K_IF I (no proportional term) = 1.08 + 20 * (-7.3e-3) = 0.934
+        assert _out(system, context, "force_error_integral") == pytest.approx(-7.3e-3)
+        assert _out(system, context, "f_cmd") == pytest.approx(0.934)
+    # paper's law (K_IF = 0): the command is exactly F_d
+    system = ForceLoop(f_final=90.0, ramp_duration_s=0.5, K_PF=0.5)
+    context = system.CreateDefaultContext()
+    _update_at(system, context, 0.0, force=0.0, s_f=1.0)
+    assert _at(system, context, 0.25, force=math.nan) == pytest.approx((45.0, 45.0))
+
+
+def test_ports_and_feedthrough():
+    system = ForceLoop(f_final=90.0, ramp_duration_s=0.5, K_PF=0.5)
+    for name in ("normal_force_measured", "s_f"):
+        assert system.GetInputPort(name).size() == 1
+    for name in ("f_cmd", "f_d", "t_impact", "force_error_integral"):
+        assert system.GetOutputPort(name).size() == 1
+    force = system.GetInputPort("normal_force_measured").get_index()
+    s_f = system.GetInputPort("s_f").get_index()
+    f_cmd = system.GetOutputPort("f_cmd").get_index()
+    f_d = system.GetOutputPort("f_d").get_index()
+    assert system.HasDirectFeedthrough(input_port=force, output_port=f_cmd)
+    assert not system.HasDirectFeedthrough(input_port=s_f, output_port=f_cmd)
+    assert not system.HasDirectFeedthrough(input_port=force, output_port=f_d)
+
+
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        (dict(f_final=math.nan), "f_final"),
+        (dict(f_final=-1.0), "f_final"),
+        (dict(ramp_duration_s=0.0), "ramp_duration_s"),
+        (dict(ramp_duration_s=math.inf), "ramp_duration_s"),
+        (dict(K_PF=-0.1), "K_PF"),
+        (dict(f_0=-1.0), "f_0"),
+        (dict(K_IF=-1.0), "K_IF"),
+        (dict(integral_limit=0.0), "integral_limit"),
+        (dict(integral_limit=math.nan), "integral_limit"),
+        (dict(s_f_contact=0.0), "s_f_contact"),
+        (dict(s_f_contact=1.5), "s_f_contact"),
+        (dict(force_threshold=0.0), "force_threshold"),
+        (dict(control_period_s=-1e-3), "control_period_s"),
+        (dict(K_PF="high"), "K_PF"),
+    ],
+)
+def test_bad_arguments_raise(kwargs, name):
+    args = dict(f_final=90.0, ramp_duration_s=0.5, K_PF=0.5)
+    args.update(kwargs)
+    with pytest.raises(ValueError, match=name):
+        ForceLoop(**args)

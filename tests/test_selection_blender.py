@@ -1,0 +1,167 @@
+"""SelectionBlender (eqs. 9-13, corrected per DESIGN.md section 2) against hand numbers."""
+
+import math
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+
+from grinding.systems.selection_blender import SelectionBlender
+
+D_INITIAL = 0.02  # m, radar range when the disc face touches the wall
+D_FINAL = 0.10  # m
+
+
+def _outputs(system, d_wall, force=0.0, context=None):
+    if context is None:
+        context = system.CreateDefaultContext()
+    system.GetInputPort("d_wall").FixValue(context, [d_wall])
+    system.GetInputPort("normal_force_measured").FixValue(context, [force])
+    s_f = system.GetOutputPort("s_f").Eval(context)[0]
+    s_v = system.GetOutputPort("s_v").Eval(context)[0]
+    return s_f, s_v
+
+
+def _update(system, context, force, d_wall=1.0):
+    """One periodic update with the given inputs, copied back into the context."""
+    system.GetInputPort("d_wall").FixValue(context, [d_wall])
+    system.GetInputPort("normal_force_measured").FixValue(context, [force])
+    # the result of the system's (unique) periodic discrete update at the context time
+    new_state = system.EvalUniquePeriodicDiscreteUpdate(context)
+    context.SetDiscreteState(new_state)
+
+
+def test_k_a_by_hand():
+    system = SelectionBlender(D_INITIAL, D_FINAL, s_f_final=0.01, s_f0=1.0)
+    # k_a = ln(0.01 / 1) / (0.10 - 0.02) = -4.605170186 / 0.08 = -57.56462732 1/m
+    assert system.k_a == pytest.approx(-57.56462732, rel=1e-9)
+    with pytest.raises(AttributeError):
+        system.k_a = 1.0
+
+
+@pytest.mark.parametrize("s_f0, s_f_final", [(1.0, 0.01), (0.8, 0.02)])
+def test_smooth_end_points_and_midpoint(s_f0, s_f_final):
+    system = SelectionBlender(D_INITIAL, D_FINAL, s_f_final=s_f_final, s_f0=s_f0)
+    # S_f(d_initial) = s_f0 * exp(0) = s_f0
+    assert _outputs(system, D_INITIAL)[0] == pytest.approx(s_f0, rel=1e-12)
+    # S_f(d_final) = s_f0 * exp(ln(s_f_final / s_f0)) = s_f_final
+    assert _outputs(system, D_FINAL)[0] == pytest.approx(s_f_final, rel=1e-12)
+    # midpoint 0.06 m: s_f0 * exp(ln(ratio) / 2) = s_f0 * sqrt(s_f_final / s_f0)
+    #   = sqrt(s_f0 * s_f_final): sqrt(0.01) = 0.1; sqrt(0.8 * 0.02) = sqrt(0.016) = 0.1264911
+    expected_mid = {1.0: 0.1, 0.8: 0.12649110640673517}[s_f0]
+    assert _outputs(system, 0.06)[0] == pytest.approx(expected_mid, rel=1e-12)
+
+
+def test_smooth_values_by_hand():
+    system = SelectionBlender(D_INITIAL, D_FINAL, s_f_final=0.01, s_f0=1.0)
+    # quarter point 0.04 m: 0.01 ** (1/4) = 0.316227766
+    assert _outputs(system, 0.04)[0] == pytest.approx(0.31622776601683794, rel=1e-12)
+    # beyond d_final, 0.14 m = d_final + half the span: 0.01 * 0.01 ** (1/2) = 0.001
+    assert _outputs(system, 0.14)[0] == pytest.approx(0.001, rel=1e-12)
+
+
+def test_smooth_clipped_to_one_below_d_initial():
+    system = SelectionBlender(D_INITIAL, D_FINAL, s_f_final=0.01, s_f0=1.0)
+    # 1 * exp(-57.56 * (0.0 - 0.02)) = exp(1.151) = 3.16 -> clipped to 1
+    for d in (0.0, 0.01, -1.0, -1e300, -math.inf):
+        s_f, s_v = _outputs(system, d)
+        assert s_f == 1.0
+        assert s_v == 0.0
+    # with s_f0 = 0.8 < 1 the exponential still rises past s_f0 below d_initial:
+    # k_a = ln(0.025) / 0.08 = -3.6888795 / 0.08 = -46.110993;
+    # at 0.019 m: 0.8 * exp(0.046110993) = 0.8 * 1.0471906 = 0.8377525
+    system = SelectionBlender(D_INITIAL, D_FINAL, s_f_final=0.02, s_f0=0.8)
+    assert _outputs(system, 0.019)[0] == pytest.approx(0.8377525, rel=1e-6)
+    assert _outputs(system, 0.0)[0] == 1.0  # 0.8 * exp(0.9222) = 2.01 -> 1
+
+
+def test_smooth_strictly_decreasing_and_s_v_complement():
+    system = SelectionBlender(D_INITIAL, D_FINAL, s_f_final=0.01, s_f0=1.0)
+    context = system.CreateDefaultContext()
+    grid = np.linspace(D_INITIAL, D_FINAL, 41)
+    s_f = []
+    for d in grid:
+        value, s_v = _outputs(system, d, context=context)
+        assert 0.0 <= value <= 1.0
+        assert s_v == pytest.approx(1.0 - value, abs=1e-15)  # eq. (11)
+        s_f.append(value)
+    assert np.all(np.diff(s_f) < 0.0)
+
+
+def test_no_return_gives_zero():
+    system = SelectionBlender(D_INITIAL, D_FINAL)
+    assert _outputs(system, math.inf) == (0.0, 1.0)
+    assert _outputs(system, math.nan) == (0.0, 1.0)
+
+
+def test_smooth_ignores_force_and_has_feedthrough_from_d_wall_only():
+    system = SelectionBlender(D_INITIAL, D_FINAL)
+    assert _outputs(system, 0.06, force=500.0)[0] == pytest.approx(0.1, rel=1e-12)
+    d_wall = system.GetInputPort("d_wall").get_index()
+    force = system.GetInputPort("normal_force_measured").get_index()
+    s_f = system.GetOutputPort("s_f").get_index()
+    assert system.HasDirectFeedthrough(input_port=d_wall, output_port=s_f)
+    assert not system.HasDirectFeedthrough(input_port=force, output_port=s_f)
+    assert system.num_discrete_state_groups() == 0
+
+
+def test_direct_mode_latch():
+    system = SelectionBlender(D_INITIAL, D_FINAL, mode="direct", force_threshold=5.0)
+    context = system.CreateDefaultContext()
+    # before any force: 0, whatever the radar says (0.0 m would be S_f = 1 in smooth mode)
+    assert _outputs(system, 0.0, force=0.0, context=context) == (0.0, 1.0)
+    _update(system, context, force=4.0)
+    assert _outputs(system, 0.0, force=4.0, context=context) == (0.0, 1.0)
+    _update(system, context, force=5.0)  # equal to the threshold: does not exceed it
+    assert _outputs(system, 0.0, force=5.0, context=context) == (0.0, 1.0)
+    _update(system, context, force=math.nan)  # no measurement: no latch
+    assert _outputs(system, 0.0, force=math.nan, context=context) == (0.0, 1.0)
+    _update(system, context, force=5.1)  # exceeds: jumps to 1
+    assert _outputs(system, 0.0, force=5.1, context=context) == (1.0, 0.0)
+    for force in (0.0, -3.0, math.nan):  # the force drops (or the tool bounces off)
+        _update(system, context, force=force)
+        assert _outputs(system, math.inf, force=force, context=context) == (1.0, 0.0)
+
+
+def test_direct_mode_periodic_in_simulator():
+    system = SelectionBlender(
+        D_INITIAL, D_FINAL, mode="direct", force_threshold=5.0, control_period_s=1e-3
+    )
+    simulator = Simulator(system)
+    context = simulator.get_mutable_context()
+    system.GetInputPort("d_wall").FixValue(context, [0.5])
+    system.GetInputPort("normal_force_measured").FixValue(context, [0.0])
+    simulator.AdvanceTo(0.0105)
+    assert system.GetOutputPort("s_f").Eval(context)[0] == 0.0
+    system.GetInputPort("normal_force_measured").FixValue(context, [6.0])
+    simulator.AdvanceTo(0.0115)  # one update at t = 0.011 s sees 6 N > 5 N
+    assert system.GetOutputPort("s_f").Eval(context)[0] == 1.0
+    assert system.GetOutputPort("s_v").Eval(context)[0] == 0.0
+    s_f = system.GetOutputPort("s_f").get_index()
+    for name in ("d_wall", "normal_force_measured"):
+        port = system.GetInputPort(name).get_index()
+        assert not system.HasDirectFeedthrough(input_port=port, output_port=s_f)
+
+
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        (dict(d_initial=-0.01, d_final=0.1), "d_initial"),
+        (dict(d_initial=math.nan, d_final=0.1), "d_initial"),
+        (dict(d_initial=0.05, d_final=0.05), "d_final"),
+        (dict(d_initial=0.05, d_final=0.01), "d_final"),
+        (dict(d_initial=0.0, d_final=math.inf), "d_final"),
+        (dict(d_initial=0.0, d_final=0.1, s_f_final=0.0), "s_f_final"),
+        (dict(d_initial=0.0, d_final=0.1, s_f_final=1.0), "s_f_final"),
+        (dict(d_initial=0.0, d_final=0.1, s_f_final=0.6, s_f0=0.5), "s_f_final"),
+        (dict(d_initial=0.0, d_final=0.1, s_f0=1.5), "s_f0"),
+        (dict(d_initial=0.0, d_final=0.1, s_f0=0.0), "s_f0"),
+        (dict(d_initial=0.0, d_final=0.1, mode="linear"), "mode"),
+        (dict(d_initial=0.0, d_final=0.1, force_threshold=0.0), "force_threshold"),
+        (dict(d_initial=0.0, d_final=0.1, control_period_s=0.0), "control_period_s"),
+        (dict(d_initial=0.0, d_final=0.1, control_period_s="1ms"), "control_period_s"),
+    ],
+)
+def test_bad_arguments_raise(kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        SelectionBlender(**kwargs)

@@ -1,0 +1,194 @@
+"""Tests of TrajectorySource against profiles worked out by hand.
+
+Reference chain: V, A, J = 0.5 m/s, 1 m/s^2, 5 m/s^3 and three segments of length 1 m
+(along x only; diagonal in y-z with x fixed; diagonal in all three axes, backwards).
+Each is long enough to reach both V and A (V >= A^2/J = 0.2 and L >= V^2/A + V A/J = 0.35),
+so each is the 7-phase profile: jerk phases A/J = 0.2 s, constant-acceleration phases
+V/A - A/J = 0.3 s, so each ramp to or from V takes 0.7 s and covers V/2 * 0.7 = 0.175 m;
+the cruise covers the other 0.65 m in 1.3 s. T = 2.7 s = L/V + V/A + A/J = 2 + 0.5 + 0.2,
+phase switches at 0, .2, .5, .7, 2.0, 2.2, 2.5, 2.7 s. With start delay 0.5 s and dwells (0.3, 0, 0.2) s:
+departures 0.5, 3.5, 6.2 s; arrivals 0, 3.2, 6.2, 8.9 s; duration 9.1 s.
+"""
+
+import numpy as np
+import pytest
+
+from grinding.systems.trajectory_source import TrajectorySource
+
+V, A, J = 0.5, 1.0, 5.0
+P0 = np.array([0.2, -0.1, 0.5])
+P1 = P0 + [1.0, 0.0, 0.0]
+P2 = P1 + [0.0, 0.6, 0.8]
+P3 = P2 - np.array([1.0, 2.0, 2.0]) / 3.0
+WAYPOINTS = np.array([P0, P1, P2, P3])
+DEPART = np.array([0.5, 3.5, 6.2])
+ARRIVE = np.array([0.0, 3.2, 6.2, 8.9])
+DURATION = 9.1
+PHASE_SWITCHES = np.array([0.0, 0.2, 0.5, 0.7, 2.0, 2.2, 2.5, 2.7])
+
+DT = 1e-3
+REL = 1e-6
+
+
+def make_chain():
+    return TrajectorySource(
+        WAYPOINTS, v_max=V, a_max=A, j_max=J, dwell_s=[0.3, 0.0, 0.2], start_delay_s=0.5
+    )
+
+
+def sample(system, times):
+    """(r, dr, ddr) from the output ports, each of shape (len(times), 3)."""
+    context = system.CreateDefaultContext()
+    ports = [system.GetOutputPort(name) for name in ("r_d", "dr_d", "ddr_d")]
+    out = np.empty((3, len(times), 3))
+    for k, t in enumerate(times):
+        context.SetTime(t)
+        for i, port in enumerate(ports):
+            out[i, k] = port.Eval(context)
+    return out
+
+
+@pytest.fixture(scope="module")
+def chain():
+    return make_chain()
+
+
+@pytest.fixture(scope="module")
+def dense(chain):
+    times = np.arange(int(round((DURATION + 0.5) / DT)) + 1) * DT
+    return times, sample(chain, times)
+
+
+def test_ports(chain):
+    assert chain.num_input_ports() == 0
+    for name in ("r_d", "dr_d", "ddr_d"):
+        assert chain.GetOutputPort(name).size() == 3
+
+
+def test_arrival_times_and_duration(chain):
+    np.testing.assert_allclose(chain.arrival_times(), ARRIVE, rtol=0, atol=1e-9)
+    assert chain.duration() == pytest.approx(DURATION, abs=1e-9)
+
+
+def test_limits_hold_on_dense_samples(dense):
+    times, (r, dr, ddr) = dense
+    speed = np.linalg.norm(dr, axis=1)
+    accel = np.linalg.norm(ddr, axis=1)
+    # (a(t+dt) - a(t)) / dt is the mean of the jerk over [t, t+dt], so its norm is at most
+    # max |jerk| exactly; the only slack needed is rounding, ~1e-16 m/s^2 / 1e-3 s.
+    jerk = np.linalg.norm(np.diff(ddr, axis=0), axis=1) / DT
+    assert speed.max() <= V * (1 + REL)
+    assert accel.max() <= A * (1 + REL)
+    assert jerk.max() <= J * (1 + REL)
+    # Continuity of the acceleration: no jump between samples beyond J dt.
+    assert np.abs(np.diff(ddr, axis=0)).max() <= J * DT + 1e-12
+    # The limits are reached, not just respected: the profile is time-optimal.
+    assert speed.max() == pytest.approx(V, rel=1e-9)
+    assert accel.max() == pytest.approx(A, rel=1e-9)
+    assert jerk.max() == pytest.approx(J, rel=1e-6)
+
+
+def test_acceleration_continuous_at_switches(chain):
+    # Every phase switch, arrival and departure, probed 1 us either side.
+    eps = 1e-6
+    switches = (DEPART[:, None] + PHASE_SWITCHES[None, :]).ravel()
+    _, _, before = sample(chain, switches - eps)
+    _, _, after = sample(chain, switches + eps)
+    jumps = np.linalg.norm(after - before, axis=1)
+    assert jumps.max() <= J * 2 * eps * (1 + REL)
+
+
+def test_waypoints_reached_at_rest(chain):
+    r, dr, ddr = sample(chain, ARRIVE)
+    np.testing.assert_allclose(r, WAYPOINTS, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(dr, 0.0, atol=1e-9)
+    np.testing.assert_allclose(ddr, 0.0, atol=1e-9)
+
+
+@pytest.mark.parametrize("i", [0, 1, 2], ids=["x_only", "yz_diagonal", "xyz_diagonal"])
+def test_path_stays_on_straight_segment(dense, i):
+    times, (r, dr, ddr) = dense
+    inside = (times >= DEPART[i]) & (times <= ARRIVE[i + 1])
+    start, end = WAYPOINTS[i], WAYPOINTS[i + 1]
+    u = (end - start) / np.linalg.norm(end - start)
+    e = r[inside] - start
+    along = e @ u
+    off_line = np.linalg.norm(e - np.outer(along, u), axis=1)
+    assert off_line.max() < 1e-9
+    assert along.min() >= -1e-12 and along.max() <= 1.0 + 1e-12
+    # Velocity and acceleration point along the segment too.
+    for x in (dr[inside], ddr[inside]):
+        assert np.linalg.norm(x - np.outer(x @ u, u), axis=1).max() < 1e-9
+
+
+@pytest.mark.parametrize("i", [0, 1, 2], ids=["x_only", "yz_diagonal", "xyz_diagonal"])
+def test_profile_values_by_hand(chain, i):
+    start, end = WAYPOINTS[i], WAYPOINTS[i + 1]
+    u = end - start  # unit length by construction
+    # End of the first constant-acceleration phase, tau = 0.5 s: s = J 0.2^3/6 +
+    # 0.1*0.3 + A 0.3^2/2 = 1/150 + 0.075, ds = 0.1 + 0.3 = 0.4, dds = A.
+    # Mid-cruise, tau = 1.35 s: ds = V, dds = 0, s = 0.35/2 + 0.5*(1.35 - 0.7).
+    r, dr, ddr = sample(chain, DEPART[i] + np.array([0.5, 1.35]))
+    s = np.array([1 / 150 + 0.075, 0.175 + 0.325])
+    np.testing.assert_allclose(r, start + np.outer(s, u), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(dr, np.outer([0.4, V], u), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(ddr, np.outer([A, 0.0], u), rtol=0, atol=1e-12)
+
+
+def test_duration_of_long_1d_segment_by_hand():
+    # L = 0.8 m along z, v = 0.2, a = 0.5, j = 4: v >= a^2/j = 0.0625 and
+    # L >= v^2/a + v a/j = 0.105, so T = L/v + v/a + a/j = 4 + 0.4 + 0.125 s.
+    system = TrajectorySource([[0, 0, 1.0], [0, 0, 0.2]], v_max=0.2, a_max=0.5, j_max=4.0)
+    assert system.duration() == pytest.approx(4.525, abs=1e-6)
+    _, dr, _ = sample(system, [2.0])  # mid-cruise
+    np.testing.assert_allclose(dr[0], [0.0, 0.0, -0.2], atol=1e-12)
+
+
+def test_duration_of_short_1d_segment_by_hand():
+    # L = 1 mm, j = 4: neither v nor a is reached; four jerk phases of tau each with
+    # L = 2 j tau^3, so tau = (L / 2j)^(1/3) = 0.05 s and T = 0.2 s (peak a = j tau = 0.2,
+    # peak v = j tau^2 = 0.01, below the limits).
+    system = TrajectorySource([[0, 0, 0], [0, 1e-3, 0]], v_max=0.2, a_max=0.5, j_max=4.0)
+    assert system.duration() == pytest.approx(0.2, abs=1e-6)
+    _, dr, ddr = sample(system, [0.05, 0.1])
+    np.testing.assert_allclose(ddr[0], [0, 0.2, 0], atol=1e-9)
+    np.testing.assert_allclose(dr[1], [0, 0.01, 0], atol=1e-9)
+
+
+def test_start_delay_and_dwell_hold_position(chain):
+    holds = [
+        (0, np.linspace(0.0, 0.5, 11)),  # start delay
+        (1, np.linspace(3.2, 3.5, 11)),  # dwell at waypoint 1
+        (3, np.linspace(8.9, 9.1, 11)),  # dwell at the last waypoint
+        (3, np.array([9.1, 10.0, 100.0])),  # after the end
+    ]
+    for i, times in holds:
+        r, dr, ddr = sample(chain, times)
+        np.testing.assert_allclose(r, np.tile(WAYPOINTS[i], (len(times), 1)), atol=1e-12)
+        np.testing.assert_allclose(dr, 0.0, atol=1e-12)
+        np.testing.assert_allclose(ddr, 0.0, atol=1e-12)
+
+
+GOOD = dict(waypoints=[[0, 0, 0], [1, 0, 0]], v_max=0.5, a_max=1.0, j_max=5.0)
+
+
+@pytest.mark.parametrize(
+    "bad, name",
+    [
+        (dict(waypoints=[[0, 0, 0]]), "waypoints"),
+        (dict(waypoints=[[0, 0], [1, 0]]), "waypoints"),
+        (dict(waypoints=[0.0, 1.0, 2.0]), "waypoints"),
+        (dict(waypoints=[[0, 0, 0], [0, 0, 0]]), "waypoints"),
+        (dict(waypoints=[[0, 0, 0], [1, 0, np.nan]]), "waypoints"),
+        (dict(v_max=-0.5), "v_max"),
+        (dict(a_max=0.0), "a_max"),
+        (dict(j_max=np.inf), "j_max"),
+        (dict(j_max="fast"), "j_max"),
+        (dict(dwell_s=[0.1, 0.2]), "dwell_s"),
+        (dict(dwell_s=[-0.1]), "dwell_s"),
+        (dict(start_delay_s=-1.0), "start_delay_s"),
+    ],
+)
+def test_bad_arguments_raise(bad, name):
+    with pytest.raises(ValueError, match=name):
+        TrajectorySource(**{**GOOD, **bad})
