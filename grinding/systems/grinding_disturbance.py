@@ -1,0 +1,291 @@
+"""Reaction torque of the grinding process on the disc (paper Sec. II-F, eqs. 22-24).
+
+The printed eq. (24) is dimensionally inconsistent; this module implements the corrected form
+of DESIGN.md section 2 (U is a specific energy in J/m^3, the normal material removal rate has
+no disc-diameter factor) and a seeded, exactly repeatable noise-plus-impact term N(n, delta).
+"""
+
+import numbers
+
+import numpy as np
+
+from pydrake.systems.framework import EventStatus, LeafSystem
+
+# At most this many impact pulses superpose; a further arrival while all are running replaces
+# the oldest (with the default rate and duration two overlapping impacts already have a
+# probability of about 2% per impact, four essentially never happen).
+_IMPACT_SLOTS = 4
+
+# Discrete-state layout (one vector), see the class docstring.
+_K = 0  # number of periodic updates done so far (the random-stream index of the next one)
+_NOISE = 1  # held bounded-noise value, N m
+_COUNT = 2  # total number of impact arrivals so far
+_STARTS = slice(3, 3 + _IMPACT_SLOTS)  # start times of the impact pulses, s (-inf: unused)
+_AMPS = slice(3 + _IMPACT_SLOTS, 3 + 2 * _IMPACT_SLOTS)  # signed pulse amplitudes, N m
+_STATE_SIZE = 3 + 2 * _IMPACT_SLOTS
+
+
+def _check(name, value, *, minimum=0.0, strict=False):
+    """``value`` as a float, or ValueError naming ``name``, the value and the allowed range."""
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        x = np.nan
+    if isinstance(value, bool) or not np.isfinite(x) or x < minimum or (strict and x == minimum):
+        allowed = f"a finite number {'>' if strict else '>='} {minimum:g}"
+        raise ValueError(f"{name} must be {allowed}; got {value!r}")
+    return x
+
+
+class GrindingDisturbance(LeafSystem):
+    r"""Reaction torque of the grinding process on the disc about its axle x_T.
+
+    .. pydrake_system::
+
+        name: GrindingDisturbance
+        input_ports:
+        - v_tool
+        - a_tool
+        - f_norm
+        output_ports:
+        - torque
+
+    **Frames.** Tool frame T: origin at the centre of the disc face (the tool centre point),
+    +x_T along the disc axis out of the tool towards the wall (the wall normal direction while
+    the disc lies flat on it), y_T and z_T in the disc plane.
+
+    **Ports.**
+
+    - ``v_tool`` (3, m/s): velocity of the tool centre point, expressed in T.
+    - ``a_tool`` (3, m/s^2): acceleration of the tool centre point, expressed in T.
+    - ``f_norm`` (1, N): normal force of the disc on the wall, positive pushing.
+    - ``torque`` (1, N m): the reaction torque on the disc (acting on the tool) about +x_T.
+
+    **Model** (eqs. 22-24, corrected per DESIGN.md section 2)::
+
+        v_norm = |v_x|,  v_tan = |(v_y, v_z)|,  a_tan = |(a_y, a_z)|
+        MRR_tan  = v_tan d b                                   [m^3/s]
+        MRR_norm = v_norm A_contact                            [m^3/s]
+        omega_overload = beta mu (R1 F/2 + R2 F/2 + R3 m a_tan)     [rad/s]   (eq. 22)
+        omega = max(omega_0 - omega_overload, min_speed_fraction omega_0)
+        tau = sign(F) U (MRR_tan + MRR_norm) / omega + N(n, delta)   [N m]     (eq. 24)
+
+    Corrections and choices, against the printed text:
+
+    - U is the specific grinding energy in J/m^3 (Table I says J, which would give eq. 24 the
+      units J m^3), so ``U MRR`` is the grinding power in W and ``U MRR / omega`` a torque in
+      N m. The printed ``U = K1 / t`` then needs K1 in J/m^2 (Table I: J m);
+      :meth:`from_cut_thickness` builds the system that way.
+    - The printed ``MRR_norm = v_norm D A_contact`` has units m^4/s; the disc diameter D is
+      dropped so that the normal feed sweeps the volume ``v_norm A_contact`` per second.
+    - ``F^R1_norm`` and ``F^R2_norm`` (the normal force carried at the inner and outer contact
+      radii) are not given in the paper; the normal force is split equally between them,
+      ``F/2`` each (a uniform split between the two edges of the contact annulus).
+    - Eq. (23), ``F = U MRR / v_norm``, is the source model [56] the paper adapts; it is not
+      used, because the normal force here is measured (an input), not estimated.
+    - Stall: when the overload would bring the disc to (or below) zero speed, the speed is
+      clamped to ``min_speed_fraction * omega_0`` so the torque stays finite (it is then the
+      largest torque the model gives at that removal rate, a motor near stall).
+    - No contact (``F <= 0``): nothing is being ground, so the process torque, the noise and
+      the impacts are all zero. A NaN force gives a NaN torque.
+
+    **Noise term N(n, delta).** A bounded noise, uniform on ``[-n, n]``, re-drawn every
+    ``sample_period_s`` and held in between, plus random impacts: Poisson arrivals at
+    ``impact_rate`` per second, each a half-sine pulse ``+-delta sin(pi (t - t_i) / T_i)`` for
+    ``0 <= t - t_i <= T_i = impact_duration`` with a random sign. Overlapping pulses add (up to
+    four at once; a fifth replaces the oldest). The arrivals inside each sample period
+    ``[t_k, t_k + h)`` are drawn as a Poisson count with mean ``impact_rate h`` and start times
+    uniform in the period, which is exactly a Poisson process of that rate.
+
+    **Randomness and state.** Nothing random lives on ``self``. The discrete state vector holds
+    ``[k, noise, impact_count, t_start_1..4, amplitude_1..4]``: ``k`` counts the periodic
+    updates done, and update k draws everything it needs from
+    ``np.random.default_rng([seed, k])``, so the whole history is a pure function of
+    ``(seed, k)``: the same seed repeats a run exactly, independently of the inputs and of the
+    integrator. ``impact_count`` is the number of impact arrivals so far (for diagnostics and
+    tests, see :meth:`impact_count`). The noise is 0 until the first update (at t = 0 with a
+    simulator starting at 0).
+
+    Direct feedthrough from all three inputs to ``torque``; the noise and impacts do not depend
+    on the inputs (except through the ``F <= 0`` gate).
+
+    Args (defaults: a 180 mm abrasive disc removing a plaster layer, tool about 4 kg):
+        U: specific grinding energy, J/m^3 (>= 0). 1e8 J/m^3 = 0.1 J/mm^3, soft mineral
+            plaster; metals are 1e10-6e10.
+        omega_0: free (no-load) disc speed, rad/s (> 0). 660 rad/s ~ 6300 rpm.
+        beta: speed reduction per unit of friction torque, rad/(m N s) (>= 0). 40 gives a ~18 %
+            speed drop at the reference 90 N push and a stall near 500 N.
+        mu: disc-wall friction coefficient (>= 0). 0.5 for abrasive on plaster.
+        R1: inner contact radius, m (>= 0). 0.04 m, the edge of the depressed centre.
+        R2: outer contact radius, m (>= 0). 0.09 m, the rim of a 180 mm disc.
+        R3: radius at which the tangential inertia force acts, m (>= 0). 0.065 m, the mean
+            radius of the contact annulus.
+        m: tool mass, kg (>= 0). 4.0 kg, a 180 mm angle grinder.
+        d: depth of cut, m (>= 0). 1e-3 m.
+        b: width of cut, m (>= 0). 0.18 m, the swept width of the disc face.
+        A_contact: wall-disc contact area, m^2 (>= 0). 0.02 m^2 ~ the annulus
+            pi (R2^2 - R1^2).
+        n: bounded-noise amplitude, N m (>= 0). 0.1 N m, ~6 % of the process torque while
+            sliding at 0.05 m/s under the reference 90 N push (~1.7 N m).
+        delta: impact amplitude, N m (>= 0). 2.0 N m, a hard inclusion roughly doubling the
+            torque briefly.
+        impact_rate: mean impact arrival rate, 1/s (>= 0). 2 per second.
+        impact_duration: duration of each half-sine impact pulse, s (> 0). 0.01 s.
+        seed: seed of the random streams, an int >= 0.
+        sample_period_s: period of the noise re-draw (and of the impact-arrival draws), s (> 0).
+            1e-3 s, the control rate.
+        min_speed_fraction: stall clamp on the loaded speed, as a fraction of omega_0,
+            in (0, 1]. 0.05.
+    """
+
+    def __init__(
+        self,
+        U=1e8,
+        omega_0=660.0,
+        beta=40.0,
+        mu=0.5,
+        R1=0.04,
+        R2=0.09,
+        R3=0.065,
+        m=4.0,
+        d=1e-3,
+        b=0.18,
+        A_contact=0.02,
+        n=0.1,
+        delta=2.0,
+        impact_rate=2.0,
+        impact_duration=0.01,
+        seed=0,
+        sample_period_s=1e-3,
+        min_speed_fraction=0.05,
+    ):
+        super().__init__()
+        self._U = _check("U", U)
+        self._omega_0 = _check("omega_0", omega_0, strict=True)
+        self._beta = _check("beta", beta)
+        self._mu = _check("mu", mu)
+        self._R1 = _check("R1", R1)
+        self._R2 = _check("R2", R2)
+        self._R3 = _check("R3", R3)
+        self._m = _check("m", m)
+        self._d = _check("d", d)
+        self._b = _check("b", b)
+        self._A_contact = _check("A_contact", A_contact)
+        self._n = _check("n", n)
+        self._delta = _check("delta", delta)
+        self._impact_rate = _check("impact_rate", impact_rate)
+        self._impact_duration = _check("impact_duration", impact_duration, strict=True)
+        if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0:
+            raise ValueError(f"seed must be an int >= 0; got {seed!r}")
+        self._seed = int(seed)
+        self._h = _check("sample_period_s", sample_period_s, strict=True)
+        frac = float(min_speed_fraction) if isinstance(min_speed_fraction, numbers.Real) else np.nan
+        if isinstance(min_speed_fraction, bool) or not (0.0 < frac <= 1.0):
+            raise ValueError(
+                f"min_speed_fraction must be a finite number in (0, 1]; got {min_speed_fraction!r}"
+            )
+        self._min_speed_fraction = frac
+
+        self._v_port = self.DeclareVectorInputPort(name="v_tool", size=3)
+        self._a_port = self.DeclareVectorInputPort(name="a_tool", size=3)
+        self._f_port = self.DeclareVectorInputPort(name="f_norm", size=1)
+
+        x0 = np.zeros(_STATE_SIZE)
+        x0[_STARTS] = -np.inf
+        self._state_index = self.DeclareDiscreteState(x0)
+        self.DeclarePeriodicDiscreteUpdateEvent(
+            period_sec=self._h, offset_sec=0.0, update=self._update_noise
+        )
+
+        self._torque_port = self.DeclareVectorOutputPort(
+            name="torque", size=1, calc=self._calc_torque
+        )
+
+    @classmethod
+    def from_cut_thickness(cls, K1, t, **kwargs):
+        """The system with ``U = K1 / t`` (Table I / eq. 24).
+
+        Args:
+            K1: constant relating the cut thickness to the specific energy, J/m^2 (>= 0).
+            t: thickness of the cut ahead, m (> 0).
+            kwargs: the other constructor arguments.
+        """
+        if "U" in kwargs:
+            raise ValueError("from_cut_thickness computes U = K1 / t; do not pass U as well")
+        K1 = _check("K1", K1)
+        t = _check("t", t, strict=True)
+        return cls(U=K1 / t, **kwargs)
+
+    # --- Deterministic part -----------------------------------------------------------------
+
+    def process_torque(self, v_tool, a_tool, f_norm):
+        """The noise-free torque of eq. (24) for the given inputs, N m; pure function."""
+        v = np.asarray(v_tool, dtype=float).reshape(3)
+        a = np.asarray(a_tool, dtype=float).reshape(3)
+        F = float(f_norm)
+        if np.isnan(F):
+            return np.nan
+        if F <= 0.0:
+            return 0.0
+        v_norm = abs(v[0])
+        v_tan = np.hypot(v[1], v[2])
+        a_tan = np.hypot(a[1], a[2])
+        mrr_tan = v_tan * self._d * self._b
+        mrr_norm = v_norm * self._A_contact
+        omega_overload = (
+            self._beta
+            * self._mu
+            * (self._R1 * F / 2.0 + self._R2 * F / 2.0 + self._R3 * self._m * a_tan)
+        )
+        omega = max(self._omega_0 - omega_overload, self._min_speed_fraction * self._omega_0)
+        return np.sign(F) * self._U * (mrr_tan + mrr_norm) / omega
+
+    # --- Noise and impacts ------------------------------------------------------------------
+
+    def impact_count(self, context):
+        """Number of impact arrivals so far in ``context``'s state."""
+        return int(context.get_discrete_state(self._state_index).GetAtIndex(_COUNT))
+
+    def impact_pulses(self, context):
+        """``(start_times, amplitudes)`` of the (up to four) most recent impact pulses."""
+        x = context.get_discrete_state(self._state_index).value()
+        return x[_STARTS].copy(), x[_AMPS].copy()
+
+    def _update_noise(self, context, discrete_state):
+        x = context.get_discrete_state(self._state_index).value().copy()
+        k = int(x[_K])
+        t = context.get_time()
+        rng = np.random.default_rng([self._seed, k])
+        x[_NOISE] = self._n * rng.uniform(-1.0, 1.0)
+        arrivals = int(rng.poisson(self._impact_rate * self._h))
+        if arrivals:
+            starts = t + self._h * np.sort(rng.uniform(0.0, 1.0, size=arrivals))
+            signs = rng.choice((-1.0, 1.0), size=arrivals)
+            slot_starts, slot_amps = x[_STARTS], x[_AMPS]  # views into x
+            for t_i, s_i in zip(starts, signs):
+                free = np.flatnonzero(slot_starts + self._impact_duration <= t_i)
+                slot = free[0] if free.size else int(np.argmin(slot_starts))
+                slot_starts[slot] = t_i
+                slot_amps[slot] = s_i * self._delta
+            x[_COUNT] += arrivals
+        x[_K] = k + 1
+        discrete_state.get_mutable_vector(self._state_index).SetFromVector(x)
+        return EventStatus.Succeeded()
+
+    def _noise_torque(self, context):
+        x = context.get_discrete_state(self._state_index).value()
+        tau = x[_NOISE]
+        elapsed = context.get_time() - x[_STARTS]
+        active = (elapsed >= 0.0) & (elapsed <= self._impact_duration)
+        if np.any(active):
+            tau += np.sum(
+                x[_AMPS][active] * np.sin(np.pi * elapsed[active] / self._impact_duration)
+            )
+        return tau
+
+    def _calc_torque(self, context, output):
+        F = self._f_port.Eval(context)[0]
+        tau = self.process_torque(self._v_port.Eval(context), self._a_port.Eval(context), F)
+        if F > 0.0:
+            tau += self._noise_torque(context)
+        output.SetAtIndex(0, tau)

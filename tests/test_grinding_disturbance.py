@@ -1,0 +1,198 @@
+"""Tests for GrindingDisturbance (eqs. 22-24, corrected)."""
+
+import numpy as np
+import pytest
+
+from pydrake.systems.analysis import Simulator
+
+from grinding.systems.grinding_disturbance import GrindingDisturbance
+
+# Hand-worked inputs: v = (0.002, 0.03, -0.04) m/s -> v_norm = 0.002, v_tan = 0.05 m/s;
+# a = (5, 0.6, 0.8) m/s^2 -> a_tan = 1.0 m/s^2.
+V = [0.002, 0.03, -0.04]
+A = [5.0, 0.6, 0.8]
+QUIET = dict(n=0.0, delta=0.0)  # noise and impacts off
+
+
+def _fix(system, context, v, a, f):
+    system.GetInputPort("v_tool").FixValue(context, np.asarray(v, dtype=float))
+    system.GetInputPort("a_tool").FixValue(context, np.asarray(a, dtype=float))
+    system.GetInputPort("f_norm").FixValue(context, [float(f)])
+
+
+def _torque(system, v, a, f):
+    context = system.CreateDefaultContext()
+    _fix(system, context, v, a, f)
+    return system.GetOutputPort("torque").Eval(context)[0]
+
+
+def _simulate(system, v, a, f, t_end=1.0, dt=2.5e-4):
+    """Simulator on the system alone with fixed inputs; torque sampled every dt."""
+    simulator = Simulator(system)
+    context = simulator.get_mutable_context()
+    _fix(system, context, v, a, f)
+    times = np.arange(0.0, t_end + 0.5 * dt, dt)
+    torques = []
+    for t in times:
+        simulator.AdvanceTo(t)
+        torques.append(system.GetOutputPort("torque").Eval(context)[0])
+    return times, np.array(torques), simulator
+
+
+def test_ports():
+    system = GrindingDisturbance()
+    assert [system.get_input_port(i).get_name() for i in range(3)] == [
+        "v_tool",
+        "a_tool",
+        "f_norm",
+    ]
+    assert system.GetInputPort("v_tool").size() == 3
+    assert system.GetInputPort("a_tool").size() == 3
+    assert system.GetInputPort("f_norm").size() == 1
+    assert system.GetOutputPort("torque").size() == 1
+    for i in range(3):
+        assert system.HasDirectFeedthrough(i, 0)
+
+
+def test_deterministic_torque_by_hand():
+    system = GrindingDisturbance(**QUIET)  # defaults below written out
+    # MRR_tan = v_tan d b = 0.05 * 1e-3 * 0.18 = 9e-6 m^3/s
+    # MRR_norm = v_norm A_contact = 0.002 * 0.02 = 4e-5 m^3/s
+    # omega_overload = beta mu (R1 F/2 + R2 F/2 + R3 m a_tan)
+    #                = 40 * 0.5 * (0.04 * 45 + 0.09 * 45 + 0.065 * 4 * 1) = 20 * 6.11 = 122.2 rad/s
+    # tau = U (MRR_tan + MRR_norm) / (omega_0 - omega_overload) = 1e8 * 4.9e-5 / 537.8
+    np.testing.assert_allclose(_torque(system, V, A, 90.0), 4900.0 / 537.8, rtol=1e-12)
+    np.testing.assert_allclose(system.process_torque(V, A, 90.0), 4900.0 / 537.8, rtol=1e-12)
+
+
+def test_deterministic_torque_custom_parameters():
+    system = GrindingDisturbance(
+        U=2e7, omega_0=800.0, beta=10.0, mu=0.4, R1=0.02, R2=0.1, R3=0.05, m=2.0,
+        d=5e-4, b=0.1, A_contact=0.01, **QUIET,
+    )
+    # Tangential sliding only, 20 N: MRR_tan = 0.05 * 5e-4 * 0.1 = 2.5e-6, MRR_norm = 0;
+    # omega_overload = 10 * 0.4 * (0.02 * 10 + 0.1 * 10 + 0.05 * 2 * 1.0) = 4 * 1.3 = 5.2;
+    # tau = 2e7 * 2.5e-6 / 794.8 = 50 / 794.8.
+    np.testing.assert_allclose(
+        _torque(system, [0.0, 0.05, 0.0], [0.0, 0.0, 1.0], 20.0), 50.0 / 794.8, rtol=1e-12
+    )
+
+
+def test_stall_clamp():
+    system = GrindingDisturbance(**QUIET)
+    # F = 1000 N: omega_overload = 20 * (0.13 * 500 + 0.26) = 1305.2 > omega_0 = 660, so the
+    # speed is clamped to 0.05 * 660 = 33 rad/s: tau = 4900 / 33.
+    np.testing.assert_allclose(_torque(system, V, A, 1000.0), 4900.0 / 33.0, rtol=1e-12)
+
+
+def test_from_cut_thickness():
+    # K1 = 1e5 J/m^2, t = 1 mm -> U = 1e8 J/m^3, the default.
+    a = GrindingDisturbance.from_cut_thickness(1e5, 1e-3, **QUIET)
+    np.testing.assert_allclose(_torque(a, V, A, 90.0), 4900.0 / 537.8, rtol=1e-12)
+    with pytest.raises(ValueError, match="t must"):
+        GrindingDisturbance.from_cut_thickness(1e5, 0.0)
+
+
+@pytest.mark.parametrize("force", [0.0, -15.0])
+def test_zero_without_contact(force):
+    # Even with loud noise and frequent impacts nothing is ground, so the torque is 0.
+    system = GrindingDisturbance(n=1.0, delta=5.0, impact_rate=50.0)
+    assert _torque(system, V, A, force) == 0.0
+    _, torques, simulator = _simulate(system, V, A, force, t_end=0.3)
+    np.testing.assert_array_equal(torques, 0.0)
+    assert system.impact_count(simulator.get_context()) > 0  # the impacts did arrive
+
+
+def test_noise_bounded_and_held():
+    n, h = 0.3, 1e-3
+    system = GrindingDisturbance(n=n, delta=0.0, sample_period_s=h, seed=3)
+    base = system.process_torque(V, A, 90.0)
+    times, torques, _ = _simulate(system, V, A, 90.0, t_end=1.0, dt=h / 4)
+    noise = torques - base
+    assert np.max(np.abs(noise)) <= n
+    # Uniform on [-n, n]: standard deviation n / sqrt(3) ~ 0.577 n; over ~1000 draws the
+    # sample value lies within a few percent of that, 0.5 n and 0.65 n are loose bounds.
+    assert 0.5 * n < np.std(noise) < 0.65 * n
+    # Held over each sample period: the four samples at t_k + h/4, ..., t_k + h (the update at
+    # t_k + h is handled at the start of the next step) are equal.
+    inside = noise[1:].reshape(-1, 4)
+    np.testing.assert_array_equal(inside, inside[:, :1].repeat(4, axis=1))
+
+
+def test_repeatable_with_seed():
+    kwargs = dict(n=0.2, delta=3.0, impact_rate=10.0, impact_duration=0.02)
+    _, first, _ = _simulate(GrindingDisturbance(seed=42, **kwargs), V, A, 90.0)
+    _, second, _ = _simulate(GrindingDisturbance(seed=42, **kwargs), V, A, 90.0)
+    _, other, _ = _simulate(GrindingDisturbance(seed=43, **kwargs), V, A, 90.0)
+    np.testing.assert_array_equal(first, second)
+    assert not np.array_equal(first, other)
+    assert np.max(np.abs(first - other)) > 0.1
+
+
+def test_impact_count_matches_rate():
+    # Long run: rate 50/s for 20 s (coarse 10 ms sampling to keep it fast). The count is
+    # Poisson with mean and variance rate * T = 1000 (sum of independent per-period Poisson
+    # draws), so +-5 sigma = +-158 fails for fewer than 1 seed in a million.
+    rate, t_end = 50.0, 20.0
+    system = GrindingDisturbance(impact_rate=rate, sample_period_s=0.01, seed=11)
+    simulator = Simulator(system)
+    _fix(system, simulator.get_mutable_context(), V, A, 90.0)
+    simulator.AdvanceTo(t_end - 1e-9)  # updates at 0, 0.01, ..., 19.99 cover [0, 20)
+    expected = rate * t_end
+    assert abs(system.impact_count(simulator.get_context()) - expected) < 5 * np.sqrt(expected)
+
+
+def test_impact_is_half_sine():
+    delta, duration = 2.5, 0.01
+    system = GrindingDisturbance(U=0.0, n=0.0, delta=delta, impact_rate=5.0,
+                                 impact_duration=duration, seed=5)
+    simulator = Simulator(system)
+    context = simulator.get_mutable_context()
+    _fix(system, context, V, A, 90.0)
+    simulator.AdvanceTo(2.0)
+    starts, amps = system.impact_pulses(context)
+    used = np.isfinite(starts)
+    assert np.any(used), "seed 5 gives impacts within 2 s"
+    # The latest pulse, alone unless another started within one duration of it.
+    i = int(np.argmax(np.where(used, starts, -np.inf)))
+    others = np.delete(starts[used], np.flatnonzero(np.flatnonzero(used) == i))
+    assert np.all(np.abs(others - starts[i]) > duration)
+    assert abs(amps[i]) == delta
+
+    def torque_at(t):
+        context.SetTime(t)
+        return system.GetOutputPort("torque").Eval(context)[0]
+
+    np.testing.assert_allclose(torque_at(starts[i] + duration / 2), amps[i], rtol=1e-12)
+    np.testing.assert_allclose(
+        torque_at(starts[i] + duration / 4), amps[i] * np.sin(np.pi / 4), rtol=1e-12
+    )
+    assert torque_at(starts[i] - 1e-6) == 0.0
+    assert torque_at(starts[i] + duration + 1e-6) == 0.0
+
+
+@pytest.mark.parametrize(
+    "name, value",
+    [
+        ("U", -1.0),
+        ("omega_0", 0.0),
+        ("beta", np.nan),
+        ("mu", -0.1),
+        ("R1", -0.01),
+        ("R3", np.inf),
+        ("m", "heavy"),
+        ("A_contact", -1e-3),
+        ("n", -0.1),
+        ("delta", -1.0),
+        ("impact_rate", -2.0),
+        ("impact_duration", 0.0),
+        ("seed", -1),
+        ("seed", 1.5),
+        ("sample_period_s", 0.0),
+        ("min_speed_fraction", 0.0),
+        ("min_speed_fraction", 1.5),
+    ],
+)
+def test_bad_arguments(name, value):
+    with pytest.raises(ValueError, match=rf"^{name} must .*{value!r}"):
+        GrindingDisturbance(**{name: value})
