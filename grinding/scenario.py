@@ -67,9 +67,12 @@ class Contact:
     relaxation_time: float = 0.005
     """s. SAP's linear (Kelvin-Voigt) dissipation, d = relaxation_time * k: with the default
     stiffness and ~10 kg of effective arm mass a damping ratio of ~0.35, that of a rubber pad."""
-    static_friction: float = 0.4
-    dynamic_friction: float = 0.3
-    """Abrasive disc on plaster: Coulomb coefficients."""
+    static_friction: float = 0.03
+    dynamic_friction: float = 0.02
+    """Coulomb coefficients of the disc's face against the tool's translation. The disc spins
+    at ~6300 rpm (rim speed ~60 m/s against a feed of 0.1 m/s), so the face's friction acts
+    almost wholly about the axle (the grinding torque, eqs. 22-24, applied on its own) and
+    resists the feed only slightly: 0.02 x 90 N = 1.8 N, the order of the paper's 0.4 N."""
     disc_resolution_hint: float = 0.02
     """m. Mesh size of the rigid disc (DESIGN.md 4: coarser is cheaper)."""
 
@@ -123,6 +126,99 @@ class Arm:
 
 
 @dc.dataclass
+class Task:
+    """The grinding task as planned: the tcp's path and the force to hold (Section III).
+
+    The path starts at the tcp's initial position (from ``arm.q0``), goes to each waypoint
+    in turn (jerk-limited, stopping at each) and waits ``dwell_s`` there. The first waypoint
+    is the approach: 2 cm behind where the planner believes the wall is, so the tool meets
+    the wall however far it really is; the force loop then holds the tool on it.
+    """
+
+    waypoints: list[list[float]] = dc.field(default_factory=lambda: [
+        [1.52, 0.0, 1.2], [1.52, 0.15, 1.2], [1.52, 0.15, 1.05], [1.52, -0.15, 1.05]])
+    """m, in W."""
+    dwell_s: list[float] = dc.field(default_factory=lambda: [1.0, 0.0, 0.0, 0.0])
+    """s, at each waypoint: the first lets the force ramp up before the tool slides."""
+    v_max: float = 0.1
+    """m/s: the approach and the feed along the wall."""
+    a_max: float = 0.5
+    """m/s^2."""
+    j_max: float = 2.5
+    """m/s^3."""
+    force: float = 90.0
+    """N, F_final of eq. (14)."""
+    force_ramp_s: float = 0.5
+    """s, w of eq. (14)."""
+    settle_s: float = 0.5
+    """s simulated after the path ends."""
+
+
+@dc.dataclass
+class Wrist:
+    """Wrist admittance (eqs. 15-20) and the radar orientation command (Section II-E)."""
+
+    omega_i: float = 12.0
+    """rad/s, eq. (18): the admittance's natural frequency."""
+    zeta_i: float = 1.0
+    """eq. (18): critically damped, no overshoot after an impact."""
+    K_i: float = 20.0
+    """N m/rad: admittance stiffness; M_i = K_i / omega_i^2, D_i = 2 zeta_i sqrt(M_i K_i)."""
+    K_reac: float = 1.0
+    """eq. (15)."""
+    omega_pd: float = 40.0
+    """rad/s: the wrist's inner PD (eq. 19), K_p = omega^2, K_d = 2 omega (critical)."""
+    orientation_gain: float = 5.0
+    """1/s: how fast the radar estimate turns the tool to the wall."""
+    orientation_max_rate: float = 0.5
+    """rad/s per joint."""
+
+
+@dc.dataclass
+class Controller:
+    """The hybrid controller of Fig. 2. Gains are derived in the README's design notes."""
+
+    transition: str = "smooth"
+    """``smooth`` (eqs. 10-13) or ``direct`` (S jumps at contact: Figs. 11a, 12a)."""
+    control_period: float = 1e-3
+    """s (1 kHz, a typical torque-controlled arm's servo rate)."""
+    position_bandwidth: float = 30.0
+    """rad/s: eq. (8) with K_Pr = omega^2, K_Dr = 2 omega (critically damped)."""
+    K_PF: float = 0.5
+    """eq. (7) proportional force gain."""
+    K_IF: float = 10.0
+    """1/s: integral force gain, our addition (0 is the paper's law)."""
+    K_Dn: float = 150.0
+    """1/s: damping on the force-controlled axis, our addition (DESIGN.md 4b)."""
+    d_final_gap: float = 0.06
+    """m: gap between disc and wall where S_f = s_f_final (eq. 12's D_final, minus the
+    radars' set-back, which gives D_initial)."""
+    s_f_final: float = 0.01
+    contact_force_threshold: float = 5.0
+    """N: measured normal force that establishes contact (t_impact of eq. 14)."""
+    wrist: Wrist = dc.field(default_factory=Wrist)
+
+
+@dc.dataclass
+class Disturbance:
+    """The grinding torque of eqs. (22)-(24) on the disc, with noise and random impacts."""
+
+    enabled: bool = True
+    U: float = 1e8
+    """J/m^3, specific grinding energy of plaster."""
+    omega_0: float = 660.0
+    """rad/s, free speed of the disc (6300 rpm)."""
+    depth_of_cut: float = 1e-3
+    """m."""
+    noise: float = 0.1
+    """N m, bounded noise amplitude n."""
+    impact: float = 2.0
+    """N m, impact amplitude delta."""
+    impact_rate: float = 2.0
+    """1/s, Poisson rate of impacts."""
+
+
+@dc.dataclass
 class Scenario:
     """One run. ``load_scenario`` reads it from YAML; the defaults are the paper's scenario."""
 
@@ -131,6 +227,9 @@ class Scenario:
     contact: Contact = dc.field(default_factory=Contact)
     sensors: Sensors = dc.field(default_factory=Sensors)
     arm: Arm = dc.field(default_factory=Arm)
+    task: Task = dc.field(default_factory=Task)
+    controller: Controller = dc.field(default_factory=Controller)
+    disturbance: Disturbance = dc.field(default_factory=Disturbance)
     seed: int = 0
     """Seeds every random draw of a run (sensor noise, disturbance): same seed, same run."""
 
@@ -248,5 +347,40 @@ def check_ranges(s: Scenario) -> None:
              e.position_resolution, "non-negative, rad")
     _require(e.velocity_noise_std >= 0, "sensors.encoders.velocity_noise_std",
              e.velocity_noise_std, "non-negative, rad/s")
+    t = s.task
+    _require(len(t.waypoints) >= 1 and all(len(w) == 3 and all(map(finite, w))
+                                           for w in t.waypoints),
+             "task.waypoints", t.waypoints, "a list of [x, y, z] points, m")
+    _require(len(t.dwell_s) == len(t.waypoints) and all(d >= 0 for d in t.dwell_s),
+             "task.dwell_s", t.dwell_s, f"{len(t.waypoints)} non-negative times, s")
+    for f in ("v_max", "a_max", "j_max", "force_ramp_s"):
+        _require(finite(getattr(t, f)) and getattr(t, f) > 0, f"task.{f}", getattr(t, f),
+                 "positive")
+    _require(finite(t.force) and 0 < t.force <= 300, "task.force", t.force,
+             "in (0, 300] N (what the arm can push at its working pose)")
+    _require(t.settle_s >= 0, "task.settle_s", t.settle_s, "non-negative, s")
+    c = s.controller
+    _require(c.transition in ("smooth", "direct"), "controller.transition", c.transition,
+             "'smooth' or 'direct'")
+    _require(0 < c.control_period <= 0.01, "controller.control_period", c.control_period,
+             "in (0, 0.01] s")
+    for f in ("position_bandwidth", "d_final_gap", "contact_force_threshold"):
+        _require(finite(getattr(c, f)) and getattr(c, f) > 0, f"controller.{f}",
+                 getattr(c, f), "positive")
+    for f in ("K_PF", "K_IF", "K_Dn"):
+        _require(finite(getattr(c, f)) and getattr(c, f) >= 0, f"controller.{f}",
+                 getattr(c, f), "non-negative")
+    _require(0 < c.s_f_final < 1, "controller.s_f_final", c.s_f_final, "in (0, 1)")
+    for f in ("omega_i", "zeta_i", "K_i", "K_reac", "omega_pd", "orientation_gain",
+              "orientation_max_rate"):
+        v = getattr(c.wrist, f)
+        _require(finite(v) and v > 0, f"controller.wrist.{f}", v, "positive")
+    d = s.disturbance
+    for f in ("U", "omega_0", "depth_of_cut"):
+        _require(finite(getattr(d, f)) and getattr(d, f) > 0, f"disturbance.{f}",
+                 getattr(d, f), "positive")
+    for f in ("noise", "impact", "impact_rate"):
+        _require(finite(getattr(d, f)) and getattr(d, f) >= 0, f"disturbance.{f}",
+                 getattr(d, f), "non-negative")
     _require(len(s.arm.q0) == 6 and all(map(finite, s.arm.q0)), "arm.q0", s.arm.q0,
              "6 finite joint positions, rad")

@@ -13,11 +13,13 @@ from grinding.scenario import Scenario, Wall
 
 
 class PushAtTcp(LeafSystem):
-    """tau = g(q) + J_tcp^T [0; F x_W] - K_d v: the tcp pushes with F along +x of W."""
+    """tau = g(q) + J_tcp^T W - K_d v: the tcp pushes with F along +x of W, held level and
+    in place along y and z by a stiff task-space spring (a pressing rig), W at the tcp."""
 
     def __init__(self, model, force):
         super().__init__()
         self._model, self._force = model, force
+        self._yz = np.array([0.0, 1.2])
         self._context = model.CreateDefaultContext()  # test scaffolding only
         self.DeclareVectorInputPort("state", 12)
         self.DeclareVectorOutputPort("tau", 6, self._calc)
@@ -28,7 +30,13 @@ class PushAtTcp(LeafSystem):
         m.SetPositionsAndVelocities(c, x)
         J = m.CalcJacobianSpatialVelocity(c, JacobianWrtVariable.kV, m.GetFrameByName(TCP_FRAME),
                                           [0, 0, 0], m.world_frame(), m.world_frame())
-        wrench = np.r_[0, 0, 0, self._force, 0, 0]
+        X_WT = m.GetFrameByName(TCP_FRAME).CalcPoseInWorld(c)
+        R = X_WT.rotation().matrix()
+        tilt = 0.5 * np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+        V = J @ x[6:]
+        lateral = np.r_[0.0, self._yz - X_WT.translation()[1:]]
+        wrench = np.r_[-200.0 * tilt - 10.0 * V[:3],
+                       self._force * np.r_[1.0, 0, 0] + 5e3 * lateral - 200.0 * np.r_[0, V[4:]]]
         output.SetFromVector(-m.CalcGravityGeneralizedForces(c) + J.T @ wrench - 5.0 * x[6:])
 
 

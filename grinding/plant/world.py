@@ -8,7 +8,8 @@ SceneGraph, with named ports:
 - sensor outputs, what the controller may read: ``measured_state`` (12: encoders, rad and
   rad/s), ``wrench`` (6: F/T sensor, [N m; N] in the sensor frame), ``ranges`` (4: radars, m);
 - ground truth, for the grinding process, metrics and visualisation only: ``arm_state``,
-  ``contact_results``, ``body_poses``, ``query_object``, ``v_tool``, ``a_tool``, ``f_norm``.
+  ``contact_results``, ``body_poses``, ``query_object``, ``v_tool``, ``a_tool``, ``f_norm``,
+  ``contact_truth`` (see ``ContactMonitor``).
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant, Multibody
 from pydrake.systems.framework import Diagram, DiagramBuilder
 
 from grinding.plant.arm import DISC_GEOMETRY, TOOL_BODY, add_arm
+from grinding.plant.contact_monitor import ContactMonitor
 from grinding.plant.encoders import JointEncoders
 from grinding.plant.force_torque_sensor import ForceTorqueSensor
 from grinding.plant.grinding_process import DiscTorqueApplier, ToolMotion
@@ -69,7 +71,11 @@ def build_world(scenario: Scenario) -> Diagram:
     applier = builder.AddNamedSystem("disc_torque_applier", DiscTorqueApplier(plant))
     builder.Connect(applier.GetOutputPort("spatial_forces"),
                     plant.get_applied_spatial_force_input_port())
-    for system in (ft_sensor, radars, tool_motion, applier):
+    monitor = builder.AddNamedSystem("contact_monitor", ContactMonitor(plant, disc_id, wall_ids))
+    builder.Connect(plant.get_contact_results_output_port(),
+                    monitor.GetInputPort("contact_results"))
+    builder.Connect(scene_graph.get_query_output_port(), monitor.GetInputPort("query_object"))
+    for system in (ft_sensor, radars, tool_motion, applier, monitor):
         builder.Connect(plant.get_body_poses_output_port(), system.GetInputPort("body_poses"))
     for system in (ft_sensor, tool_motion):
         builder.Connect(plant.get_body_spatial_velocities_output_port(),
@@ -86,6 +92,7 @@ def build_world(scenario: Scenario) -> Diagram:
     builder.ExportOutput(plant.get_contact_results_output_port(), "contact_results")
     builder.ExportOutput(plant.get_body_poses_output_port(), "body_poses")
     builder.ExportOutput(scene_graph.get_query_output_port(), "query_object")
+    builder.ExportOutput(monitor.GetOutputPort("contact"), "contact_truth")
     for name in ("v_tool", "a_tool", "f_norm"):
         builder.ExportOutput(tool_motion.GetOutputPort(name), name)
     world = builder.Build()
