@@ -121,8 +121,10 @@ class Sensors:
 @dc.dataclass
 class Arm:
     q0: list[float] = dc.field(
-        default_factory=lambda: [0.0, 0.35198, -0.05166, 0.0, -0.30032, 0.0])
-    """Initial joint positions, rad: the tool 0.12 m in front of the default wall, level."""
+        default_factory=lambda: [0.0, 0.420849, -0.1475772, 0.0, -0.2732677, 0.0])
+    """Initial joint positions, rad: the disc face level at (1.43, 0, 1.2) m, 0.07 m in front
+    of the default wall (the trajectory meets the wall at ~1.0 s, the smooth transition
+    touches it at ~1.4 s)."""
 
 
 @dc.dataclass
@@ -190,7 +192,7 @@ class Controller:
     """1/s: integral force gain, our addition (0 is the paper's law)."""
     K_Dn: float = 150.0
     """1/s: damping on the force-controlled axis, our addition (DESIGN.md 4b)."""
-    d_final_gap: float = 0.06
+    d_final_gap: float = 0.04
     """m: gap between disc and wall where S_f = s_f_final (eq. 12's D_final, minus the
     radars' set-back, which gives D_initial)."""
     s_f_final: float = 0.01

@@ -42,8 +42,8 @@ class PushAtTcp(LeafSystem):
 
 @pytest.mark.parametrize("force", [40.0, 90.0])
 def test_pressed_disc_settles_at_force_and_ft_agrees(force):
-    # The default arm pose puts the disc face at x = 1.38 m, level; the wall 0.5 mm ahead.
-    scenario = Scenario(wall=Wall(surface_point=[1.3805, 0.0, 1.2]))
+    # The default arm pose puts the disc face at x = 1.43 m, level; the wall 0.5 mm ahead.
+    scenario = Scenario(wall=Wall(surface_point=[1.4305, 0.0, 1.2]))
     builder = DiagramBuilder()
     world = builder.AddSystem(build_world(scenario))
     push = builder.AddSystem(PushAtTcp(make_arm_model(), force))

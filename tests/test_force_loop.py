@@ -90,15 +90,29 @@ def test_contact_latched_by_force():
 
 
 def _integral_system(integral_limit=10.0):
-    # F_0 = 0, F_final = 90, w = 0.5: r_f = 180 N/s; K_PF = 0.5, K_IF = 20 1/s
+    # F_0 = 0, F_final = 90, w = 0.5: r_f = 180 N/s; K_PF = 0.5, K_IF = 20 1/s; the
+    # integral runs while the measured force is at least the 0.5 N contact threshold.
     return ForceLoop(
         f_final=90.0,
         ramp_duration_s=0.5,
         K_PF=0.5,
         K_IF=20.0,
         integral_limit=integral_limit,
+        force_threshold=0.5,
         control_period_s=H,
     )
+
+
+def test_integral_holds_without_contact_force():
+    system = _integral_system()
+    context = system.CreateDefaultContext()
+    _update_at(system, context, 0.0, force=0.0, s_f=1.0)  # latched by S_f, no force yet
+    for k in range(1, 4):
+        _update_at(system, context, k * H, force=0.4, s_f=1.0)  # below 0.5 N: a gap
+    assert _out(system, context, "force_error_integral") == 0.0
+    _update_at(system, context, 4 * H, force=2.0, s_f=1.0)
+    # e_4 = 0.18 * 4 - 2 = -1.28: I = 1e-3 * -1.28
+    assert _out(system, context, "force_error_integral") == pytest.approx(-1.28e-3)
 
 
 def test_integral_hand_sum():
@@ -140,9 +154,9 @@ def test_integral_clamped_without_windup():
     for k, value in enumerate(expected, start=1):
         _update_at(system, context, k * H, force=2.0, s_f=1.0)
         assert _out(system, context, "force_error_integral") == pytest.approx(value)
-    # k = 5: F_d = 0.9, F_res = -0.1 -> e = +1.0: I = -0.004 + 0.001 = -0.003 at once
-    _update_at(system, context, 5 * H, force=-0.1, s_f=1.0)
-    assert _out(system, context, "force_error_integral") == pytest.approx(-0.003)
+    # k = 5: F_d = 0.9, F_res = 0.6 -> e = +0.3: I = -0.004 + 0.0003 = -0.0037 at once
+    _update_at(system, context, 5 * H, force=0.6, s_f=1.0)
+    assert _out(system, context, "force_error_integral") == pytest.approx(-0.0037)
 
 
 def test_nan_force_is_no_measurement():

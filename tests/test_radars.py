@@ -40,9 +40,9 @@ def test_flat_and_tilted_wall_ranges_within_1mm(yaw, pitch):
     ranges, beams = radar_readings(scenario)
     expected = [plane_range(X, point, normal_from_angles(yaw, pitch)) for X in beams]
     if yaw == pitch == 0.0:
-        # Level tool with its disc face at x = 1.38 (q0 to 5 decimals), radars 0.05 m
-        # behind it: 1.5 - 1.33 = 0.17 m for every beam.
-        np.testing.assert_allclose(expected, 0.17, atol=1e-5)
+        # Level tool with its disc face at x = 1.43 (q0 to 7 decimals), radars 0.05 m
+        # behind it: 1.5 - 1.38 = 0.12 m for every beam.
+        np.testing.assert_allclose(expected, 0.12, atol=1e-6)
     np.testing.assert_allclose(ranges, expected, atol=1e-3)
 
 
@@ -59,12 +59,12 @@ def test_cylinder_wall_ranges_within_1mm():
         t = -b - np.sqrt(b * b - c)
         assert r == pytest.approx(t, abs=1e-3)
     # Beams off the axis by 0.085 m travel further: sqrt(1 - 0.085^2) = 0.99638.
-    assert ranges[0] == pytest.approx(0.17 + radius * (1 - np.sqrt(1 - 0.085**2)), abs=1e-3)
+    assert ranges[0] == pytest.approx(0.12 + radius * (1 - np.sqrt(1 - 0.085**2)), abs=1e-3)
 
 
 def test_no_return_beyond_max_range():
     scenario = Scenario(wall=Wall(surface_point=[1.5, 0.0, 1.2]),
-                        sensors=Sensors(radars=Radars(max_range=0.15)))
+                        sensors=Sensors(radars=Radars(max_range=0.11)))
     ranges, _ = radar_readings(scenario)
     assert np.all(ranges == NO_RETURN)
 
@@ -74,5 +74,5 @@ def test_no_return_when_beam_misses_the_wall():
     # y = -0.085 pass beside it.
     scenario = Scenario(wall=Wall(surface_point=[1.5, 0.185, 1.2], width=0.2))
     ranges, _ = radar_readings(scenario)
-    np.testing.assert_allclose(ranges[[1, 2]], 0.17, atol=1e-3)
+    np.testing.assert_allclose(ranges[[1, 2]], 0.12, atol=1e-3)
     assert ranges[0] == NO_RETURN and ranges[3] == NO_RETURN

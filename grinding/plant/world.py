@@ -14,7 +14,9 @@ SceneGraph, with named ports:
 
 from __future__ import annotations
 
-from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant, MultibodyPlantConfig
+from pydrake.geometry import ProximityProperties, Role, RoleAssign
+from pydrake.multibody.plant import (AddMultibodyPlant, CoulombFriction, MultibodyPlant,
+                                     MultibodyPlantConfig)
 from pydrake.systems.framework import Diagram, DiagramBuilder
 
 from grinding.plant.arm import DISC_GEOMETRY, TOOL_BODY, add_arm
@@ -37,6 +39,15 @@ def disc_geometry_id(plant: MultibodyPlant):
     raise RuntimeError(f"the tool has no collision geometry {DISC_GEOMETRY!r}")
 
 
+def _set_disc_friction(plant, scene_graph, disc_id, contact) -> None:
+    """Gives the disc the scenario's friction, so the pair's coefficient is the scenario's
+    (Drake combines two coefficients as 2 mu1 mu2 / (mu1 + mu2))."""
+    props = ProximityProperties(scene_graph.model_inspector().GetProximityProperties(disc_id))
+    props.UpdateProperty("material", "coulomb_friction",
+                         CoulombFriction(contact.static_friction, contact.dynamic_friction))
+    scene_graph.AssignRole(plant.get_source_id(), disc_id, props, RoleAssign.kReplace)
+
+
 def build_world(scenario: Scenario) -> Diagram:
     """The world Diagram of ``scenario`` (see the module docstring for its ports)."""
     builder = DiagramBuilder()
@@ -46,6 +57,7 @@ def build_world(scenario: Scenario) -> Diagram:
     wall_ids = add_wall(plant, scenario.wall, scenario.contact)
     plant.Finalize()
     disc_id = disc_geometry_id(plant)
+    _set_disc_friction(plant, scene_graph, disc_id, scenario.contact)
     sensors = scenario.sensors
     s = scenario.seed
 

@@ -83,8 +83,10 @@ class ForceLoop(LeafSystem):
 
     K_IF = 0 (the default) is the paper's proportional law. The integral term is our
     addition (DESIGN.md 4b: friction while sliding leaks into the normal axis and the
-    proportional law leaves a steady error). I accumulates only after t_impact: at each
-    periodic update at t_k > t_impact, I <- clip(I + h (F_d(t_k) - F_res(t_k)),
+    proportional law leaves a steady error). I accumulates only after t_impact and while
+    the measured force is at least ``force_threshold`` (the tool is on the wall: no
+    windup across the last gap or a hole): at each such update,
+    I <- clip(I + h (F_d(t_k) - F_res(t_k)),
     -integral_limit, +integral_limit) with h = ``control_period_s`` (a backward
     rectangle rule, so I = 0 at t_impact); the clamp is the anti-windup.
     Before contact F_cmd = 0: in free space F_res = 0 and F_cmd = (1 + K_PF) F_d would
@@ -198,12 +200,13 @@ class ForceLoop(LeafSystem):
             s_f = self._s_f_port.Eval(context)[0]
             if s_f >= self._s_f_contact or (measured and force >= self._force_threshold):
                 t_impact = t  # contact established; the integral starts from 0 here
-        elif measured:
+        elif measured and force >= self._force_threshold:
             error = self.force_reference(t, t_impact) - force
             integral = min(
                 max(integral + self._h * error, -self._integral_limit), self._integral_limit
             )
-        # else: no new measurement, hold the integral.
+        # else: no new measurement, or no contact (the gap after S_f reached 1, a hole in
+        # the wall): hold the integral, so it cannot wind up while nothing resists.
         discrete_state.get_mutable_vector(self._state_index).set_value(
             np.array([t_impact, integral])
         )

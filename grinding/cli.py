@@ -1,0 +1,132 @@
+"""The ``grinding`` command: run the paper's scenario, or compare smooth and direct switching."""
+
+import argparse
+import dataclasses as dc
+import json
+import sys
+from pathlib import Path
+
+from grinding.scenario import ScenarioError, load_scenario
+
+
+def _out_dir(path: str) -> Path:
+    out = Path(path)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / ".write_test"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as error:
+        raise ScenarioError(f"--out {path!r}: cannot write there ({error.strerror})") from None
+    return out
+
+
+def _progress(label: str):
+    """A progress bar on a terminal; a line every 10% of simulated time otherwise."""
+    if not sys.stderr.isatty():
+        shown = [-1]
+
+        def report(t, end):
+            tenth = int(10 * t / end)
+            if tenth > shown[0]:
+                shown[0] = tenth
+                print(f"{label}: t = {t:.2f} / {end:.2f} s", file=sys.stderr, flush=True)
+        return report
+    from tqdm import tqdm
+
+    bar = tqdm(total=round(100 * 1.0), desc=label, unit="%", file=sys.stderr,
+               bar_format="{desc}: {percentage:3.0f}%|{bar}| {postfix} [{elapsed}<{remaining}]")
+
+    def update(t, end):
+        bar.n = round(100 * t / end)
+        bar.set_postfix_str(f"t = {t:.2f} / {end:.2f} s", refresh=False)
+        bar.refresh()
+        if t >= end:
+            bar.close()
+    return update
+
+
+def run_one(scenario, out: Path, label: str):
+    """Simulates, then writes metrics.json, logs.npz, scenario.yaml and the figures.
+
+    Returns (metrics, run)."""
+    from pydrake.common.yaml import yaml_dump_typed
+
+    from grinding.figures import write_figures
+    from grinding.metrics import compute_metrics
+    from grinding.simulate import save_logs, simulate
+
+    (out / "scenario.yaml").write_text(yaml_dump_typed(scenario))
+    run = simulate(scenario, progress=_progress(label))
+    save_logs(run, out / "logs.npz")
+    metrics = compute_metrics(run)
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+    write_figures(run, out)
+    if run.failure:
+        print(f"{label}: {run.failure} (logs up to then are in {out})", file=sys.stderr)
+    return metrics, run
+
+
+SUMMARY = ("t_contact_s", "impact_force_overshoot_N", "peak_normal_force_N",
+           "force_error_max_N", "force_error_rms_N", "position_error_free_max_mm",
+           "position_error_contact_max_mm", "cop_offset_max_mm", "tool_tilt_error_max_deg",
+           "real_time_factor")
+
+
+def _print_summary(metrics: dict) -> None:
+    for key in SUMMARY:
+        print(f"  {key:32s} {metrics[key]:10.3f}")
+
+
+def cmd_run(args) -> int:
+    scenario = load_scenario(args.scenario)
+    out = _out_dir(args.out)
+    metrics, _ = run_one(scenario, out, scenario.controller.transition)
+    print(f"{scenario.controller.transition} transition -> {out}/metrics.json")
+    _print_summary(metrics)
+    return 0 if metrics["completed"] else 1
+
+
+def cmd_compare(args) -> int:
+    from grinding.figures import write_comparison
+
+    scenario = load_scenario(args.scenario)
+    out = _out_dir(args.out)
+    results, runs = {}, {}
+    for transition in ("smooth", "direct"):
+        variant = dc.replace(scenario, controller=dc.replace(scenario.controller,
+                                                             transition=transition))
+        results[transition], runs[transition] = run_one(variant, _out_dir(out / transition),
+                                                        transition)
+    (out / "metrics.json").write_text(json.dumps(results, indent=2) + "\n")
+    write_comparison(runs, out)
+    print(f"smooth and direct -> {out}/metrics.json, {out}/compare_force.png")
+    for transition, metrics in results.items():
+        print(transition)
+        _print_summary(metrics)
+    return 0 if all(m["completed"] for m in results.values()) else 1
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(
+        prog="grinding",
+        description="Smooth hybrid position/force control of a grinding arm "
+                    "(Mohy El Dine et al., ROBIO 2017) on Drake.")
+    sub = parser.add_subparsers(dest="command", required=True)
+    for name, helptext in (("run", "simulate one scenario: figures, metrics and logs"),
+                           ("compare", "the same scenario with smooth and direct switching")):
+        p = sub.add_parser(name, help=helptext)
+        p.add_argument("scenario", nargs="?", default=None,
+                       help="scenario YAML (default: the paper's scenario)")
+        p.add_argument("--out", required=True, help="folder for the results")
+        p.set_defaults(func={"run": cmd_run, "compare": cmd_compare}[name])
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except ScenarioError as error:
+        print(f"grinding: {error}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,135 @@
+"""The paper's figures (Figs. 7-17) from a run's logs, as PNG files."""
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from grinding.metrics import _col  # noqa: E402
+from grinding.simulate import Run  # noqa: E402
+
+AXES = ("x", "y", "z")
+
+
+def _save(fig, path: Path) -> Path:
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _command_response(run, cmd, res, unit, title, path, scale=1.0):
+    fig, axes = plt.subplots(3, 1, sharex=True, figsize=(7, 6))
+    for i, ax in enumerate(axes):
+        ax.plot(run.t, scale * run.logs[cmd][:, i], "--", label="command")
+        ax.plot(run.t, scale * run.logs[res][:, i], label="response")
+        ax.set_ylabel(f"{AXES[i]} ({unit})")
+        ax.grid(True)
+    axes[0].legend()
+    axes[0].set_title(title)
+    axes[-1].set_xlabel("t (s)")
+    return _save(fig, path)
+
+
+def _error(run, cmd, res, unit, title, path, scale):
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    e = scale * (run.logs[cmd] - run.logs[res])
+    for i in range(3):
+        ax.plot(run.t, e[:, i], label=AXES[i])
+    ax.set(xlabel="t (s)", ylabel=f"error ({unit})", title=title)
+    ax.grid(True)
+    ax.legend()
+    return _save(fig, path)
+
+
+def force_axes(run: Run, ax_force, ax_error, label=""):
+    """Normal force command-response (Fig. 11) and its error (Fig. 12) on two axes."""
+    f_n = _col(run, "f_normal")
+    ax_force.plot(run.t, run.logs["f_d"][:, 0], "--", label="F_d (eq. 14)")
+    ax_force.plot(run.t, f_n, label="normal force (contact, truth)")
+    ax_force.plot(run.t, run.logs["f_measured"][:, 0], lw=0.7, alpha=0.7, label="F/T sensor")
+    ax_force.set(ylabel="force (N)", title=f"Normal force command-response {label}")
+    ax_force.grid(True)
+    ax_force.legend(fontsize=8)
+    ax_error.plot(run.t, run.logs["f_d"][:, 0] - f_n)
+    ax_error.set(xlabel="t (s)", ylabel="F_d - F (N)", title=f"Normal force error {label}")
+    ax_error.grid(True)
+
+
+def write_figures(run: Run, out: Path) -> list[Path]:
+    """Writes Figs. 7-17 of the paper for ``run`` into ``out``; returns the paths."""
+    out = Path(out)
+    t = run.t
+    paths = [
+        _command_response(run, "r_d", "p_tcp", "m", "Position command-response (Fig. 7)",
+                          out / "fig07_position.png"),
+        _error(run, "r_d", "p_tcp", "mm", "Position error (Fig. 8)",
+               out / "fig08_position_error.png", 1e3),
+        _command_response(run, "dr_d", "v_tcp", "m/s", "Velocity command-response (Fig. 9)",
+                          out / "fig09_velocity.png"),
+        _error(run, "dr_d", "v_tcp", "m/s", "Velocity error (Fig. 10)",
+               out / "fig10_velocity_error.png", 1.0),
+    ]
+    fig, axes = plt.subplots(2, 1, sharex=True, figsize=(7, 6))
+    force_axes(run, *axes, label=f"({run.scenario.controller.transition})")
+    paths.append(_save(fig, out / "fig11_12_force.png"))
+
+    fig, ax = plt.subplots(figsize=(7, 3))
+    ax.plot(t, run.logs["s_f"][:, 0])
+    ax.set(xlabel="t (s)", ylabel="S_f(1,1)", title="Selection matrix element (Fig. 13)")
+    ax.grid(True)
+    paths.append(_save(fig, out / "fig13_selection.png"))
+
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    for j in (1, 2):
+        ax.plot(t, run.logs["tau_reac"][:, j], label=f"joint {j + 4}")
+    ax.set(xlabel="t (s)", ylabel="torque (N m)", title="Wrist reaction torques (Fig. 14)")
+    ax.grid(True)
+    ax.legend()
+    paths.append(_save(fig, out / "fig14_wrist_reaction_torques.png"))
+
+    fig, ax = plt.subplots(figsize=(5, 5))
+    y, z = 1e3 * _col(run, "cop_y"), 1e3 * _col(run, "cop_z")
+    ax.plot(y, z, lw=0.8)
+    ax.add_patch(plt.Circle((0, 0), 90, fill=False, ls="--", color="grey"))
+    ax.set(xlabel="y_T (mm)", ylabel="z_T (mm)", aspect="equal", xlim=(-100, 100),
+           ylim=(-100, 100), title="Centre of pressure in the tool frame (Fig. 15)")
+    ax.grid(True)
+    paths.append(_save(fig, out / "fig15_centre_of_pressure.png"))
+
+    fig, axes = plt.subplots(2, 1, sharex=True, figsize=(7, 5))
+    axes[0].plot(t, run.logs["disc_torque"][:, 0], color="tab:red")
+    axes[0].set(ylabel="N m", title="Grinding torque on the disc, eqs. (22)-(24) (Fig. 16)")
+    axes[1].plot(t, run.logs["actuation"][:, 3], label="tau_4 with the disturbance")
+    if "reference_tau_4" in run.logs:
+        axes[1].plot(t, run.logs["reference_tau_4"][:len(t), 0], "--",
+                     label="tau_4 without the disturbance")
+    axes[1].set(xlabel="t (s)", ylabel="N m", title="Joint 4 torque")
+    axes[1].legend(fontsize=8)
+    for ax in axes:
+        ax.grid(True)
+    paths.append(_save(fig, out / "fig16_joint4_torque.png"))
+
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    for j in range(3):
+        ax.plot(t, np.degrees(run.logs["q_ref"][:, j]), label=f"joint {j + 4}")
+    ax.set(xlabel="t (s)", ylabel="q_ref (deg)",
+           title="Position compensation by the admittance (Fig. 17)")
+    ax.grid(True)
+    ax.legend()
+    paths.append(_save(fig, out / "fig17_admittance_compensation.png"))
+    return paths
+
+
+def write_comparison(runs: dict, out: Path) -> Path:
+    """Smooth against direct switching side by side: Figs. 11-13 (a) and (b)."""
+    fig, axes = plt.subplots(3, len(runs), sharex=True, figsize=(12, 8), squeeze=False)
+    for col, (label, run) in enumerate(runs.items()):
+        force_axes(run, axes[0, col], axes[1, col], label=f"({label})")
+        axes[2, col].plot(run.t, run.logs["s_f"][:, 0])
+        axes[2, col].set(xlabel="t (s)", ylabel="S_f(1,1)", title=f"Selection ({label})")
+        axes[2, col].grid(True)
+    return _save(fig, Path(out) / "compare_force.png")

@@ -1,0 +1,92 @@
+"""How well a run did: the numbers of metrics.json, from the logs and ground truth.
+
+Windows (s): *free* is before the first contact; *contact* is every sample in contact
+after it; *steady* grinding runs from t_impact + w + 0.5 s (the force ramp of eq. 14 done
+and settled) to the end of the path on the wall. Position and velocity errors are those of
+the position-controlled directions: all three axes while S_f <= 0.01, the plane normal to
+the disc axis once S_f rises (the normal axis is then force controlled by design).
+"""
+
+import numpy as np
+
+from grinding.plant.contact_monitor import SIGNALS
+from grinding.diagram import make_trajectory
+from grinding.simulate import Run
+
+IMPACT_WINDOW_S = 0.5
+SETTLE_AFTER_RAMP_S = 0.5
+
+
+def _col(run: Run, name: str) -> np.ndarray:
+    return run.logs["contact_truth"][:, SIGNALS.index(name)]
+
+
+def _tangential(e: np.ndarray, axis: np.ndarray) -> np.ndarray:
+    """Rows of ``e`` without their component along the rows of ``axis``."""
+    return e - np.sum(e * axis, axis=1, keepdims=True) * axis
+
+
+def _max(x) -> float:
+    x = np.asarray(x, float)
+    x = x[np.isfinite(x)]
+    return float(np.max(x)) if x.size else float("nan")
+
+
+def windows(run: Run) -> dict:
+    """Boolean masks over ``run.t``: free, contact, impact, steady."""
+    t = run.t
+    in_contact = _col(run, "in_contact") > 0.5
+    t_contact = t[np.argmax(in_contact)] if in_contact.any() else np.inf
+    t_impact = run.logs["t_impact"][-1, 0] if len(t) else np.nan
+    t_impact = t_impact if np.isfinite(t_impact) else t_contact
+    t_end = make_trajectory(run.scenario).duration()  # the path's end
+    steady_start = t_impact + run.scenario.task.force_ramp_s + SETTLE_AFTER_RAMP_S
+    return dict(
+        t_contact=t_contact, t_impact=t_impact,
+        free=t < t_contact,
+        contact=(t >= t_contact) & in_contact,
+        impact=(t >= t_contact) & (t <= t_contact + IMPACT_WINDOW_S),
+        steady=(t >= steady_start) & (t <= t_end) & in_contact,
+    )
+
+
+def compute_metrics(run: Run) -> dict:
+    """The metrics of ``run`` (units in the keys)."""
+    s = run.scenario
+    w = windows(run)
+    f_n = _col(run, "f_normal")
+    f_d = run.logs["f_d"][:, 0]
+    e_p = run.logs["r_d"] - run.logs["p_tcp"]
+    e_v = run.logs["dr_d"] - run.logs["v_tcp"]
+    axis = run.logs["x_tool"]
+    blending = run.logs["s_f"][:, 0] > 0.01
+    e_p_pos = np.where(blending[:, None], _tangential(e_p, axis), e_p)
+    e_p_tan = np.linalg.norm(_tangential(e_p, axis), axis=1)
+    e_v_tan = np.linalg.norm(_tangential(e_v, axis), axis=1)
+    cop = np.hypot(_col(run, "cop_y"), _col(run, "cop_z"))
+    wrist = run.logs["actuation"][:, 3:6]
+    steady = w["steady"]
+    f_err = f_n[steady] - s.task.force
+    sim_time = float(run.t[-1]) if len(run.t) else 0.0
+    return {
+        "transition": s.controller.transition,
+        "completed": run.failure is None,
+        "failure": run.failure,
+        "t_contact_s": float(w["t_contact"]),
+        "t_impact_s": float(w["t_impact"]),
+        "impact_force_overshoot_N": max(0.0, _max(f_n[w["impact"]] - f_d[w["impact"]])),
+        "peak_normal_force_N": _max(f_n),
+        "force_error_max_N": _max(np.abs(f_err)),
+        "force_error_rms_N": float(np.sqrt(np.mean(f_err**2))) if f_err.size else float("nan"),
+        "position_error_free_max_mm": 1e3 * _max(np.linalg.norm(e_p_pos[w["free"]], axis=1)),
+        "position_error_contact_max_mm": 1e3 * _max(e_p_tan[w["contact"]]),
+        "velocity_error_contact_max_mps": _max(e_v_tan[w["contact"]]),
+        "cop_offset_max_mm": 1e3 * _max(cop[steady]),
+        "tool_tilt_error_max_deg": float(np.degrees(_max(_col(run, "tilt")[steady]))),
+        "wrist_torque_rms_Nm": [float(np.sqrt(np.mean(wrist[steady, j] ** 2)))
+                                if steady.any() else float("nan") for j in range(3)],
+        "steady_window_s": float(np.sum(steady) * s.controller.control_period),
+        "sim_time_s": sim_time,
+        "wall_time_s": run.wall_time_s,
+        "real_time_factor": sim_time / run.wall_time_s if run.wall_time_s > 0 else float("nan"),
+    }

@@ -1,0 +1,66 @@
+"""Simulate a scenario's closed loop and collect its logs, keeping them if the run fails."""
+
+import dataclasses as dc
+import time
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+
+from grinding.diagram import build_diagram, make_trajectory
+from grinding.plant.world import world_plant
+from grinding.scenario import Scenario
+
+
+@dc.dataclass
+class Run:
+    """What a simulation produced. ``logs[name]`` is (samples x size); ``t`` is shared, s."""
+
+    scenario: Scenario
+    t: np.ndarray
+    logs: dict
+    wall_time_s: float
+    failure: str | None = None
+    """One line saying why the run stopped early, or None when it reached the end."""
+
+
+def duration(scenario: Scenario) -> float:
+    """s: the trajectory's length plus the scenario's settle time."""
+    return make_trajectory(scenario).duration() + scenario.task.settle_s
+
+
+def simulate(scenario: Scenario, *, end_time: float | None = None, progress=None) -> Run:
+    """Runs ``scenario`` to ``end_time`` (default: ``duration(scenario)``).
+
+    ``progress(t, end_time)`` is called about every 0.05 s of simulated time. A solver
+    failure ends the run early: ``Run.failure`` says why and the logs hold what came before.
+    """
+    end_time = duration(scenario) if end_time is None else end_time
+    built = build_diagram(scenario)
+    simulator = Simulator(built.diagram)
+    context = simulator.get_mutable_context()
+    plant = world_plant(built.world)
+    plant.SetPositions(plant.GetMyMutableContextFromRoot(context), scenario.arm.q0)
+    failure = None
+    start = time.perf_counter()
+    try:
+        simulator.Initialize()
+        t = 0.0
+        while t < end_time:
+            t = min(end_time, t + 0.05)
+            simulator.AdvanceTo(t)
+            if progress:
+                progress(t, end_time)
+    except RuntimeError as error:
+        lines = str(error).strip().splitlines() or ["unknown error"]
+        failure = f"simulation failed at t = {context.get_time():.3f} s: {lines[0]}"
+    wall = time.perf_counter() - start
+    logs = {name: sink.FindLog(context) for name, sink in built.loggers.items()}
+    n = min(log.num_samples() for log in logs.values())
+    t = logs["actuation"].sample_times()[:n]
+    data = {name: log.data()[:, :n].T.copy() for name, log in logs.items()}
+    return Run(scenario, t, data, wall, failure)
+
+
+def save_logs(run: Run, path) -> None:
+    """Writes the logs as .npz: ``t`` (s) and one (samples x size) array per signal."""
+    np.savez_compressed(path, t=run.t, **run.logs)
