@@ -1,0 +1,52 @@
+"""The paper's scenario in closed loop, shortened: the bounds of the paper's Section III.
+
+Smooth transition to 4.5 s: the approach, first contact (~1.4 s), the force ramp of
+eq. (14) and the start of sliding along the wall with the grinding disturbance on.
+Direct switching to 2.5 s: the impact. Bounds from the paper (Figs. 8, 11, 12, 15).
+"""
+
+import dataclasses as dc
+
+import pytest
+
+from grinding.metrics import compute_metrics
+from grinding.scenario import Scenario
+from grinding.simulate import simulate
+
+
+@pytest.fixture(scope="module")
+def smooth():
+    run = simulate(Scenario(), end_time=4.5)
+    assert run.failure is None
+    return compute_metrics(run)
+
+
+def test_smooth_transition_touches_at_about_1_4_s(smooth):
+    assert 1.2 <= smooth["t_contact_s"] <= 1.7
+
+
+def test_smooth_transition_has_negligible_impact(smooth):
+    assert smooth["impact_force_overshoot_N"] <= 5.0
+
+
+def test_force_held_within_2_N_while_grinding(smooth):
+    assert smooth["steady_window_s"] >= 1.0
+    assert smooth["force_error_max_N"] <= 2.0
+
+
+def test_position_errors(smooth):
+    assert smooth["position_error_free_max_mm"] <= 1.0
+    assert smooth["position_error_contact_max_mm"] <= 5.0
+
+
+def test_force_centred_on_the_disc(smooth):
+    assert smooth["cop_offset_max_mm"] <= 10.0
+    assert smooth["tool_tilt_error_max_deg"] <= 2.0
+
+
+def test_direct_switching_impact_is_large():
+    scenario = Scenario()
+    scenario = dc.replace(scenario, controller=dc.replace(scenario.controller,
+                                                          transition="direct"))
+    metrics = compute_metrics(simulate(scenario, end_time=2.0))
+    assert metrics["impact_force_overshoot_N"] >= 50.0
