@@ -12,6 +12,12 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 from grinding.plant.arm import FT_JOINT, TOOL_BODY
 
 
+def _cross(a, b) -> np.ndarray:
+    """a x b for 3-vectors (np.cross costs ~40 us a call, this ~2 us: it runs every step)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                     a[0] * b[1] - a[1] * b[0]])
+
+
 class ForceTorqueSensor(LeafSystem):
     """The wrench the environment applies on the tool, measured by the wrist F/T sensor.
 
@@ -93,9 +99,9 @@ class ForceTorqueSensor(LeafSystem):
         g = R_TW @ self._g_W
         m, p, I = self._mass, self._p_ToTcm_T, self._I_To_T
         # Rate of change of the tool's spatial momentum about To, in T.
-        f_inertia = m * (a + np.cross(alpha, p) + np.cross(w, np.cross(w, p)))
-        t_inertia = I @ alpha + np.cross(w, I @ w) + m * np.cross(p, a)
+        f_inertia = m * (a + _cross(alpha, p) + _cross(w, _cross(w, p)))
+        t_inertia = I @ alpha + _cross(w, I @ w) + m * _cross(p, a)
         f_ext = f_inertia - m * g - F_flange_T.translational()
-        t_ext = t_inertia - np.cross(p, m * g) - F_flange_T.rotational()
+        t_ext = t_inertia - _cross(p, m * g) - F_flange_T.rotational()
         noise = context.get_discrete_state(self._state).get_value()[1:]
         output.SetFromVector(np.concatenate([t_ext, f_ext]) + self._bias + noise)
