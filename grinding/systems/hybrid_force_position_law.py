@@ -7,7 +7,7 @@ from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import LeafSystem
 
 from grinding.plant.arm import ARM_JOINTS, TCP_FRAME
-from grinding.systems.tool_kinematics import (
+from grinding.systems.arm_model import (
     declare_model_context_cache,
     joint_state_indices,
 )

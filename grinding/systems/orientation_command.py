@@ -6,7 +6,8 @@ import numpy as np
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import LeafSystem
 
-from grinding.systems.wrist_admittance import _check_plant, _scratch_context_cache
+from grinding.systems.arm_model import (check_wrist_model, declare_model_context_cache,
+                                        joint_state_indices)
 
 _N = 3  # joints 4, 5, 6
 
@@ -98,7 +99,7 @@ class OrientationCommand(LeafSystem):
 
     def __init__(self, plant, gain=5.0, max_rate=0.5, control_period_s=1e-3):
         super().__init__()
-        self._wrist_q, self._wrist_v, joints, self._tool_frame = _check_plant(plant)
+        self._wrist_q, self._wrist_v, joints, self._tool_frame = check_wrist_model(plant)
         self._plant = plant
         self._gain = self._positive(gain, "gain", "1/s")
         self._max_rate = self._positive(max_rate, "max_rate", "rad/s", allow_inf=True)
@@ -112,7 +113,8 @@ class OrientationCommand(LeafSystem):
         self._valid_port = self.DeclareVectorInputPort(name="valid", size=1)
         self._state_port = self.DeclareVectorInputPort(
             name="measured_state", size=plant.num_positions() + plant.num_velocities())
-        self._model_cache = _scratch_context_cache(self, plant, self._state_port)
+        self._model_cache = declare_model_context_cache(
+            self, plant, self._state_port, *joint_state_indices(plant))
 
         self._q_cmd_index = self.DeclareDiscreteState(_N)
         self._initialized_index = self.DeclareDiscreteState(1)

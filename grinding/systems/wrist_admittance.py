@@ -3,14 +3,13 @@
 import math
 
 import numpy as np
-from pydrake.common.value import AbstractValue
-from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.analysis import DiscreteTimeApproximation
-from pydrake.systems.framework import LeafSystem, ValueProducer
+from pydrake.systems.framework import LeafSystem
 from pydrake.systems.primitives import LinearSystem
 
-from grinding.plant.arm import TOOL_BODY, WRIST_JOINTS
+from grinding.systems.arm_model import (check_wrist_model, declare_model_context_cache,
+                                        joint_state_indices)
 
 _N = 3  # joints 4, 5, 6
 
@@ -39,49 +38,6 @@ def _per_joint(value, name, *, allow_zero):
     if not np.all(np.isfinite(gain)) or not np.all(ok):
         raise ValueError(f"{name} must be finite and {bound} on every joint; got {gain.tolist()}")
     return gain
-
-
-def _check_plant(plant, name="plant"):
-    """The wrist's position and velocity indices, joints and the tool body frame.
-
-    Raises ValueError naming the argument if ``plant`` is not a finalized float
-    MultibodyPlant holding 1-dof joints 4-6 and the tool body.
-    """
-    if not isinstance(plant, MultibodyPlant):
-        raise ValueError(f"{name} must be a MultibodyPlant (float), got {type(plant).__name__}")
-    if not plant.is_finalized():
-        raise ValueError(f"{name} must be finalized")
-    try:
-        joints = [plant.GetJointByName(j) for j in WRIST_JOINTS]
-        tool = plant.GetBodyByName(TOOL_BODY)
-    except RuntimeError as err:
-        raise ValueError(
-            f"{name} must hold joints {WRIST_JOINTS} and body {TOOL_BODY!r} ({err})"
-        ) from None
-    if any(j.num_velocities() != 1 or j.num_positions() != 1 for j in joints):
-        raise ValueError(f"{name}: joints {WRIST_JOINTS} must be 1-dof (revolute)")
-    return (np.array([j.position_start() for j in joints]),
-            np.array([j.velocity_start() for j in joints]), joints, tool.body_frame())
-
-
-def _scratch_context_cache(system, plant, state_port):
-    """A cache entry holding a plant context whose state is the ``state_port`` input.
-
-    Like Drake's InverseDynamics: the controller's model context lives in the system's
-    context (a cache entry), never on ``self``. Only evaluated when the input is finite.
-    """
-
-    def calc(context, abstract_value):
-        plant.SetPositionsAndVelocities(abstract_value.get_mutable_value(),
-                                        state_port.Eval(context))
-
-    return system.DeclareCacheEntry(
-        description="scratch context of the controller's arm model at the measured state",
-        value_producer=ValueProducer(
-            allocate=AbstractValue.Make(plant.CreateDefaultContext()).Clone, calc=calc
-        ),
-        prerequisites_of_calc={state_port.ticket()},
-    )
 
 
 def admittance_gains(omega_i, zeta_i, M_i):
@@ -197,7 +153,7 @@ class WristAdmittance(LeafSystem):
 
     def __init__(self, plant, M_i, D_i, K_i, K_p, K_d, K_reac=1.0, control_period_s=1e-3):
         super().__init__()
-        self._wrist_q, self._wrist_v, joints, self._sensor_frame = _check_plant(plant)
+        self._wrist_q, self._wrist_v, joints, self._sensor_frame = check_wrist_model(plant)
         self._plant = plant
         self._M = _per_joint(M_i, "M_i", allow_zero=False)
         self._D = _per_joint(D_i, "D_i", allow_zero=True)
@@ -238,7 +194,8 @@ class WristAdmittance(LeafSystem):
         self._state_port = self.DeclareVectorInputPort(name="measured_state", size=nx)
         self._wrench_port = self.DeclareVectorInputPort(name="wrench", size=6)
         self._q_cmd_port = self.DeclareVectorInputPort(name="q_cmd", size=_N)
-        self._model_cache = _scratch_context_cache(self, plant, self._state_port)
+        self._model_cache = declare_model_context_cache(
+            self, plant, self._state_port, *joint_state_indices(plant))
 
         self._admittance_index = self.DeclareDiscreteState(2 * _N)  # (q_ref, qdot_ref)
         self._tau_index = self.DeclareDiscreteState(_N)
