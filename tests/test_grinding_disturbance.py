@@ -11,18 +11,20 @@ from grinding.systems.grinding_disturbance import GrindingDisturbance
 # a = (5, 0.6, 0.8) m/s^2 -> a_tan = 1.0 m/s^2.
 V = [0.002, 0.03, -0.04]
 A = [5.0, 0.6, 0.8]
-QUIET = dict(n=0.0, delta=0.0)  # noise and impacts off
+QUIET = dict(n=0.0, delta=0.0, max_torque=1e9)  # noise, impacts and the torque cap off
+AREA = 0.02  # m^2, contact area input
 
 
-def _fix(system, context, v, a, f):
+def _fix(system, context, v, a, f, area=AREA):
     system.GetInputPort("v_tool").FixValue(context, np.asarray(v, dtype=float))
     system.GetInputPort("a_tool").FixValue(context, np.asarray(a, dtype=float))
     system.GetInputPort("f_norm").FixValue(context, [float(f)])
+    system.GetInputPort("contact_area").FixValue(context, [float(area)])
 
 
-def _torque(system, v, a, f):
+def _torque(system, v, a, f, area=AREA):
     context = system.CreateDefaultContext()
-    _fix(system, context, v, a, f)
+    _fix(system, context, v, a, f, area)
     return system.GetOutputPort("torque").Eval(context)[0]
 
 
@@ -41,40 +43,61 @@ def _simulate(system, v, a, f, t_end=1.0, dt=2.5e-4):
 
 def test_ports():
     system = GrindingDisturbance()
-    assert [system.get_input_port(i).get_name() for i in range(3)] == [
+    assert [system.get_input_port(i).get_name() for i in range(4)] == [
         "v_tool",
         "a_tool",
         "f_norm",
+        "contact_area",
     ]
     assert system.GetInputPort("v_tool").size() == 3
     assert system.GetInputPort("a_tool").size() == 3
     assert system.GetInputPort("f_norm").size() == 1
     assert system.GetOutputPort("torque").size() == 1
-    for i in range(3):
+    for i in range(4):
         assert system.HasDirectFeedthrough(i, 0)
 
 
 def test_deterministic_torque_by_hand():
     system = GrindingDisturbance(**QUIET)  # defaults below written out
     # MRR_tan = v_tan d b = 0.05 * 1e-3 * 0.18 = 9e-6 m^3/s
-    # MRR_norm = v_norm A_contact = 0.002 * 0.02 = 4e-5 m^3/s
+    # MRR_norm = v_norm A_contact = 0.002 * 0.02 (input) = 4e-5 m^3/s
     # omega_overload = beta mu (R1 F/2 + R2 F/2 + R3 m a_tan)
     #                = 40 * 0.5 * (0.04 * 45 + 0.09 * 45 + 0.065 * 4 * 1) = 20 * 6.11 = 122.2 rad/s
     # tau = U (MRR_tan + MRR_norm) / (omega_0 - omega_overload) = 1e8 * 4.9e-5 / 537.8
     np.testing.assert_allclose(_torque(system, V, A, 90.0), 4900.0 / 537.8, rtol=1e-12)
-    np.testing.assert_allclose(system.process_torque(V, A, 90.0), 4900.0 / 537.8, rtol=1e-12)
+    np.testing.assert_allclose(system.process_torque(V, A, 90.0, AREA), 4900.0 / 537.8,
+                               rtol=1e-12)
+
+
+def test_only_plunging_grinds_and_area_scales_it():
+    system = GrindingDisturbance(**QUIET)
+    # Moving away from the wall (v_x = -0.002): MRR_norm = 0, only MRR_tan = 9e-6 m^3/s:
+    # tau = 1e8 * 9e-6 / 537.8 = 900 / 537.8.
+    np.testing.assert_allclose(_torque(system, [-0.002, 0.03, -0.04], A, 90.0),
+                               900.0 / 537.8, rtol=1e-12)
+    # A grazing touch, 1 cm^2 of contact: MRR_norm = 0.002 * 1e-4 = 2e-7 m^3/s:
+    # tau = 1e8 * (9e-6 + 2e-7) / 537.8 = 920 / 537.8.
+    np.testing.assert_allclose(_torque(system, V, A, 90.0, area=1e-4), 920.0 / 537.8,
+                               rtol=1e-12)
+
+
+def test_torque_capped_at_stall_torque():
+    system = GrindingDisturbance(n=0.0, delta=0.0, max_torque=8.0)
+    # Uncapped: 4900 / 537.8 = 9.11 N m > 8 N m.
+    assert _torque(system, V, A, 90.0) == pytest.approx(8.0)
 
 
 def test_deterministic_torque_custom_parameters():
     system = GrindingDisturbance(
         U=2e7, omega_0=800.0, beta=10.0, mu=0.4, R1=0.02, R2=0.1, R3=0.05, m=2.0,
-        d=5e-4, b=0.1, A_contact=0.01, **QUIET,
+        d=5e-4, b=0.1, **QUIET,
     )
     # Tangential sliding only, 20 N: MRR_tan = 0.05 * 5e-4 * 0.1 = 2.5e-6, MRR_norm = 0;
     # omega_overload = 10 * 0.4 * (0.02 * 10 + 0.1 * 10 + 0.05 * 2 * 1.0) = 4 * 1.3 = 5.2;
     # tau = 2e7 * 2.5e-6 / 794.8 = 50 / 794.8.
     np.testing.assert_allclose(
-        _torque(system, [0.0, 0.05, 0.0], [0.0, 0.0, 1.0], 20.0), 50.0 / 794.8, rtol=1e-12
+        _torque(system, [0.0, 0.05, 0.0], [0.0, 0.0, 1.0], 20.0, area=0.01), 50.0 / 794.8,
+        rtol=1e-12
     )
 
 
@@ -106,7 +129,7 @@ def test_zero_without_contact(force):
 def test_noise_bounded_and_held():
     n, h = 0.3, 1e-3
     system = GrindingDisturbance(n=n, delta=0.0, sample_period_s=h, seed=3)
-    base = system.process_torque(V, A, 90.0)
+    base = system.process_torque(V, A, 90.0, AREA)
     times, torques, _ = _simulate(system, V, A, 90.0, t_end=1.0, dt=h / 4)
     noise = torques - base
     assert np.max(np.abs(noise)) <= n
@@ -181,7 +204,7 @@ def test_impact_is_half_sine():
         ("R1", -0.01),
         ("R3", np.inf),
         ("m", "heavy"),
-        ("A_contact", -1e-3),
+        ("max_torque", 0.0),
         ("n", -0.1),
         ("delta", -1.0),
         ("impact_rate", -2.0),

@@ -48,10 +48,12 @@ class ToolMotion(LeafSystem):
         - v_tool
         - a_tool
         - f_norm
+        - contact_area
 
     ``v_tool``, ``a_tool`` (3): velocity (m/s) and acceleration (m/s^2) of the tool centre
     point, expressed in the tool frame T. ``f_norm`` (1): N, the disc's push on the wall
-    along +x_T (from the contact results; positive when pressing).
+    along +x_T (from the contact results; positive when pressing). ``contact_area`` (1): m^2,
+    the area of the disc's contact patches.
     """
 
     def __init__(self, plant: MultibodyPlant, disc_id):
@@ -72,6 +74,7 @@ class ToolMotion(LeafSystem):
         self.DeclareVectorOutputPort("v_tool", 3, self._calc_v)
         self.DeclareVectorOutputPort("a_tool", 3, self._calc_a)
         self.DeclareVectorOutputPort("f_norm", 1, self._calc_f)
+        self.DeclareVectorOutputPort("contact_area", 1, self._calc_area)
 
     def _R_TW_and_p(self, context):
         X_WT = self._poses.Eval(context)[self._tool]
@@ -88,6 +91,13 @@ class ToolMotion(LeafSystem):
         V = self._velocities.Eval(context)[self._tool]
         A = self._accelerations.Eval(context)[self._tool].Shift(p, V.rotational())
         output.SetFromVector(R_TW @ A.translational())
+
+    def _calc_area(self, context, output: BasicVector):
+        results = self._contact.Eval(context)
+        surfaces = (results.hydroelastic_contact_info(i).contact_surface()
+                    for i in range(results.num_hydroelastic_contacts()))
+        output.SetFromVector([sum(s.total_area() for s in surfaces
+                                  if self._disc_id in (s.id_M(), s.id_N()))])
 
     def _calc_f(self, context, output: BasicVector):
         R_TW, _ = self._R_TW_and_p(context)

@@ -8,7 +8,7 @@ SceneGraph, with named ports:
 - sensor outputs, what the controller may read: ``measured_state`` (12: encoders, rad and
   rad/s), ``wrench`` (6: F/T sensor, [N m; N] in the sensor frame), ``ranges`` (4: radars, m);
 - ground truth, for the grinding process, metrics and visualisation only: ``arm_state``,
-  ``contact_results``, ``body_poses``, ``query_object``, ``v_tool``, ``a_tool``, ``f_norm``,
+  ``contact_results``, ``body_poses``, ``query_object``, ``v_tool``, ``a_tool``, ``f_norm``, ``contact_area``,
   ``contact_truth`` (see ``ContactMonitor``).
 """
 
@@ -105,7 +105,7 @@ def build_world(scenario: Scenario) -> Diagram:
     builder.ExportOutput(plant.get_body_poses_output_port(), "body_poses")
     builder.ExportOutput(scene_graph.get_query_output_port(), "query_object")
     builder.ExportOutput(monitor.GetOutputPort("contact"), "contact_truth")
-    for name in ("v_tool", "a_tool", "f_norm"):
+    for name in ("v_tool", "a_tool", "f_norm", "contact_area"):
         builder.ExportOutput(tool_motion.GetOutputPort(name), name)
     world = builder.Build()
     world.set_name("world")

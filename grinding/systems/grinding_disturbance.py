@@ -47,6 +47,7 @@ class GrindingDisturbance(LeafSystem):
         - v_tool
         - a_tool
         - f_norm
+        - contact_area
         output_ports:
         - torque
 
@@ -59,16 +60,18 @@ class GrindingDisturbance(LeafSystem):
     - ``v_tool`` (3, m/s): velocity of the tool centre point, expressed in T.
     - ``a_tool`` (3, m/s^2): acceleration of the tool centre point, expressed in T.
     - ``f_norm`` (1, N): normal force of the disc on the wall, positive pushing.
+    - ``contact_area`` (1, m^2): the wall-disc contact area A_contact of Table I, as the
+      contact is now (a disc that only grazes the wall removes little by plunging).
     - ``torque`` (1, N m): the reaction torque on the disc (acting on the tool) about +x_T.
 
     **Model** (eqs. 22-24, corrected per DESIGN.md section 2)::
 
-        v_norm = |v_x|,  v_tan = |(v_y, v_z)|,  a_tan = |(a_y, a_z)|
+        v_norm = max(v_x, 0),  v_tan = |(v_y, v_z)|,  a_tan = |(a_y, a_z)|
         MRR_tan  = v_tan d b                                   [m^3/s]
         MRR_norm = v_norm A_contact                            [m^3/s]
         omega_overload = beta mu (R1 F/2 + R2 F/2 + R3 m a_tan)     [rad/s]   (eq. 22)
         omega = max(omega_0 - omega_overload, min_speed_fraction omega_0)
-        tau = sign(F) U (MRR_tan + MRR_norm) / omega + N(n, delta)   [N m]     (eq. 24)
+        tau = sign(F) min(U (MRR_tan + MRR_norm) / omega, max_torque) + N(n, delta)  (eq. 24)
 
     Corrections and choices, against the printed text:
 
@@ -78,6 +81,12 @@ class GrindingDisturbance(LeafSystem):
       :meth:`from_cut_thickness` builds the system that way.
     - The printed ``MRR_norm = v_norm D A_contact`` has units m^4/s; the disc diameter D is
       dropped so that the normal feed sweeps the volume ``v_norm A_contact`` per second.
+      Only plunging removes material: a disc moving away from the wall does not grind
+      (``max(v_x, 0)``, where ``|v_x|`` would), and A_contact is the real contact area, an
+      input (a constant 0.02 m^2 gave 13.5 N m on the axle at the first 0.2 N touch, which
+      tipped the wrist on a tilted wall).
+    - The process torque is capped at ``max_torque``, the motor's stall torque: near stall
+      ``1/omega`` alone multiplied it twenty-fold (2224 N m seen during an impact).
     - ``F^R1_norm`` and ``F^R2_norm`` (the normal force carried at the inner and outer contact
       radii) are not given in the paper; the normal force is split equally between them,
       ``F/2`` each (a uniform split between the two edges of the contact annulus).
@@ -123,8 +132,8 @@ class GrindingDisturbance(LeafSystem):
         m: tool mass, kg (>= 0). 4.0 kg, a 180 mm angle grinder.
         d: depth of cut, m (>= 0). 1e-3 m.
         b: width of cut, m (>= 0). 0.18 m, the swept width of the disc face.
-        A_contact: wall-disc contact area, m^2 (>= 0). 0.02 m^2 ~ the annulus
-            pi (R2^2 - R1^2).
+        max_torque: the motor's stall torque, N m (> 0). 8 N m, about three times the rated
+            torque of a 2 kW angle grinder at 6300 rpm.
         n: bounded-noise amplitude, N m (>= 0). 0.1 N m, ~6 % of the process torque while
             sliding at 0.05 m/s under the reference 90 N push (~1.7 N m).
         delta: impact amplitude, N m (>= 0). 2.0 N m, a hard inclusion roughly doubling the
@@ -150,7 +159,7 @@ class GrindingDisturbance(LeafSystem):
         m=4.0,
         d=1e-3,
         b=0.18,
-        A_contact=0.02,
+        max_torque=8.0,
         n=0.1,
         delta=2.0,
         impact_rate=2.0,
@@ -170,7 +179,7 @@ class GrindingDisturbance(LeafSystem):
         self._m = _check("m", m)
         self._d = _check("d", d)
         self._b = _check("b", b)
-        self._A_contact = _check("A_contact", A_contact)
+        self._max_torque = _check("max_torque", max_torque, strict=True)
         self._n = _check("n", n)
         self._delta = _check("delta", delta)
         self._impact_rate = _check("impact_rate", impact_rate)
@@ -189,6 +198,7 @@ class GrindingDisturbance(LeafSystem):
         self._v_port = self.DeclareVectorInputPort(name="v_tool", size=3)
         self._a_port = self.DeclareVectorInputPort(name="a_tool", size=3)
         self._f_port = self.DeclareVectorInputPort(name="f_norm", size=1)
+        self._area_port = self.DeclareVectorInputPort(name="contact_area", size=1)
 
         x0 = np.zeros(_STATE_SIZE)
         x0[_STARTS] = -np.inf
@@ -218,7 +228,7 @@ class GrindingDisturbance(LeafSystem):
 
     # --- Deterministic part -----------------------------------------------------------------
 
-    def process_torque(self, v_tool, a_tool, f_norm):
+    def process_torque(self, v_tool, a_tool, f_norm, contact_area):
         """The noise-free torque of eq. (24) for the given inputs, N m; pure function."""
         v = np.asarray(v_tool, dtype=float).reshape(3)
         a = np.asarray(a_tool, dtype=float).reshape(3)
@@ -227,18 +237,18 @@ class GrindingDisturbance(LeafSystem):
             return np.nan
         if F <= 0.0:
             return 0.0
-        v_norm = abs(v[0])
+        v_norm = max(v[0], 0.0)
         v_tan = np.hypot(v[1], v[2])
         a_tan = np.hypot(a[1], a[2])
         mrr_tan = v_tan * self._d * self._b
-        mrr_norm = v_norm * self._A_contact
+        mrr_norm = v_norm * max(float(contact_area), 0.0)
         omega_overload = (
             self._beta
             * self._mu
             * (self._R1 * F / 2.0 + self._R2 * F / 2.0 + self._R3 * self._m * a_tan)
         )
         omega = max(self._omega_0 - omega_overload, self._min_speed_fraction * self._omega_0)
-        return np.sign(F) * self._U * (mrr_tan + mrr_norm) / omega
+        return np.sign(F) * min(self._U * (mrr_tan + mrr_norm) / omega, self._max_torque)
 
     # --- Noise and impacts ------------------------------------------------------------------
 
@@ -285,7 +295,8 @@ class GrindingDisturbance(LeafSystem):
 
     def _calc_torque(self, context, output):
         F = self._f_port.Eval(context)[0]
-        tau = self.process_torque(self._v_port.Eval(context), self._a_port.Eval(context), F)
+        tau = self.process_torque(self._v_port.Eval(context), self._a_port.Eval(context), F,
+                                  self._area_port.Eval(context)[0])
         if F > 0.0:
             tau += self._noise_torque(context)
         output.SetAtIndex(0, tau)
