@@ -31,6 +31,8 @@ from grinding.systems.wrist_admittance import WristAdmittance, admittance_gains
 RADAR_SETBACK = 0.05
 """m: the radars sit this far behind the disc face (urdf/grinding_arm.urdf), so a radar
 reads D_initial = RADAR_SETBACK when the disc touches a wall square to it (eq. 12)."""
+RADAR_OFFSET = 0.085
+"""m: each radar's offset from the disc axis along y_T and along z_T."""
 
 
 def start_position(scenario: Scenario, model=None) -> np.ndarray:
@@ -85,12 +87,14 @@ def build_controller(scenario: Scenario) -> Diagram:
     radar = add("radar_orientation", RadarOrientation(radar_setback=RADAR_SETBACK))
     # F_res: the wall's push on the tool is along -x of the sensor frame (= tool axis).
     normal_force = add("normal_force_from_ft", MatrixGain(np.array([[0, 0, 0, -1.0, 0, 0]])))
+    d_initial = RADAR_SETBACK + RADAR_OFFSET**2 * c.wall_curvature_max / 2
     blender = add("selection_blender", SelectionBlender(
-        d_initial=RADAR_SETBACK, d_final=RADAR_SETBACK + c.d_final_gap,
+        d_initial=d_initial, d_final=d_initial + c.d_final_gap,
         s_f_final=c.s_f_final, mode=c.transition, force_threshold=c.contact_force_threshold,
         control_period_s=period))
     force = add("force_control_loop", ForceLoop(
-        f_final=task.force, ramp_duration_s=task.force_ramp_s, K_PF=c.K_PF, K_IF=c.K_IF,
+        f_final=task.force, ramp_duration_s=task.force_ramp_s, K_PF=c.K_PF, f_0=c.seek_force,
+        K_IF=c.K_IF,
         integral_limit=0.5 * task.force / max(c.K_IF, 1e-9),
         force_threshold=c.contact_force_threshold, control_period_s=period))
     law = add("hybrid_force_position_law", HybridForcePositionLaw(
@@ -174,7 +178,7 @@ def build_diagram(scenario: Scenario) -> Built:
     if scenario.disturbance.enabled:
         disturbance = builder.AddNamedSystem("grinding_disturbance", make_disturbance(
             scenario, plant.GetBodyByName("tool").default_mass()))
-        for name in ("v_tool", "a_tool", "f_norm"):
+        for name in ("v_tool", "a_tool", "f_norm", "contact_area"):
             builder.Connect(world.GetOutputPort(name), disturbance.GetInputPort(name))
         torque = disturbance.GetOutputPort("torque")
     else:

@@ -196,6 +196,13 @@ class Controller:
     """m: gap between disc and wall where S_f = s_f_final (eq. 12's D_final, minus the
     radars' set-back, which gives D_initial)."""
     s_f_final: float = 0.01
+    wall_curvature_max: float = 0.0
+    """1/m: the most convex wall the task expects (1/radius; 0 = flat). The radars sit
+    85 mm off the disc axis, so on a convex wall they see it c^2 kappa / 2 further than the
+    disc centre; D_initial grows by that much so S_f reaches 1 before the disc touches."""
+    seek_force: float = 10.0
+    """N: F_0 of eq. (14), the push that closes the last gap once S_f = 1; the ramp
+    starts when the F/T sensor shows contact (ForceLoop)."""
     contact_force_threshold: float = 5.0
     """N: measured normal force that establishes contact (t_impact of eq. 14)."""
     wrist: Wrist = dc.field(default_factory=Wrist)
@@ -279,6 +286,19 @@ def _check(data, schema, where: str) -> None:
         _check_value(value, hints[key], path)
 
 
+def _is_float(value) -> bool:
+    """A YAML number; YAML 1.1 reads ``2e6`` (no ``+``, no dot) as a string, accept it."""
+    if isinstance(value, bool):
+        return False
+    if isinstance(value, str):
+        try:
+            float(value)
+        except ValueError:
+            return False
+        return True
+    return isinstance(value, (int, float))
+
+
 def _check_value(value, hint, path: str) -> None:
     if dc.is_dataclass(hint):
         _check(value, hint, path)
@@ -292,7 +312,7 @@ def _check_value(value, hint, path: str) -> None:
             _check_value(v, item, f"{path}[{i}]")
         return
     ok = {
-        float: isinstance(value, (int, float)) and not isinstance(value, bool),
+        float: _is_float(value),
         int: isinstance(value, int) and not isinstance(value, bool),
         str: isinstance(value, str),
         bool: isinstance(value, bool),
@@ -373,6 +393,10 @@ def check_ranges(s: Scenario) -> None:
         _require(finite(getattr(c, f)) and getattr(c, f) >= 0, f"controller.{f}",
                  getattr(c, f), "non-negative")
     _require(0 < c.s_f_final < 1, "controller.s_f_final", c.s_f_final, "in (0, 1)")
+    _require(finite(c.wall_curvature_max) and 0 <= c.wall_curvature_max <= 10,
+             "controller.wall_curvature_max", c.wall_curvature_max, "in [0, 10] 1/m")
+    _require(finite(c.seek_force) and 0 <= c.seek_force < s.task.force,
+             "controller.seek_force", c.seek_force, f"in [0, task.force = {s.task.force}) N")
     for f in ("omega_i", "zeta_i", "K_i", "K_reac", "omega_pd", "orientation_gain",
               "orientation_max_rate"):
         v = getattr(c.wrist, f)

@@ -51,27 +51,42 @@ def test_no_command_before_contact():
 
 
 def test_contact_latched_by_s_f_and_ramp_by_hand():
+    # F_0 = 0 (the paper): S_f reaching s_f_contact starts the ramp, r_f = 90 / 0.5 = 180 N/s
+    system = ForceLoop(f_final=90.0, ramp_duration_s=0.5, K_PF=0.5)
+    context = system.CreateDefaultContext()
+    _update_at(system, context, 1.399, force=0.0, s_f=0.98)
+    assert math.isnan(_out(system, context, "t_impact"))
+    _update_at(system, context, 1.4, force=0.0, s_f=0.995)  # s_f >= 0.99, force 0 < 5
+    assert _out(system, context, "t_impact") == 1.4
+    # mid-ramp t = 1.65: F_d = 180 * 0.25 = 45; with F_res = 40: F_cmd = 45 + 0.5 * 5 = 47.5
+    assert _at(system, context, 1.65, force=40.0) == pytest.approx((47.5, 45.0))
+
+
+def test_seek_at_f_0_then_ramp_from_measured_contact_by_hand():
     # F_0 = 10 N, F_final = 90 N, w = 0.5 s: r_f = (90 - 10) / 0.5 = 160 N/s
     system = ForceLoop(f_final=90.0, ramp_duration_s=0.5, K_PF=0.5, f_0=10.0)
     assert system.r_f == pytest.approx(160.0)
     context = system.CreateDefaultContext()
     _update_at(system, context, 1.399, force=0.0, s_f=0.98)
     assert math.isnan(_out(system, context, "t_impact"))
-    _update_at(system, context, 1.4, force=0.0, s_f=0.995)  # s_f >= 0.99, force 0 < 5
-    assert _out(system, context, "t_impact") == 1.4
-    # at t_impact: F_d = F_0 = 10; F_cmd = 10 + 0.5 * (10 - 0) = 15
+    assert _out(system, context, "f_cmd") == 0.0
+    _update_at(system, context, 1.4, force=0.0, s_f=0.995)  # S_f = 1: seek the wall at F_0
+    assert math.isnan(_out(system, context, "t_impact"))
+    # seeking: F_d = F_0 = 10; F_cmd = 10 + 0.5 * (10 - 0) = 15
     assert _out(system, context, "f_d") == pytest.approx(10.0)
     assert _out(system, context, "f_cmd") == pytest.approx(15.0)
-    # mid-ramp t = 1.65: F_d = 10 + 160 * 0.25 = 50 = (F_0 + F_final) / 2;
+    _update_at(system, context, 1.45, force=6.0, s_f=1.0)  # 6 N >= 5 N: contact, ramp
+    assert _out(system, context, "t_impact") == 1.45
+    # mid-ramp t = 1.70: F_d = 10 + 160 * 0.25 = 50 = (F_0 + F_final) / 2;
     # with F_res = 45: F_cmd = 50 + 0.5 * (50 - 45) = 52.5
-    assert _at(system, context, 1.65, force=45.0) == pytest.approx((52.5, 50.0))
-    # end of the ramp t = 1.9: F_d = 10 + 160 * 0.5 = 90, no jump at t_impact + w
-    assert _at(system, context, 1.9, force=90.0) == pytest.approx((90.0, 90.0))
+    assert _at(system, context, 1.70, force=45.0) == pytest.approx((52.5, 50.0))
+    # end of the ramp t = 1.95: F_d = 10 + 160 * 0.5 = 90, no jump at t_impact + w
+    assert _at(system, context, 1.95, force=90.0) == pytest.approx((90.0, 90.0))
     # after w, t = 2.5: F_d = F_final = 90; F_res = 92: F_cmd = 90 + 0.5 * (90 - 92) = 89
     assert _at(system, context, 2.5, force=92.0) == pytest.approx((89.0, 90.0))
     # the latch holds when S_f and the force fall again
     _update_at(system, context, 2.6, force=0.0, s_f=0.0)
-    assert _out(system, context, "t_impact") == 1.4
+    assert _out(system, context, "t_impact") == 1.45
     assert _out(system, context, "f_d") == pytest.approx(90.0)
 
 

@@ -19,6 +19,12 @@ def test_yaml_overrides_nested_fields(tmp_path):
     assert s.wall.surface_point == [1.5, 0.0, 1.2]
 
 
+def test_exponent_without_sign_is_a_float():
+    # YAML 1.1 reads 2e6 as a string; a user means 2,000,000.
+    assert load_scenario(text="contact: {pressure_stiffness: 2e6}").contact \
+        .pressure_stiffness == 2.0e6
+
+
 @pytest.mark.parametrize("text, names", [
     ("wal: {}", ["wal", "did you mean 'wall'"]),
     ("wall: {distnce: 2.0}", ["wall.distnce", "unknown field"]),

@@ -8,6 +8,7 @@ from pydrake.systems.framework import LeafSystem
 # Indices into the discrete state vector.
 _T_IMPACT = 0
 _INTEGRAL = 1
+_T_SEEK = 2
 
 
 def _number(value, name, *, minimum=None, strict=False, allow_inf=False):
@@ -93,6 +94,13 @@ class ForceLoop(LeafSystem):
     drive the tool into the wall (DESIGN.md 4b), which is why the ramp starts only at
     contact.
 
+    **Seeking the wall with F_0** (our reading of eq. 14's F_0). With ``f_0`` = 0 the
+    ramp starts when S_f reaches ``s_f_contact`` (the paper). With ``f_0`` > 0, from
+    that moment F_d = F_0, a gentle constant push that closes the last gap (the
+    force-axis damping of the hybrid law turns it into a constant approach speed), and
+    t_impact, where the ramp starts from F_0, is the moment the measured force reaches
+    ``force_threshold``: contact as the F/T sensor sees it, not as the radars guess it.
+
     **Missing measurements.** A non-finite ``normal_force_measured`` (NaN, or +-inf)
     is treated as "no new measurement": it cannot latch contact, the integral is held
     (not updated), and the command drops the proportional feedback term,
@@ -144,8 +152,9 @@ class ForceLoop(LeafSystem):
         self._force_port = self.DeclareVectorInputPort(name="normal_force_measured", size=1)
         self._s_f_port = self.DeclareVectorInputPort(name="s_f", size=1)
 
-        # [t_impact (s, NaN = no contact yet), integral of F_d - F_res (N s)]
-        self._state_index = self.DeclareDiscreteState(np.array([math.nan, 0.0]))
+        # [t_impact (s, NaN = no contact yet), integral of F_d - F_res (N s),
+        #  t_seek (s, NaN until S_f reaches s_f_contact)]
+        self._state_index = self.DeclareDiscreteState(np.array([math.nan, 0.0, math.nan]))
         self.DeclarePeriodicDiscreteUpdateEvent(
             period_sec=self._h, offset_sec=0.0, update=self._update
         )
@@ -191,16 +200,25 @@ class ForceLoop(LeafSystem):
         x = context.get_discrete_state(self._state_index).get_value()
         return x[_T_IMPACT], x[_INTEGRAL]
 
+    def _t_seek(self, context):
+        return context.get_discrete_state(self._state_index).get_value()[_T_SEEK]
+
     def _update(self, context, discrete_state):
         t = context.get_time()
         t_impact, integral = self._state(context)
+        t_seek = self._t_seek(context)
         force = self._force_port.Eval(context)[0]
-        measured = math.isfinite(force)
+        touching = math.isfinite(force) and force >= self._force_threshold
+        if math.isnan(t_seek):
+            if self._s_f_port.Eval(context)[0] >= self._s_f_contact or touching:
+                t_seek = t
         if math.isnan(t_impact):
-            s_f = self._s_f_port.Eval(context)[0]
-            if s_f >= self._s_f_contact or (measured and force >= self._force_threshold):
-                t_impact = t  # contact established; the integral starts from 0 here
-        elif measured and force >= self._force_threshold:
+            # With F_0 = 0 nothing would close the last gap: the ramp starts with S_f = 1
+            # (the paper). With F_0 > 0 the tool seeks the wall at F_0 and the ramp starts
+            # when the measured force shows contact. The integral starts from 0 here.
+            if not math.isnan(t_seek) and (self._f_0 == 0.0 or touching):
+                t_impact = t
+        elif touching:
             error = self.force_reference(t, t_impact) - force
             integral = min(
                 max(integral + self._h * error, -self._integral_limit), self._integral_limit
@@ -208,19 +226,24 @@ class ForceLoop(LeafSystem):
         # else: no new measurement, or no contact (the gap after S_f reached 1, a hole in
         # the wall): hold the integral, so it cannot wind up while nothing resists.
         discrete_state.get_mutable_vector(self._state_index).set_value(
-            np.array([t_impact, integral])
+            np.array([t_impact, integral, t_seek])
         )
 
-    def _calc_f_d(self, context, output):
+    def _f_d(self, context):
         t_impact, _ = self._state(context)
-        output.SetAtIndex(0, self.force_reference(context.get_time(), t_impact))
+        if math.isnan(t_impact):
+            return 0.0 if math.isnan(self._t_seek(context)) else self._f_0  # seeking
+        return self.force_reference(context.get_time(), t_impact)
+
+    def _calc_f_d(self, context, output):
+        output.SetAtIndex(0, self._f_d(context))
 
     def _calc_f_cmd(self, context, output):
-        t_impact, integral = self._state(context)
-        if math.isnan(t_impact):
+        _, integral = self._state(context)
+        if math.isnan(self._t_seek(context)):
             output.SetAtIndex(0, 0.0)  # no force command before contact (DESIGN 4b)
             return
-        f_d = self.force_reference(context.get_time(), t_impact)
+        f_d = self._f_d(context)
         f_cmd = f_d + self._K_IF * integral
         force = self._force_port.Eval(context)[0]
         if math.isfinite(force):
