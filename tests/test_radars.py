@@ -23,7 +23,7 @@ def radar_readings(scenario, q=None):
 
 def plane_range(X_WR, point, normal):
     """t such that o + t d lies on the plane through ``point`` with ``normal``."""
-    o, d = X_WR.translation(), X_WR.rotation().col(0)
+    o, d = X_WR.translation(), X_WR.rotation().matrix()[:, 0]
     return np.dot(normal, np.asarray(point) - o) / np.dot(normal, d)
 
 
@@ -52,7 +52,7 @@ def test_cylinder_wall_ranges_within_1mm():
     ranges, beams = radar_readings(scenario)
     centre = point + [radius, 0, 0]
     for r, X in zip(ranges, beams):
-        o, d = X.translation(), X.rotation().col(0)
+        o, d = X.translation(), X.rotation().matrix()[:, 0]
         # Horizontal beam towards a vertical cylinder: solve |(o + t d - c)_xy| = R, first root.
         oc = (o - centre)[:2]
         b, c = np.dot(d[:2], oc), np.dot(oc, oc) - radius**2

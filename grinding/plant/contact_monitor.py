@@ -64,7 +64,7 @@ class ContactMonitor(LeafSystem):
 
     def _calc(self, context, output: BasicVector):
         X_WT = self._poses.Eval(context)[self._tool] @ self._X_ToTcp
-        p_WT, x_T = X_WT.translation(), X_WT.rotation().col(0)
+        p_WT, x_T = X_WT.translation(), X_WT.rotation().matrix()[:, 0]
         n = self.wall_normal_W(context, p_WT)
         tilt = np.arccos(np.clip(np.dot(n, x_T), -1.0, 1.0))
         F, patches = disc_force_on_tool_W(self._contact.Eval(context), self._disc_id)

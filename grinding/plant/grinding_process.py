@@ -131,7 +131,7 @@ class DiscTorqueApplier(LeafSystem):
             self._calc)
 
     def _calc(self, context, output):
-        x_T_W = self._poses.Eval(context)[int(self._tool)].rotation().col(0)
+        x_T_W = self._poses.Eval(context)[int(self._tool)].rotation().matrix()[:, 0]
         force = ExternallyAppliedSpatialForce()
         force.body_index = self._tool
         force.p_BoBq_B = self._p_ToTcp

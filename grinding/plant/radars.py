@@ -73,7 +73,7 @@ class Radars(LeafSystem):
                          for b, X_BR in zip(self._body_indices, self._X_BR)])
 
     def _trace(self, query: QueryObject, X_WR: RigidTransform) -> float:
-        origin, beam = X_WR.translation(), X_WR.rotation().col(0)
+        origin, beam = X_WR.translation(), X_WR.rotation().matrix()[:, 0]
         t = 0.0
         for _ in range(self._max_steps):
             phi = self._distance(query, origin + t * beam)

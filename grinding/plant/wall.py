@@ -27,7 +27,7 @@ def X_W_surface(wall: Wall) -> RigidTransform:
 
 def inward_normal_W(wall: Wall) -> np.ndarray:
     """Unit normal of a flat wall at ``surface_point``, pointing into the wall, in W."""
-    return X_W_surface(wall).rotation().col(0)
+    return X_W_surface(wall).rotation().matrix()[:, 0]
 
 
 def _flat(wall: Wall):

@@ -251,8 +251,12 @@ class WristAdmittance(LeafSystem):
             plant_context, JacobianWrtVariable.kV, self._sensor_frame, np.zeros(3),
             plant.world_frame(), plant.world_frame())
         tau_reac = J[:, w].T @ F_Se_W
+        # The grinding torque about the disc axle x_S (the sensor's x), and its share on
+        # each joint: the roll joint 4 absorbs it (eq. 15's shock absorber, Fig. 16);
+        # joints 5-6 adapt to the contact's moments only and hold the axle torque's share.
+        tau_axle = J[:, w].T @ np.concatenate([R_WS[:, 0] * wrench[0], np.zeros(3)])
         # 2. eq. (15)
-        tau_ext = self._K_reac * tau_reac
+        tau_ext = self._K_reac * (tau_reac - _PITCH_YAW * tau_axle)
         # 3. eqs. (16)-(17), exact ZOH step.
         x_adm = context.get_discrete_state(self._admittance_index).get_value()
         x_next = self._A_d @ x_adm + self._B_d @ tau_ext
@@ -265,7 +269,7 @@ class WristAdmittance(LeafSystem):
         H = plant.CalcMassMatrix(plant_context)
         bias = (plant.CalcBiasTerm(plant_context)
                 - plant.CalcGravityGeneralizedForces(plant_context))
-        tau = H[np.ix_(w, w)] @ qddot_wrist_ref + bias[w]
+        tau = H[np.ix_(w, w)] @ qddot_wrist_ref + bias[w] - _PITCH_YAW * tau_axle
         if not np.all(np.isfinite(tau)) or not np.all(np.isfinite(x_next)):
             return  # hold
         # 6. actuator saturation
@@ -275,5 +279,8 @@ class WristAdmittance(LeafSystem):
         discrete_state.get_mutable_vector(self._tau_index).SetFromVector(tau)
         discrete_state.get_mutable_vector(self._tau_reac_index).SetFromVector(tau_reac)
 
+
+_PITCH_YAW = np.array([0.0, 1.0, 1.0])
+"""Selects joints 5-6: the ones that hold, not absorb, the disc axle's torque."""
 
 __all__ = ["WristAdmittance", "admittance_gains"]
