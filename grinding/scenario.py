@@ -168,11 +168,11 @@ class Wrist:
     """N m/rad: admittance stiffness; M_i = K_i / omega_i^2, D_i = 2 zeta_i sqrt(M_i K_i)."""
     K_reac: float = 1.0
     """eq. (15)."""
-    omega_pd: float = 40.0
+    omega_pd: float = 100.0
     """rad/s: the wrist's inner PD (eq. 19), K_p = omega^2, K_d = 2 omega (critical)."""
     orientation_gain: float = 5.0
     """1/s: how fast the radar estimate turns the tool to the wall."""
-    orientation_max_rate: float = 0.5
+    orientation_max_rate: float = 0.2
     """rad/s per joint."""
 
 
@@ -186,9 +186,9 @@ class Controller:
     """s (1 kHz, a typical torque-controlled arm's servo rate)."""
     position_bandwidth: float = 30.0
     """rad/s: eq. (8) with K_Pr = omega^2, K_Dr = 2 omega (critically damped)."""
-    K_PF: float = 0.5
+    K_PF: float = 1.5
     """eq. (7) proportional force gain."""
-    K_IF: float = 10.0
+    K_IF: float = 20.0
     """1/s: integral force gain, our addition (0 is the paper's law)."""
     K_Dn: float = 150.0
     """1/s: damping on the force-controlled axis, our addition (DESIGN.md 4b)."""
@@ -200,10 +200,10 @@ class Controller:
     """1/m: the most convex wall the task expects (1/radius; 0 = flat). The radars sit
     85 mm off the disc axis, so on a convex wall they see it c^2 kappa / 2 further than the
     disc centre; D_initial grows by that much so S_f reaches 1 before the disc touches."""
-    seek_force: float = 10.0
+    seek_force: float = 1.5
     """N: F_0 of eq. (14), the push that closes the last gap once S_f = 1; the ramp
     starts when the F/T sensor shows contact (ForceLoop)."""
-    contact_force_threshold: float = 5.0
+    contact_force_threshold: float = 1.0
     """N: measured normal force that establishes contact (t_impact of eq. 14)."""
     wrist: Wrist = dc.field(default_factory=Wrist)
 
@@ -397,6 +397,10 @@ def check_ranges(s: Scenario) -> None:
              "controller.wall_curvature_max", c.wall_curvature_max, "in [0, 10] 1/m")
     _require(finite(c.seek_force) and 0 <= c.seek_force < s.task.force,
              "controller.seek_force", c.seek_force, f"in [0, task.force = {s.task.force}) N")
+    _require(c.seek_force == 0 or c.seek_force > c.contact_force_threshold,
+             "controller.seek_force", c.seek_force,
+             f"0 or above controller.contact_force_threshold = {c.contact_force_threshold} N "
+             "(the ramp starts when the seek push is measured)")
     for f in ("omega_i", "zeta_i", "K_i", "K_reac", "omega_pd", "orientation_gain",
               "orientation_max_rate"):
         v = getattr(c.wrist, f)

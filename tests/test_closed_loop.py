@@ -2,16 +2,21 @@
 
 Smooth transition to 4.5 s: the approach, first contact (~1.4 s), the force ramp of
 eq. (14) and the start of sliding along the wall with the grinding disturbance on.
-Direct switching to 2.5 s: the impact. Bounds from the paper (Figs. 8, 11, 12, 15).
+Direct switching to 2.0 s: the impact. The tilted (10 degrees) and curved (1 m column)
+walls to 5.5 s, where the radars and the wrist must turn the tool to the wall. Bounds
+from the paper (Figs. 8, 11, 12, 15) and the project's targets.
 """
 
 import dataclasses as dc
+from pathlib import Path
 
 import pytest
 
 from grinding.metrics import compute_metrics
-from grinding.scenario import Scenario
+from grinding.scenario import Scenario, load_scenario
 from grinding.simulate import simulate
+
+SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 
 
 @pytest.fixture(scope="module")
@@ -50,3 +55,17 @@ def test_direct_switching_impact_is_large():
                                                           transition="direct"))
     metrics = compute_metrics(simulate(scenario, end_time=2.0))
     assert metrics["impact_force_overshoot_N"] >= 50.0
+
+
+@pytest.mark.parametrize("name", ["tilted_wall", "curved_wall"])
+def test_smooth_bounds_on_tilted_and_curved_walls(name):
+    run = simulate(load_scenario(SCENARIOS / f"{name}.yaml"), end_time=5.5)
+    assert run.failure is None
+    m = compute_metrics(run)
+    assert m["steady_window_s"] >= 2.0
+    assert m["impact_force_overshoot_N"] <= 5.0
+    assert m["force_error_max_N"] <= 2.0
+    assert m["position_error_free_max_mm"] <= 1.0
+    assert m["position_error_contact_max_mm"] <= 5.0
+    assert m["cop_offset_max_mm"] <= 10.0
+    assert m["tool_tilt_error_max_deg"] <= 2.0

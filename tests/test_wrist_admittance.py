@@ -150,11 +150,13 @@ def test_step_response_matches_omega_and_zeta():
     omega = np.array([10.0, 15.0, 20.0])
     zeta = np.array([0.3, 0.5, 0.7])
     M, D, K = admittance_gains(omega, zeta, [0.05, 0.1, 0.02])
-    system = _make(M_i=M, D_i=D, K_i=K, K_reac=1.5)
-    # q = 0, wrench torque (2, 0, 0.5) N m and force -10 N along z_T: tau_reac = (2, 1, 0.5)
-    # by hand (test above), so tau_ext = 1.5 * (2, 1, 0.5) = (3, 1.5, 0.75) N m (eq. 15).
+    # axle_torque_time_constant_s = inf: joint 4 yields to all of the axle torque (no
+    # held mean), so each joint is the bare admittance of eqs. (16)-(17).
+    system = _make(M_i=M, D_i=D, K_i=K, K_reac=1.5, axle_torque_time_constant_s=math.inf)
+    # q = 0, a pure moment (2, 1, 0.5) N m: about the disc centre too (no force), and at
+    # q = 0 the joint axes are x, y, z: tau_ext = 1.5 * (2, 1, 0.5) = (3, 1.5, 0.75) N m.
     tau_ext = np.array([3.0, 1.5, 0.75])
-    context = _context(system, wrench=[2.0, 0, 0.5, 0, 0, -10.0])
+    context = _context(system, wrench=[2.0, 1.0, 0.5, 0, 0, 0])
     n = 4000  # 4 s: the slowest envelope exp(-zeta omega t) = exp(-12) ~ 6e-6 at the end
     q_ref = np.empty((n, 3))
     for k in range(n):
@@ -188,7 +190,8 @@ def test_step_response_matches_omega_and_zeta():
 
 
 def test_eq19_uses_the_admittance_reference_with_consistent_signs():
-    # q = 0, v = 0, q_cmd = 0, 10 N along -z_T at So: tau_ext = (0, 1, 0) N m (by hand).
+    # q = 0, v = 0, q_cmd = 0, a contact moment of 1 N m about y_T (90 N pressing 11 mm
+    # off centre): about the disc centre too, joint 5 is y: tau_ext = (0, 1, 0) N m.
     # After the first update the admittance (advanced first) is at t = h of its step
     # response, known in closed form (zeta < 1):
     #   s(t)  = (u/K) (1 - exp(-zeta w t) (cos w_d t + zeta / sqrt(1 - zeta^2) sin w_d t))
@@ -200,7 +203,7 @@ def test_eq19_uses_the_admittance_reference_with_consistent_signs():
     M, D, K = admittance_gains(w, zeta, 0.1)
     K_p, K_d = 400.0, 40.0
     system = _make(M_i=M, D_i=D, K_i=K, K_p=K_p, K_d=K_d)
-    context = _context(system, wrench=[0, 0, 0, 0, 0, -10.0])
+    context = _context(system, wrench=[0, 1.0, 0, 0, 0, 0])
     _step(system, context)
     wd, t = w * math.sqrt(1 - zeta**2), H_S
     s = u / K * (1 - math.exp(-zeta * w * t)
@@ -219,7 +222,7 @@ def test_wrist_yields_to_the_external_torque_in_steady_state():
     # tau_5 - gravity = I_55 K_p / K > 0.
     M, D, K = admittance_gains(20.0, 0.5, 0.1)
     system = _make(M_i=M, D_i=D, K_i=K, K_p=400.0)
-    context = _context(system, wrench=[0, 0, 0, 0, 0, -10.0])
+    context = _context(system, wrench=[0, 1.0, 0, 0, 0, 0])
     _step(system, context, 3000)
     np.testing.assert_allclose(_out(system, context, "q_ref"), [0.0, 1.0 / K, 0.0], rtol=1e-9)
     np.testing.assert_allclose(
@@ -231,7 +234,7 @@ def test_admittance_is_stable_for_stiff_gains_at_a_slow_rate():
     # omega h = 2000 * 0.01 = 20: explicit Euler would diverge; the ZOH step is exact.
     M, D, K = admittance_gains(2000.0, 0.7, 0.01)
     system = _make(M_i=M, D_i=D, K_i=K, control_period_s=1e-2)
-    context = _context(system, wrench=[0, 0, 0, 0, 0, -10.0])
+    context = _context(system, wrench=[0, 1.0, 0, 0, 0, 0])
     _step(system, context, 200)
     np.testing.assert_allclose(_out(system, context, "q_ref"), [0.0, 1.0 / K, 0.0], rtol=1e-9)
 
@@ -376,3 +379,49 @@ def test_bad_plant_raises():
     empty.Finalize()
     with pytest.raises(ValueError, match="plant"):
         WristAdmittance(empty, 1.0, 1.0, 1.0, 1.0, 1.0)
+
+
+def test_axle_torque_mean_is_held_by_joint_4_and_its_share_by_joints_5_6():
+    # At q = 0 joint 4 is the disc axle: a 2 N m axle torque is all joint 4's. With a
+    # 0.2 s low-pass, after 3 s the held mean is 2 (1 - exp(-15)) ~ 2 N m, so joint 4's
+    # admittance yields to nothing (q_ref_4 -> 0) and its motor holds -2 N m on top of
+    # the gravity and PD terms.
+    system = _make(axle_torque_time_constant_s=0.2)
+    context = _context(system, wrench=[2.0, 0, 0, 0, 0, 0])
+    _step(system, context, 3000)
+    assert abs(_out(system, context, "q_ref")[0]) < 1e-4
+    reference = _make(axle_torque_time_constant_s=0.2)
+    quiet = _context(reference, wrench=np.zeros(6))
+    _step(reference, quiet, 3000)
+    tau_4 = _out(system, context, "tau")[0] - _out(reference, quiet, "tau")[0]
+    assert tau_4 == pytest.approx(-2.0, abs=0.01)
+
+
+def test_axle_torque_share_on_a_bent_wrist_is_held_not_yielded_to():
+    # With q6 = 0.5 the disc axle x_T = R_z(0.5) x: a 2 N m axle torque puts
+    # 2 (x_T . y_5) = 2 sin(0.5) = 0.959 N m on joint 5 (y_5 = y at q5 = 0, in the frame
+    # before joint 6) and 0 on joint 6 (z). Joints 5-6 hold their share: q_ref_5 stays 0.
+    q = np.array([0, 0, 0, 0, 0, 0.5])
+    system = _make(axle_torque_time_constant_s=0.2)
+    context = _context(system, q=q, q_cmd=q[3:], wrench=[2.0, 0, 0, 0, 0, 0])
+    _step(system, context, 500)
+    np.testing.assert_allclose(_out(system, context, "tau_reac")[1:], [2 * math.sin(0.5), 0],
+                               atol=1e-9)
+    assert abs(_out(system, context, "q_ref")[1]) < 1e-12
+
+
+def test_friction_at_the_disc_face_is_held_not_yielded_to():
+    # 2 N of friction along +y_T at the disc centre (0.22 m ahead of So): at So the wrench
+    # is f = (0, 2, 0), m = (0.22, 0, 0) x (0, 2, 0) = (0, 0, 0.44). About the disc centre
+    # its moment is zero, so the admittance does not yield (q_ref_6 = 0): the pressure
+    # stays centred. Joint 6 (z, at the wrist centre 0.32 m behind the disc) feels
+    # 0.32 * 2 = 0.64 N m and holds it: its torque is 0.64 N m below the quiet one.
+    system = _make()
+    context = _context(system, wrench=[0, 0, 0.44, 0, 2.0, 0])
+    quiet = _context(system)
+    _step(system, context, 300)
+    _step(system, quiet, 300)
+    np.testing.assert_allclose(_out(system, context, "tau_reac"), [0, 0, 0.64], atol=1e-9)
+    np.testing.assert_allclose(_out(system, context, "q_ref"), 0.0, atol=1e-12)
+    assert (_out(system, context, "tau")[2] - _out(system, quiet, "tau")[2]
+            == pytest.approx(-0.64, abs=1e-9))

@@ -8,6 +8,7 @@ from pydrake.systems.analysis import DiscreteTimeApproximation
 from pydrake.systems.framework import LeafSystem
 from pydrake.systems.primitives import LinearSystem
 
+from grinding.plant.arm import TCP_FRAME
 from grinding.systems.arm_model import (check_wrist_model, declare_model_context_cache,
                                         joint_state_indices)
 
@@ -151,9 +152,12 @@ class WristAdmittance(LeafSystem):
         control_period_s: the control period h (s), > 0.
     """
 
-    def __init__(self, plant, M_i, D_i, K_i, K_p, K_d, K_reac=1.0, control_period_s=1e-3):
+    def __init__(self, plant, M_i, D_i, K_i, K_p, K_d, K_reac=1.0, control_period_s=1e-3,
+                 axle_torque_time_constant_s=0.2):
         super().__init__()
         self._wrist_q, self._wrist_v, joints, self._sensor_frame = check_wrist_model(plant)
+        self._p_S_tcp = plant.GetFrameByName(TCP_FRAME).CalcPose(
+            plant.CreateDefaultContext(), self._sensor_frame).translation().copy()
         self._plant = plant
         self._M = _per_joint(M_i, "M_i", allow_zero=False)
         self._D = _per_joint(D_i, "D_i", allow_zero=True)
@@ -170,6 +174,11 @@ class WristAdmittance(LeafSystem):
                 f"control_period_s must be a finite period > 0 s, got {control_period_s!r}"
             )
         self._h = h
+        T = float(axle_torque_time_constant_s)
+        if not T > 0.0:
+            raise ValueError("axle_torque_time_constant_s must be a time > 0 s (inf: joint 4 "
+                             f"yields to all of it), got {axle_torque_time_constant_s!r}")
+        self._axle_lag = -math.expm1(-h / T)  # exact first-order low-pass step (0 for inf)
 
         # Effort limits of the wrist actuators (inf where a joint has none).
         self._effort_limit = np.full(_N, np.inf)
@@ -200,6 +209,7 @@ class WristAdmittance(LeafSystem):
         self._admittance_index = self.DeclareDiscreteState(2 * _N)  # (q_ref, qdot_ref)
         self._tau_index = self.DeclareDiscreteState(_N)
         self._tau_reac_index = self.DeclareDiscreteState(_N)
+        self._axle_mean_index = self.DeclareDiscreteState(_N)  # low-passed tau_axle
         self.DeclarePeriodicDiscreteUpdateEvent(
             period_sec=h, offset_sec=0.0, update=self._update
         )
@@ -251,12 +261,20 @@ class WristAdmittance(LeafSystem):
             plant_context, JacobianWrtVariable.kV, self._sensor_frame, np.zeros(3),
             plant.world_frame(), plant.world_frame())
         tau_reac = J[:, w].T @ F_Se_W
-        # The grinding torque about the disc axle x_S (the sensor's x), and its share on
-        # each joint: the roll joint 4 absorbs it (eq. 15's shock absorber, Fig. 16);
-        # joints 5-6 adapt to the contact's moments only and hold the axle torque's share.
+        # What each joint yields to, and what it holds (adds to its torque) instead:
+        # joints 5-6 yield to the contact's moment about the disc centre in the disc plane
+        # (the pressure off centre: yielding to it lays the disc flat and centres the
+        # force) and hold the rest, the moments of friction at the 0.32 m lever and of the
+        # grinding torque about the axle. Joint 4 yields to the axle torque's fluctuations
+        # (the shock absorber of Fig. 16) and holds its low-passed mean.
+        m_tcp_S = wrench[:3] - np.cross(self._p_S_tcp, wrench[3:])
+        tau_cop = J[:3, w].T @ (R_WS[:, 1:] @ m_tcp_S[1:])
         tau_axle = J[:, w].T @ np.concatenate([R_WS[:, 0] * wrench[0], np.zeros(3)])
+        axle_mean = context.get_discrete_state(self._axle_mean_index).get_value()
+        axle_mean = axle_mean + self._axle_lag * (tau_axle - axle_mean)
+        held = np.where(_PITCH_YAW > 0, tau_reac - tau_cop, axle_mean)
         # 2. eq. (15)
-        tau_ext = self._K_reac * (tau_reac - _PITCH_YAW * tau_axle)
+        tau_ext = self._K_reac * (tau_reac - held)
         # 3. eqs. (16)-(17), exact ZOH step.
         x_adm = context.get_discrete_state(self._admittance_index).get_value()
         x_next = self._A_d @ x_adm + self._B_d @ tau_ext
@@ -269,7 +287,7 @@ class WristAdmittance(LeafSystem):
         H = plant.CalcMassMatrix(plant_context)
         bias = (plant.CalcBiasTerm(plant_context)
                 - plant.CalcGravityGeneralizedForces(plant_context))
-        tau = H[np.ix_(w, w)] @ qddot_wrist_ref + bias[w] - _PITCH_YAW * tau_axle
+        tau = H[np.ix_(w, w)] @ qddot_wrist_ref + bias[w] - held
         if not np.all(np.isfinite(tau)) or not np.all(np.isfinite(x_next)):
             return  # hold
         # 6. actuator saturation
@@ -278,6 +296,7 @@ class WristAdmittance(LeafSystem):
         discrete_state.get_mutable_vector(self._admittance_index).SetFromVector(x_next)
         discrete_state.get_mutable_vector(self._tau_index).SetFromVector(tau)
         discrete_state.get_mutable_vector(self._tau_reac_index).SetFromVector(tau_reac)
+        discrete_state.get_mutable_vector(self._axle_mean_index).SetFromVector(axle_mean)
 
 
 _PITCH_YAW = np.array([0.0, 1.0, 1.0])
