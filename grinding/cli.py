@@ -6,7 +6,19 @@ import json
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from grinding.scenario import ScenarioError, load_scenario
+
+
+def _positive_seconds(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not value > 0 or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a positive number of seconds")
+    return value
 
 
 def _out_dir(path: str) -> Path:
@@ -46,9 +58,11 @@ def _progress(label: str):
     return update
 
 
-def run_one(scenario, out: Path, label: str):
+def run_one(scenario, out: Path, label: str, end_time=None, reference=True):
     """Simulates, then writes metrics.json, logs.npz, scenario.yaml and the figures.
 
+    With ``reference`` and the disturbance on, a second run without it gives joint 4's
+    torque "without the disturbance" of Fig. 16 (logged as ``reference_tau_4``).
     Returns (metrics, run)."""
     from pydrake.common.yaml import yaml_dump_typed
 
@@ -57,14 +71,37 @@ def run_one(scenario, out: Path, label: str):
     from grinding.simulate import save_logs, simulate
 
     (out / "scenario.yaml").write_text(yaml_dump_typed(scenario))
-    run = simulate(scenario, progress=_progress(label))
+    run = simulate(scenario, end_time=end_time, progress=_progress(label))
+    if reference and scenario.disturbance.enabled and run.failure is None:
+        quiet = dc.replace(scenario, disturbance=dc.replace(scenario.disturbance,
+                                                            enabled=False))
+        ref = simulate(quiet, end_time=end_time,
+                       progress=_progress(f"{label}, no disturbance (Fig. 16)"))
+        n = min(len(ref.t), len(run.t))
+        run.logs["reference_tau_4"] = np.full((len(run.t), 1), np.nan)
+        run.logs["reference_tau_4"][:n, 0] = ref.logs["actuation"][:n, 3]
     save_logs(run, out / "logs.npz")
     metrics = compute_metrics(run)
-    (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+    write_json(metrics, out / "metrics.json")
     write_figures(run, out)
     if run.failure:
         print(f"{label}: {run.failure} (logs up to then are in {out})", file=sys.stderr)
     return metrics, run
+
+
+def _finite_or_none(value):
+    """JSON has no NaN: a metric without samples (no steady window yet) is null."""
+    if isinstance(value, float) and not np.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _finite_or_none(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_finite_or_none(v) for v in value]
+    return value
+
+
+def write_json(data, path: Path) -> None:
+    path.write_text(json.dumps(_finite_or_none(data), indent=2) + "\n")
 
 
 SUMMARY = ("t_contact_s", "impact_force_overshoot_N", "peak_normal_force_N",
@@ -75,13 +112,15 @@ SUMMARY = ("t_contact_s", "impact_force_overshoot_N", "peak_normal_force_N",
 
 def _print_summary(metrics: dict) -> None:
     for key in SUMMARY:
-        print(f"  {key:32s} {metrics[key]:10.3f}")
+        value = metrics[key]
+        print(f"  {key:32s} {value:10.3f}" if np.isfinite(value) else f"  {key:32s} {'-':>10s}")
 
 
 def cmd_run(args) -> int:
     scenario = load_scenario(args.scenario)
     out = _out_dir(args.out)
-    metrics, _ = run_one(scenario, out, scenario.controller.transition)
+    metrics, _ = run_one(scenario, out, scenario.controller.transition, args.end_time,
+                         reference=not args.no_reference)
     print(f"{scenario.controller.transition} transition -> {out}/metrics.json")
     _print_summary(metrics)
     return 0 if metrics["completed"] else 1
@@ -96,9 +135,9 @@ def cmd_compare(args) -> int:
     for transition in ("smooth", "direct"):
         variant = dc.replace(scenario, controller=dc.replace(scenario.controller,
                                                              transition=transition))
-        results[transition], runs[transition] = run_one(variant, _out_dir(out / transition),
-                                                        transition)
-    (out / "metrics.json").write_text(json.dumps(results, indent=2) + "\n")
+        results[transition], runs[transition] = run_one(
+            variant, _out_dir(out / transition), transition, args.end_time, reference=False)
+    write_json(results, out / "metrics.json")
     write_comparison(runs, out)
     print(f"smooth and direct -> {out}/metrics.json, {out}/compare_force.png")
     for transition, metrics in results.items():
@@ -119,7 +158,12 @@ def main(argv=None) -> int:
         p.add_argument("scenario", nargs="?", default=None,
                        help="scenario YAML (default: the paper's scenario)")
         p.add_argument("--out", required=True, help="folder for the results")
+        p.add_argument("--end-time", type=_positive_seconds, default=None, metavar="S",
+                       help="simulate only S seconds (default: the whole path, then settle)")
         p.set_defaults(func={"run": cmd_run, "compare": cmd_compare}[name])
+    sub.choices["run"].add_argument(
+        "--no-reference", action="store_true",
+        help="skip the second run without the disturbance (Fig. 16's reference)")
     args = parser.parse_args(argv)
     try:
         return args.func(args)
