@@ -11,10 +11,13 @@ import numpy as np
 
 from grinding.plant.contact_monitor import SIGNALS
 from grinding.diagram import make_trajectory
+from grinding.plant.arm import JOINTS, make_arm_model
 from grinding.simulate import Run
 
 IMPACT_WINDOW_S = 0.5
 SETTLE_AFTER_RAMP_S = 0.5
+FORCE_LIMIT_FACTOR = 1.5
+"""After the impact window the normal force should stay below this times F_final."""
 
 
 def _col(run: Run, name: str) -> np.ndarray:
@@ -48,6 +51,32 @@ def windows(run: Run) -> dict:
         impact=(t >= t_contact) & (t <= t_contact + IMPACT_WINDOW_S),
         steady=(t >= steady_start) & (t <= t_end) & in_contact,
     )
+
+
+def limits(run: Run) -> dict:
+    """Which limits the run reached: the normal force after the impact window (1.5 F_final)
+    and the arm's joint torque, velocity and position limits (from the URDF)."""
+    w = windows(run)
+    model = make_arm_model()
+    joints = [model.GetJointByName(name) for name in JOINTS]
+    q, v = run.logs["arm_state"][:, :6], run.logs["arm_state"][:, 6:]
+    tau = run.logs["actuation"]
+    effort = np.array([model.get_joint_actuator(i).effort_limit()
+                       for i in model.GetJointActuatorIndices()])
+    lower = np.array([j.position_lower_limits()[0] for j in joints])
+    upper = np.array([j.position_upper_limits()[0] for j in joints])
+    speed = np.array([j.velocity_upper_limits()[0] for j in joints])
+    after = run.t > w["t_contact"] + IMPACT_WINDOW_S
+    force_limit = FORCE_LIMIT_FACTOR * run.scenario.task.force
+    f_after = _max(_col(run, "f_normal")[after])
+    return {
+        "normal_force_max_after_impact_N": f_after,
+        "normal_force_limit_N": force_limit,
+        "normal_force_limit_tripped": bool(f_after > force_limit),
+        "joint_torque_limit_tripped": bool(np.any(np.abs(tau) >= effort * (1 - 1e-9))),
+        "joint_velocity_limit_tripped": bool(np.any(np.abs(v) > speed)),
+        "joint_position_limit_tripped": bool(np.any((q < lower) | (q > upper))),
+    }
 
 
 def compute_metrics(run: Run) -> dict:
@@ -86,6 +115,7 @@ def compute_metrics(run: Run) -> dict:
         "wrist_torque_rms_Nm": [float(np.sqrt(np.mean(wrist[steady, j] ** 2)))
                                 if steady.any() else float("nan") for j in range(3)],
         "steady_window_s": float(np.sum(steady) * s.controller.control_period),
+        "limits": limits(run),
         "sim_time_s": sim_time,
         "wall_time_s": run.wall_time_s,
         "real_time_factor": sim_time / run.wall_time_s if run.wall_time_s > 0 else float("nan"),

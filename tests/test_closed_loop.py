@@ -8,6 +8,7 @@ from the paper (Figs. 8, 11, 12, 15) and the project's targets.
 """
 
 import dataclasses as dc
+import json
 from pathlib import Path
 
 import pytest
@@ -69,3 +70,23 @@ def test_smooth_bounds_on_tilted_and_curved_walls(name):
     assert m["position_error_contact_max_mm"] <= 5.0
     assert m["cop_offset_max_mm"] <= 10.0
     assert m["tool_tilt_error_max_deg"] <= 2.0
+
+
+def test_same_scenario_and_seed_give_identical_metrics():
+    def metrics():
+        m = compute_metrics(simulate(Scenario(), end_time=1.6))
+        return {k: v for k, v in m.items() if k not in ("wall_time_s", "real_time_factor")}
+    first, second = metrics(), metrics()
+    # Compared as JSON text: NaN (no steady window yet) is not equal to itself.
+    assert json.dumps(first, sort_keys=True) == json.dumps(second, sort_keys=True)
+    assert first["t_contact_s"] < 1.6  # the window covers the impact, not only free space
+
+
+def test_limits_reported(smooth):
+    limits = smooth["limits"]
+    assert limits["normal_force_limit_N"] == pytest.approx(135.0)
+    assert limits["normal_force_max_after_impact_N"] < 135.0
+    assert not any(limits[k] for k in ("normal_force_limit_tripped",
+                                       "joint_torque_limit_tripped",
+                                       "joint_velocity_limit_tripped",
+                                       "joint_position_limit_tripped"))

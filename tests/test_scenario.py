@@ -36,6 +36,25 @@ def test_exponent_without_sign_is_a_float():
     ("contact: {relaxation_time: 0.0}", ["contact.relaxation_time", "positive"]),
     ("arm: {q0: [0, 0, 0]}", ["arm.q0", "6 finite"]),
     ("wall: [1, 2]", ["wall", "expected a mapping"]),
+    ("task: {force: 500.0}", ["task.force", "500.0", "300"]),
+    ("task: {force: -90.0}", ["task.force", "-90.0"]),
+    ("controller: {K_PF: -1.0}", ["controller.K_PF", "-1.0", "non-negative"]),
+    ("controller: {position_bandwidth: 0.0}", ["controller.position_bandwidth", "positive"]),
+    ("controller: {wrist: {K_i: -5.0}}", ["controller.wrist.K_i", "-5.0", "positive"]),
+    ("controller: {transition: soft}", ["controller.transition", "'smooth' or 'direct'"]),
+    ("controller: {seek_force: 0.5}", ["controller.seek_force", "contact_force_threshold"]),
+    ("contact: {pressure_stiffness: -1.0}", ["contact.pressure_stiffness", "positive"]),
+    ("contact: {static_friction: 0.01, dynamic_friction: 0.02}",
+     ["contact.dynamic_friction", "static_friction"]),
+    ("sensors: {radars: {max_range: 0.0}}", ["sensors.radars.max_range", "positive"]),
+    ("sensors: {force_torque: {noise_std: [0, 0, 0]}}",
+     ["sensors.force_torque.noise_std", "6 finite"]),
+    ("wall: {yaw_deg: 60.0}", ["wall.yaw_deg", "60.0", "45"]),
+    ("task: {waypoints: [[1.5, 0.0]], dwell_s: [0.0]}", ["task.waypoints", "[x, y, z]"]),
+    ("task: {dwell_s: [1.0]}", ["task.dwell_s", "4 non-negative"]),
+    ("disturbance: {impact: -2.0}", ["disturbance.impact", "non-negative"]),
+    ("plant: {time_step: 0.1}", ["plant.time_step", "0.01"]),
+    ("disturbance: {enabled: 3}", ["disturbance.enabled", "expected a bool"]),
 ])
 def test_bad_scenarios_name_the_field(text, names):
     with pytest.raises(ScenarioError) as error:
@@ -47,3 +66,23 @@ def test_bad_scenarios_name_the_field(text, names):
 def test_missing_file_is_named(tmp_path):
     with pytest.raises(ScenarioError, match="nothing.yaml.*does not exist"):
         load_scenario(tmp_path / "nothing.yaml")
+
+
+def test_cli_exits_2_with_one_line_for_a_bad_scenario(tmp_path, capsys):
+    from grinding.cli import main
+
+    path = tmp_path / "bad.yaml"
+    path.write_text("task: {force: 500.0}\n")
+    assert main(["run", str(path), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "task.force" in err and "Traceback" not in err
+
+
+def test_cli_exits_2_for_an_out_folder_that_cannot_be_written(tmp_path, capsys):
+    from grinding.cli import main
+
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    assert main(["run", "--out", str(blocker / "out")]) == 2
+    err = capsys.readouterr().err
+    assert "--out" in err and "cannot write" in err
