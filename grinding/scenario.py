@@ -50,6 +50,18 @@ class Wall:
     """Extent along the surface, vertically, m."""
     thickness: float = 0.2
     """Depth of the flat wall's box, m: the compliant layer's pressure field scales with it."""
+    feature: str = "none"
+    """On a flat wall: ``none``, ``hole`` (a square hole), ``step`` (the surface steps back),
+    ``edge`` (the wall ends) or ``stiffness_change`` (the material changes), at
+    ``feature_y`` along the surface (its horizontal axis, from ``surface_point``)."""
+    feature_y: float = 0.1
+    """m."""
+    hole_size: float = 0.1
+    """m, the side of the square hole, centred at feature_y at the height of surface_point."""
+    step_depth: float = 0.005
+    """m, how far the surface steps back (away from the arm) past feature_y."""
+    stiffness_factor: float = 10.0
+    """The pressure stiffness past feature_y, times contact.pressure_stiffness."""
 
 
 @dc.dataclass
@@ -338,7 +350,18 @@ def check_ranges(s: Scenario) -> None:
     for f in ("yaw_deg", "pitch_deg"):
         v = getattr(s.wall, f)
         _require(finite(v) and abs(v) <= 45, f"wall.{f}", v, "within [-45, 45] degrees")
-    for f in ("radius", "width", "height", "thickness"):
+    _require(s.wall.feature in ("none", "hole", "step", "edge", "stiffness_change"),
+             "wall.feature", s.wall.feature,
+             "'none', 'hole', 'step', 'edge' or 'stiffness_change'")
+    _require(s.wall.feature == "none" or s.wall.shape == "flat", "wall.feature",
+             s.wall.feature, "'none' unless wall.shape is 'flat'")
+    _require(abs(s.wall.feature_y) + s.wall.hole_size / 2 < s.wall.width / 2,
+             "wall.feature_y", s.wall.feature_y, "inside the wall's width (with the hole)")
+    _require(finite(s.wall.step_depth) and abs(s.wall.step_depth) <= 0.05,
+             "wall.step_depth", s.wall.step_depth, "within [-0.05, 0.05] m")
+    _require(finite(s.wall.stiffness_factor) and 0.01 <= s.wall.stiffness_factor <= 100,
+             "wall.stiffness_factor", s.wall.stiffness_factor, "in [0.01, 100]")
+    for f in ("radius", "width", "height", "thickness", "hole_size"):
         v = getattr(s.wall, f)
         _require(finite(v) and v > 0, f"wall.{f}", v, "a positive length, m")
     c = s.contact

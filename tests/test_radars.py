@@ -76,3 +76,20 @@ def test_no_return_when_beam_misses_the_wall():
     ranges, _ = radar_readings(scenario)
     np.testing.assert_allclose(ranges[[1, 2]], 0.12, atol=1e-3)
     assert ranges[0] == NO_RETURN and ranges[3] == NO_RETURN
+
+
+@pytest.mark.parametrize("feature, far", [("step", 0.12 + 0.005), ("hole", NO_RETURN),
+                                          ("edge", NO_RETURN)])
+def test_wall_features_seen_along_the_beams(feature, far):
+    # Radars 2 and 3 (y = +0.085) look past the feature, radars 1 and 4 (y = -0.085) at
+    # the plain wall 0.12 m ahead. The step and the edge start at y = 0; the hole is
+    # 0.19 m square centred at y = 0.1 (y from 0.005 to 0.195, z within +-0.095 of the
+    # tool's height), so beams 2 and 3 pass through the wall's 0.2 m and meet nothing.
+    wall = Wall(surface_point=[1.5, 0.0, 1.2], feature=feature,
+                feature_y=0.1 if feature == "hole" else 0.0, hole_size=0.19, step_depth=0.005)
+    ranges, _ = radar_readings(Scenario(wall=wall))
+    np.testing.assert_allclose(ranges[[0, 3]], 0.12, atol=1e-3)
+    if far == NO_RETURN:
+        assert ranges[1] == NO_RETURN and ranges[2] == NO_RETURN
+    else:
+        np.testing.assert_allclose(ranges[[1, 2]], far, atol=1e-3)
