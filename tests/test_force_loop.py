@@ -10,9 +10,10 @@ from grinding.systems.force_loop import ForceLoop
 H = 1e-3  # s, control period
 
 
-def _fix(system, context, force, s_f):
+def _fix(system, context, force, s_f, wall_seen=1.0):
     system.GetInputPort("normal_force_measured").FixValue(context, [force])
     system.GetInputPort("s_f").FixValue(context, [s_f])
+    system.GetInputPort("wall_seen").FixValue(context, [wall_seen])
 
 
 def _update_at(system, context, t, force, s_f):
@@ -239,3 +240,49 @@ def test_bad_arguments_raise(kwargs, name):
     args.update(kwargs)
     with pytest.raises(ValueError, match=name):
         ForceLoop(**args)
+
+
+def _in_contact(system):
+    context = system.CreateDefaultContext()
+    _update_at(system, context, 1.0, force=0.0, s_f=1.0)  # S_f = 1: seek at F_0
+    _update_at(system, context, 1.1, force=6.0, s_f=1.0)  # contact: ramp from 1.1
+    for k in range(1, 11):
+        _update_at(system, context, 1.1 + k * H, force=6.0, s_f=1.0)
+    return context
+
+
+def test_contact_loss_goes_back_to_seeking_at_f_0():
+    # F_0 = 10, threshold 5 N, loss after 20 ms below it (contact_loss_s = 0.02).
+    system = ForceLoop(f_final=90.0, ramp_duration_s=0.5, K_PF=0.5, f_0=10.0, K_IF=20.0,
+                       contact_loss_s=0.02, control_period_s=H)
+    context = _in_contact(system)
+    assert _out(system, context, "t_impact") == pytest.approx(1.1)
+    assert _out(system, context, "force_error_integral") != 0.0
+    t0 = 1.2
+    for k in range(20):  # 0 .. 19 ms below the threshold: still in contact
+        _update_at(system, context, t0 + k * H, force=0.0, s_f=1.0)
+    assert _out(system, context, "t_impact") == pytest.approx(1.1)
+    _update_at(system, context, t0 + 20 * H, force=0.0, s_f=1.0)  # 20 ms: lost
+    assert math.isnan(_out(system, context, "t_impact"))
+    assert _out(system, context, "force_error_integral") == 0.0
+    # seeking again: F_d = F_0 = 10, F_cmd = 10 + 0.5 * (10 - 0) = 15, not 90 + ...
+    assert _at(system, context, t0 + 0.03, force=0.0) == pytest.approx((15.0, 10.0))
+    # touching again at 1.3 restarts the ramp from F_0: mid-ramp 1.55 gives 50 N
+    _update_at(system, context, 1.3, force=6.0, s_f=1.0)
+    assert _out(system, context, "t_impact") == pytest.approx(1.3)
+    assert _at(system, context, 1.55, force=50.0) == pytest.approx((50.0, 50.0))
+
+
+def test_wall_gone_means_no_push():
+    # The radars see no wall in reach and nothing touches: F_d = F_cmd = 0 (the force
+    # axis only damps); when the wall is seen again the loop seeks at F_0.
+    system = ForceLoop(f_final=90.0, ramp_duration_s=0.5, K_PF=0.5, f_0=10.0,
+                       control_period_s=H)
+    context = _in_contact(system)
+    for k in range(30):
+        context.SetTime(1.2 + k * H)
+        _fix(system, context, 0.0, 1.0, wall_seen=0.0)
+        context.SetDiscreteState(system.EvalUniquePeriodicDiscreteUpdate(context))
+    assert _out(system, context, "f_d") == 0.0 and _out(system, context, "f_cmd") == 0.0
+    _update_at(system, context, 1.3, force=0.0, s_f=1.0)  # wall seen again
+    assert _out(system, context, "f_d") == pytest.approx(10.0)

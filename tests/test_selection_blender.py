@@ -94,15 +94,44 @@ def test_no_return_gives_zero():
     assert _outputs(system, math.nan) == (0.0, 1.0)
 
 
-def test_smooth_ignores_force_and_has_feedthrough_from_d_wall_only():
+def test_smooth_has_feedthrough_from_d_wall_only():
     system = SelectionBlender(D_INITIAL, D_FINAL)
+    # the force acts only through the contact latch's update, not directly
     assert _outputs(system, 0.06, force=500.0)[0] == pytest.approx(0.1, rel=1e-12)
     d_wall = system.GetInputPort("d_wall").get_index()
     force = system.GetInputPort("normal_force_measured").get_index()
     s_f = system.GetOutputPort("s_f").get_index()
     assert system.HasDirectFeedthrough(input_port=d_wall, output_port=s_f)
     assert not system.HasDirectFeedthrough(input_port=force, output_port=s_f)
-    assert system.num_discrete_state_groups() == 0
+
+
+def test_smooth_holds_s_f_at_1_after_first_contact():
+    # Before contact S_f follows the radars; once the force has exceeded the threshold
+    # it stays 1 even when the radars see the wall far away or not at all (a hole).
+    system = SelectionBlender(D_INITIAL, D_FINAL, force_threshold=5.0)
+    context = system.CreateDefaultContext()
+    assert _outputs(system, 0.06, force=0.0, context=context)[0] == pytest.approx(0.1)
+    _update(system, context, force=6.0)
+    for d_wall in (0.06, 0.5, math.inf, math.nan):
+        assert _outputs(system, d_wall, force=0.0, context=context) == (1.0, 0.0)
+    # Out of view (inf: a hole, the edge) the latch holds through updates ...
+    _update(system, context, force=0.0, d_wall=math.inf)
+    assert _outputs(system, math.inf, context=context) == (1.0, 0.0)
+    # ... touching, it holds too; off a wall in view by more than 2 mm, it releases.
+    _update(system, context, force=6.0, d_wall=D_INITIAL + 0.005)
+    assert _outputs(system, D_INITIAL + 0.005, context=context) == (1.0, 0.0)
+    _update(system, context, force=0.0, d_wall=D_INITIAL + 0.005)
+    s_f = _outputs(system, D_INITIAL + 0.005, context=context)[0]
+    assert s_f == pytest.approx(system.smooth_s_f(D_INITIAL + 0.005)) and s_f < 1.0
+
+
+def test_wall_seen_within_the_blending_range():
+    system = SelectionBlender(D_INITIAL, D_FINAL)
+    context = system.CreateDefaultContext()
+    for d_wall, seen in ((D_INITIAL, 1.0), (D_FINAL, 1.0), (D_FINAL + 1e-6, 0.0),
+                         (math.inf, 0.0), (math.nan, 0.0)):
+        system.GetInputPort("d_wall").FixValue(context, [d_wall])
+        assert system.GetOutputPort("wall_seen").Eval(context)[0] == seen
 
 
 def test_direct_mode_latch():

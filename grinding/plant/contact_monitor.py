@@ -19,8 +19,10 @@ SIGNALS = ("f_normal", "f_tangential", "cop_y", "cop_z", "tilt", "in_contact")
 class ContactMonitor(LeafSystem):
     """The contact as it really is: force along the true wall normal, centre of pressure, tilt.
 
-    The wall's inward normal n_W at the point nearest the tcp comes from the scene graph's
-    signed-distance gradient (any wall shape). From the contact results:
+    The wall's inward normal n_W is the area-weighted mean normal of the disc's contact
+    patches while in contact (a step's riser or a hole's rim near the tcp does not count),
+    and out of contact the normal at the wall point nearest the tcp (the scene graph's
+    signed-distance gradient). From the contact results:
 
     - ``f_normal``: the disc's push on the wall along n_W, N;
     - ``f_tangential``: the magnitude of the in-plane part, N;
@@ -62,15 +64,30 @@ class ContactMonitor(LeafSystem):
                        if d.id_G in self._walls), key=lambda d: d.distance)
         return -np.asarray(nearest.grad_W) / np.linalg.norm(nearest.grad_W)
 
+    def _patch_normal_W(self, results, x_T) -> np.ndarray:
+        """Area-weighted mean face normal of the disc's patches, signed along x_T."""
+        total = np.zeros(3)
+        for i in range(results.num_hydroelastic_contacts()):
+            surface = results.hydroelastic_contact_info(i).contact_surface()
+            if self._disc_id not in (surface.id_M(), surface.id_N()):
+                continue
+            for f in range(surface.num_faces()):
+                total += surface.area(f) * np.asarray(surface.face_normal(f))
+        n = total / np.linalg.norm(total)
+        return n if np.dot(n, x_T) >= 0 else -n
+
     def _calc(self, context, output: BasicVector):
         X_WT = self._poses.Eval(context)[self._tool] @ self._X_ToTcp
         p_WT, x_T = X_WT.translation(), X_WT.rotation().matrix()[:, 0]
         n = self.wall_normal_W(context, p_WT)
         tilt = np.arccos(np.clip(np.dot(n, x_T), -1.0, 1.0))
-        F, patches = disc_force_on_tool_W(self._contact.Eval(context), self._disc_id)
+        results = self._contact.Eval(context)
+        F, patches = disc_force_on_tool_W(results, self._disc_id)
         if not patches:
             output.SetFromVector([0.0, 0.0, np.nan, np.nan, tilt, 0.0])
             return
+        n = self._patch_normal_W(results, x_T)
+        tilt = np.arccos(np.clip(np.dot(n, x_T), -1.0, 1.0))
         # The resultant on the tool about the tcp, in T.
         F_T = F.Shift(p_WT)
         R_TW = X_WT.rotation().inverse()

@@ -9,6 +9,8 @@ from pydrake.systems.framework import LeafSystem
 _T_IMPACT = 0
 _INTEGRAL = 1
 _T_SEEK = 2
+_T_LOST = 3  # when the measured force last fell below the threshold in contact (NaN: not)
+_GONE = 4  # 1 while the radars see no wall in reach and nothing touches: hold, F_d = 0
 
 
 def _number(value, name, *, minimum=None, strict=False, allow_inf=False):
@@ -36,6 +38,7 @@ class ForceLoop(LeafSystem):
         input_ports:
         - normal_force_measured
         - s_f
+        - wall_seen
         output_ports:
         - f_cmd
         - f_d
@@ -50,6 +53,7 @@ class ForceLoop(LeafSystem):
     - ``normal_force_measured`` (1, N): F_res, from the wrist force/torque sensor
       (compensated for the tool's weight and inertia upstream). NaN = no measurement.
     - ``s_f`` (1): S_f from the SelectionBlender.
+    - ``wall_seen`` (1): 1 while the radars see the wall within reach (SelectionBlender).
 
     Outputs:
 
@@ -94,6 +98,13 @@ class ForceLoop(LeafSystem):
     drive the tool into the wall (DESIGN.md 4b), which is why the ramp starts only at
     contact.
 
+    **Losing the wall.** When the measured force stays below ``force_threshold`` for
+    ``contact_loss_s`` in contact (a hole, a step down, the tool leaving the wall), the loop
+    goes back to seeking at F_0 (the integral reset): it does not push F_final into
+    nothing. While the radars see no wall in reach (``wall_seen`` = 0) and nothing
+    touches, F_d = F_cmd = 0: the force axis only damps (the hybrid law), so the tool holds
+    its distance and never drives blind.
+
     **Seeking the wall with F_0** (our reading of eq. 14's F_0). With ``f_0`` = 0 the
     ramp starts when S_f reaches ``s_f_contact`` (the paper). With ``f_0`` > 0, from
     that moment F_d = F_0, a gentle constant push that closes the last gap (the
@@ -130,6 +141,7 @@ class ForceLoop(LeafSystem):
         s_f_contact=0.99,
         force_threshold=5.0,
         control_period_s=1e-3,
+        contact_loss_s=0.02,
     ):
         super().__init__()
         self._f_final = _number(f_final, "f_final", minimum=0.0)
@@ -147,14 +159,17 @@ class ForceLoop(LeafSystem):
             force_threshold, "force_threshold", minimum=0.0, strict=True
         )
         self._h = _number(control_period_s, "control_period_s", minimum=0.0, strict=True)
+        self._loss_s = _number(contact_loss_s, "contact_loss_s", minimum=0.0, strict=True)
         self._r_f = (self._f_final - self._f_0) / self._w  # corrected rate of eq. (14)
 
         self._force_port = self.DeclareVectorInputPort(name="normal_force_measured", size=1)
         self._s_f_port = self.DeclareVectorInputPort(name="s_f", size=1)
+        self._wall_seen_port = self.DeclareVectorInputPort(name="wall_seen", size=1)
 
-        # [t_impact (s, NaN = no contact yet), integral of F_d - F_res (N s),
-        #  t_seek (s, NaN until S_f reaches s_f_contact)]
-        self._state_index = self.DeclareDiscreteState(np.array([math.nan, 0.0, math.nan]))
+        # [t_impact (s, NaN = not in contact), integral of F_d - F_res (N s),
+        #  t_seek (s, NaN until S_f reaches s_f_contact), t_lost (s), gone (0/1)]
+        self._state_index = self.DeclareDiscreteState(
+            np.array([math.nan, 0.0, math.nan, math.nan, 0.0]))
         self.DeclarePeriodicDiscreteUpdateEvent(
             period_sec=self._h, offset_sec=0.0, update=self._update
         )
@@ -205,43 +220,52 @@ class ForceLoop(LeafSystem):
 
     def _update(self, context, discrete_state):
         t = context.get_time()
-        t_impact, integral = self._state(context)
-        t_seek = self._t_seek(context)
+        t_impact, integral, t_seek, t_lost, _ = \
+            context.get_discrete_state(self._state_index).get_value()
         force = self._force_port.Eval(context)[0]
         touching = math.isfinite(force) and force >= self._force_threshold
         if math.isnan(t_seek):
             if self._s_f_port.Eval(context)[0] >= self._s_f_contact or touching:
                 t_seek = t
+        gone = not touching and self._wall_seen_port.Eval(context)[0] < 0.5
         if math.isnan(t_impact):
             # With F_0 = 0 nothing would close the last gap: the ramp starts with S_f = 1
             # (the paper). With F_0 > 0 the tool seeks the wall at F_0 and the ramp starts
             # when the measured force shows contact. The integral starts from 0 here.
-            if not math.isnan(t_seek) and (self._f_0 == 0.0 or touching):
-                t_impact = t
+            if not math.isnan(t_seek) and not gone and (self._f_0 == 0.0 or touching):
+                t_impact, t_lost = t, math.nan
         elif touching:
+            t_lost = math.nan
             error = self.force_reference(t, t_impact) - force
             integral = min(
                 max(integral + self._h * error, -self._integral_limit), self._integral_limit
             )
-        # else: no new measurement, or no contact (the gap after S_f reached 1, a hole in
-        # the wall): hold the integral, so it cannot wind up while nothing resists.
+        elif math.isnan(t_lost):
+            t_lost = t  # the force fell away: a hole, a step, a sensor glitch
+        elif t - t_lost >= self._loss_s:
+            # Contact lost: seek again at F_0 rather than push with F_final into nothing
+            # (the tool would lunge); the ramp restarts from F_0 at the next contact.
+            t_impact, t_lost, integral = math.nan, math.nan, 0.0
+        # The integral holds while nothing is measured or nothing resists (no windup).
         discrete_state.get_mutable_vector(self._state_index).set_value(
-            np.array([t_impact, integral, t_seek])
+            np.array([t_impact, integral, t_seek, t_lost, float(gone)])
         )
 
     def _f_d(self, context):
-        t_impact, _ = self._state(context)
+        t_impact, _, t_seek, _, gone = context.get_discrete_state(self._state_index).get_value()
+        if math.isnan(t_seek) or gone > 0.5:
+            return 0.0  # free space, or the wall is gone: no push, the axis holds (damped)
         if math.isnan(t_impact):
-            return 0.0 if math.isnan(self._t_seek(context)) else self._f_0  # seeking
+            return self._f_0  # seeking the wall
         return self.force_reference(context.get_time(), t_impact)
 
     def _calc_f_d(self, context, output):
         output.SetAtIndex(0, self._f_d(context))
 
     def _calc_f_cmd(self, context, output):
-        _, integral = self._state(context)
-        if math.isnan(self._t_seek(context)):
-            output.SetAtIndex(0, 0.0)  # no force command before contact (DESIGN 4b)
+        _, integral, t_seek, _, gone = context.get_discrete_state(self._state_index).get_value()
+        if math.isnan(t_seek) or gone > 0.5:
+            output.SetAtIndex(0, 0.0)  # no force command in free space (DESIGN 4b)
             return
         f_d = self._f_d(context)
         f_cmd = f_d + self._K_IF * integral

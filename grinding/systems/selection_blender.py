@@ -66,6 +66,17 @@ class SelectionBlender(LeafSystem):
     ``control_period_s``; ``s_f`` reads only the latch, so it has no direct feedthrough).
     A NaN force never sets the latch. ``d_wall`` is ignored.
 
+    **After first contact** S_f stays 1 in both modes: the normal axis is then force
+    controlled whatever the radars read, so a hole or a dusty radar cannot hand it back
+    to a position target 2 cm inside the wall (the tool would lunge); the force loop
+    decides what to push (``wall_seen`` = 0 and nothing touching: nothing). In smooth
+    mode only, once nothing touches and the radars see the wall more than
+    ``release_gap`` (m) beyond d_initial but within d_final (the tool is off a wall it
+    sees: a step down), S_f returns to the smooth law, which brings the tool back to the
+    wall as on the first approach.
+
+    ``wall_seen`` (1): 1 while d_wall <= d_final (the wall is within the blending range).
+
     Arguments: ``d_initial`` (m), ``d_final`` (m) with d_final > d_initial >= 0;
     ``s_f_final`` and ``s_f0`` with 0 < s_f_final < s_f0 <= 1 (the paper uses
     s_f0 = 1 and a small s_f_final); ``mode`` "smooth" or "direct";
@@ -82,6 +93,7 @@ class SelectionBlender(LeafSystem):
         mode="smooth",
         force_threshold=5.0,
         control_period_s=1e-3,
+        release_gap=0.002,
     ):
         super().__init__()
         d_initial = _finite(d_initial, "d_initial")
@@ -116,27 +128,34 @@ class SelectionBlender(LeafSystem):
         self._s_f0 = s_f0
         self._mode = mode
         self._force_threshold = force_threshold
+        self._release_gap = _finite(release_gap, "release_gap")
+        if self._release_gap <= 0.0:
+            raise ValueError(f"release_gap must be > 0 (m), got {release_gap}")
         self._k_a = math.log(s_f_final / s_f0) / (d_final - d_initial)  # corrected (12)
         self._log_s_f0 = math.log(s_f0)
 
         self._d_wall_port = self.DeclareVectorInputPort(name="d_wall", size=1)
         self._force_port = self.DeclareVectorInputPort(name="normal_force_measured", size=1)
 
+        # Latch: 0 until the force first exceeds the threshold, then 1 (both modes).
+        self._latch_index = self.DeclareDiscreteState(1)
+        self.DeclarePeriodicDiscreteUpdateEvent(
+            period_sec=control_period_s, offset_sec=0.0, update=self._update_latch
+        )
+        prerequisites = {self.xd_ticket()}
         if mode == "smooth":
-            prerequisites = {self._d_wall_port.ticket()}
-        else:
-            # Latch: 0 until the force first exceeds the threshold, then 1.
-            self._latch_index = self.DeclareDiscreteState(1)
-            self.DeclarePeriodicDiscreteUpdateEvent(
-                period_sec=control_period_s, offset_sec=0.0, update=self._update_latch
-            )
-            prerequisites = {self.xd_ticket()}
+            prerequisites.add(self._d_wall_port.ticket())
         self._s_f_port = self.DeclareVectorOutputPort(
             name="s_f", size=1, calc=self._calc_s_f, prerequisites_of_calc=prerequisites
         )
         self._s_v_port = self.DeclareVectorOutputPort(
             name="s_v", size=1, calc=self._calc_s_v, prerequisites_of_calc=prerequisites
         )
+        self._wall_seen_port = self.DeclareVectorOutputPort(
+            name="wall_seen", size=1,
+            calc=lambda context, out: out.SetAtIndex(
+                0, float(self._d_wall_port.Eval(context)[0] <= self._d_final)),
+            prerequisites_of_calc={self._d_wall_port.ticket()})
 
     @property
     def k_a(self):
@@ -168,11 +187,18 @@ class SelectionBlender(LeafSystem):
         force = self._force_port.Eval(context)[0]
         if latched < 0.5 and force > self._force_threshold:  # False for NaN
             discrete_state.get_mutable_vector(self._latch_index).SetAtIndex(0, 1.0)
+        elif latched > 0.5 and self._mode == "smooth" and not force > self._force_threshold:
+            d_wall = self._d_wall_port.Eval(context)[0]
+            if self._d_initial + self._release_gap < d_wall <= self._d_final:
+                # Off the wall (a step down) with the wall in view: approach it again
+                # along the smooth law. A wall out of view (a hole, the edge) keeps S_f.
+                discrete_state.get_mutable_vector(self._latch_index).SetAtIndex(0, 0.0)
 
     def _s_f_value(self, context):
+        latched = context.get_discrete_state(self._latch_index).GetAtIndex(0)
         if self._mode == "smooth":
-            return self.smooth_s_f(self._d_wall_port.Eval(context)[0])
-        return context.get_discrete_state(self._latch_index).GetAtIndex(0)
+            return max(latched, self.smooth_s_f(self._d_wall_port.Eval(context)[0]))
+        return latched
 
     def _calc_s_f(self, context, output):
         output.SetFromVector(np.array([self._s_f_value(context)]))
