@@ -125,6 +125,7 @@ def build_controller(scenario: Scenario) -> Diagram:
     for system in (blender, force):
         connect(normal_force.get_output_port(), system.GetInputPort("normal_force_measured"))
     connect(blender.GetOutputPort("s_f"), force.GetInputPort("s_f"))
+    connect(blender.GetOutputPort("wall_seen"), force.GetInputPort("wall_seen"))
     connect(position.GetOutputPort("alpha_v"), law.GetInputPort("alpha_v"))
     connect(force.GetOutputPort("f_cmd"), law.GetInputPort("f_cmd"))
     connect(blender.GetOutputPort("s_f"), law.GetInputPort("s_f"))
