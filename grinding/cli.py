@@ -1,7 +1,9 @@
-"""The ``grinding`` command: run the paper's scenario, or compare smooth and direct switching."""
+"""The ``grinding`` command: run the paper's scenario, compare smooth and direct switching,
+or draw the block diagram."""
 
 import argparse
 import dataclasses as dc
+import functools
 import json
 import sys
 from pathlib import Path
@@ -58,12 +60,22 @@ def _progress(label: str):
     return update
 
 
-def run_one(scenario, out: Path, label: str, end_time=None, reference=True):
-    """Simulates, then writes metrics.json, logs.npz, scenario.yaml and the figures.
+@functools.cache
+def _hidden_meshcat():
+    """One Meshcat per process that only records the replays (nobody watches it live)."""
+    from grinding.visualization import make_meshcat
 
-    With ``reference`` and the disturbance on, a second run without it gives joint 4's
-    torque "without the disturbance" of Fig. 16 (logged as ``reference_tau_4``).
-    Returns (metrics, run)."""
+    return make_meshcat(hidden=True)
+
+
+def run_one(scenario, out: Path, label: str, end_time=None, reference=True, meshcat=None):
+    """Simulates, then writes metrics.json, logs.npz, scenario.yaml, replay.html and the
+    figures.
+
+    The run is recorded into replay.html (an offline Meshcat replay); with ``meshcat`` it
+    is also drawn live there. With ``reference`` and the disturbance on, a second run
+    without it gives joint 4's torque "without the disturbance" of Fig. 16 (logged as
+    ``reference_tau_4``). Returns (metrics, run)."""
     from pydrake.common.yaml import yaml_dump_typed
 
     from grinding.figures import write_figures
@@ -71,7 +83,9 @@ def run_one(scenario, out: Path, label: str, end_time=None, reference=True):
     from grinding.simulate import save_logs, simulate
 
     (out / "scenario.yaml").write_text(yaml_dump_typed(scenario))
-    run = simulate(scenario, end_time=end_time, progress=_progress(label))
+    run = simulate(scenario, end_time=end_time, progress=_progress(label),
+                   meshcat=_hidden_meshcat() if meshcat is None else meshcat,
+                   replay=out / "replay.html", live=meshcat is not None)
     if reference and scenario.disturbance.enabled and run.failure is None:
         quiet = dc.replace(scenario, disturbance=dc.replace(scenario.disturbance,
                                                             enabled=False))
@@ -119,8 +133,15 @@ def _print_summary(metrics: dict) -> None:
 def cmd_run(args) -> int:
     scenario = load_scenario(args.scenario)
     out = _out_dir(args.out)
+    meshcat = None
+    if args.meshcat:
+        from grinding.visualization import make_meshcat
+
+        meshcat = make_meshcat()
+        print(f"meshcat: live view at {meshcat.web_url()} (the replay goes to "
+              f"{out}/replay.html)", file=sys.stderr, flush=True)
     metrics, _ = run_one(scenario, out, scenario.controller.transition, args.end_time,
-                         reference=not args.no_reference)
+                         reference=not args.no_reference, meshcat=meshcat)
     print(f"{scenario.controller.transition} transition -> {out}/metrics.json")
     _print_summary(metrics)
     return 0 if metrics["completed"] else 1
@@ -146,6 +167,43 @@ def cmd_compare(args) -> int:
     return 0 if all(m["completed"] for m in results.values()) else 1
 
 
+def _depth(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number >= 0")
+    return value
+
+
+def cmd_graph(args) -> int:
+    from grinding.diagram import build_diagram
+    from grinding.visualization import (GRAPH_FORMATS, GraphvizMissing, find_system,
+                                        write_graph)
+
+    out = Path(args.out)
+    if out.suffix.lower() not in GRAPH_FORMATS:
+        raise ScenarioError(f"--out {args.out!r}: the suffix must be one of "
+                            + ", ".join(GRAPH_FORMATS))
+    system = build_diagram(load_scenario(args.scenario)).diagram
+    if args.system is not None:
+        try:
+            system = find_system(system, args.system)
+        except LookupError as error:
+            raise ScenarioError(f"--system: {error.args[0]}") from None
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        write_graph(system, out, max_depth=args.depth)
+    except GraphvizMissing as error:
+        raise ScenarioError(str(error)) from None
+    except OSError as error:
+        message = f"--out {args.out!r}: cannot write there ({error.strerror})"
+        raise ScenarioError(message) from None
+    print(f"{system.get_name()} -> {out}")
+    return 0
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(
         prog="grinding",
@@ -164,6 +222,21 @@ def main(argv=None) -> int:
     sub.choices["run"].add_argument(
         "--no-reference", action="store_true",
         help="skip the second run without the disturbance (Fig. 16's reference)")
+    sub.choices["run"].add_argument(
+        "--meshcat", action="store_true",
+        help="draw the run live in Meshcat (its URL is printed); every run also writes "
+             "replay.html, an offline replay")
+    p = sub.add_parser("graph", help="draw the block diagram (the paper's Figs. 2 and 3)")
+    p.add_argument("scenario", nargs="?", default=None,
+                   help="scenario YAML (default: the paper's scenario)")
+    p.add_argument("--out", required=True, metavar="FILE",
+                   help="FILE.svg or FILE.png (the suffix chooses the format)")
+    p.add_argument("--system", default=None, metavar="NAME",
+                   help="draw only this subsystem, at any depth (e.g. controller, world, "
+                        "wrist_admittance; default: the whole closed loop)")
+    p.add_argument("--depth", type=_depth, default=None, metavar="N",
+                   help="expand nested diagrams N levels (default: all)")
+    p.set_defaults(func=cmd_graph)
     args = parser.parse_args(argv)
     try:
         return args.func(args)

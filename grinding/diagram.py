@@ -27,6 +27,7 @@ from grinding.systems.selection_blender import SelectionBlender
 from grinding.systems.tool_kinematics import ToolKinematics
 from grinding.systems.trajectory_source import TrajectorySource
 from grinding.systems.wrist_admittance import WristAdmittance, admittance_gains
+from grinding.visualization import add_visualizers
 
 RADAR_SETBACK = 0.05
 """m: the radars sit this far behind the disc face (urdf/grinding_arm.urdf), so a radar
@@ -167,8 +168,10 @@ class Built:
     loggers: dict
 
 
-def build_diagram(scenario: Scenario) -> Built:
-    """World + controller + grinding process + loggers, wired by name."""
+def build_diagram(scenario: Scenario, meshcat=None) -> Built:
+    """World + controller + grinding process + loggers, wired by name; with a
+    ``pydrake.geometry.Meshcat``, also the scene and contact forces drawn in it
+    (``grinding.visualization.add_visualizers``)."""
     builder = DiagramBuilder()
     world = builder.AddNamedSystem("world", build_world(scenario))
     controller = builder.AddNamedSystem("controller", build_controller(scenario))
@@ -200,6 +203,8 @@ def build_diagram(scenario: Scenario) -> Built:
     log("disc_torque", torque)
     for name in ("arm_state", "contact_truth", "f_norm"):
         log(name, world.GetOutputPort(name))
+    if meshcat is not None:
+        add_visualizers(builder, world, meshcat)
     diagram = builder.Build()
     diagram.set_name("grinding")
     return Built(diagram, world, controller, loggers)

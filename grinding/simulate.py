@@ -1,5 +1,6 @@
 """Simulate a scenario's closed loop and collect its logs, keeping them if the run fails."""
 
+import contextlib
 import dataclasses as dc
 import time
 
@@ -9,6 +10,7 @@ from pydrake.systems.analysis import Simulator
 from grinding.diagram import build_diagram, make_trajectory
 from grinding.plant.world import world_plant
 from grinding.scenario import Scenario
+from grinding.visualization import recording
 
 
 @dc.dataclass
@@ -28,20 +30,39 @@ def duration(scenario: Scenario) -> float:
     return make_trajectory(scenario).duration() + scenario.task.settle_s
 
 
-def simulate(scenario: Scenario, *, end_time: float | None = None, progress=None) -> Run:
+def simulate(scenario: Scenario, *, end_time: float | None = None, progress=None,
+             meshcat=None, replay=None, live: bool = True) -> Run:
     """Runs ``scenario`` to ``end_time`` (default: ``duration(scenario)``).
 
     ``progress(t, end_time)`` is called about every 0.05 s of simulated time. A solver
     failure ends the run early: ``Run.failure`` says why and the logs hold what came before.
+    With a ``pydrake.geometry.Meshcat``, the scene and the contact forces are drawn in it
+    (``live``: while running, else only into the recording), the recording is published at
+    the end and, with a ``replay`` path, written there as one offline HTML file, also when
+    the run stops early.
     """
     end_time = duration(scenario) if end_time is None else end_time
-    built = build_diagram(scenario)
+    built = build_diagram(scenario, meshcat)
     simulator = Simulator(built.diagram)
     context = simulator.get_mutable_context()
     plant = world_plant(built.world)
     plant.SetPositions(plant.GetMyMutableContextFromRoot(context), scenario.arm.q0)
-    failure = None
-    start = time.perf_counter()
+    record = (contextlib.nullcontext() if meshcat is None
+              else recording(meshcat, replay, live=live))
+    with record:
+        start = time.perf_counter()
+        failure = _advance(simulator, end_time, progress)
+        wall = time.perf_counter() - start
+    logs = {name: sink.FindLog(context) for name, sink in built.loggers.items()}
+    n = min(log.num_samples() for log in logs.values())
+    t = logs["actuation"].sample_times()[:n]
+    data = {name: log.data()[:, :n].T.copy() for name, log in logs.items()}
+    return Run(scenario, t, data, wall, failure)
+
+
+def _advance(simulator: Simulator, end_time: float, progress) -> str | None:
+    """Advances to ``end_time`` in 0.05 s steps; returns why it stopped early, or None."""
+    context = simulator.get_context()
     try:
         simulator.Initialize()
         t = 0.0
@@ -52,13 +73,8 @@ def simulate(scenario: Scenario, *, end_time: float | None = None, progress=None
                 progress(t, end_time)
     except RuntimeError as error:
         lines = str(error).strip().splitlines() or ["unknown error"]
-        failure = f"simulation failed at t = {context.get_time():.3f} s: {lines[0]}"
-    wall = time.perf_counter() - start
-    logs = {name: sink.FindLog(context) for name, sink in built.loggers.items()}
-    n = min(log.num_samples() for log in logs.values())
-    t = logs["actuation"].sample_times()[:n]
-    data = {name: log.data()[:, :n].T.copy() for name, log in logs.items()}
-    return Run(scenario, t, data, wall, failure)
+        return f"simulation failed at t = {context.get_time():.3f} s: {lines[0]}"
+    return None
 
 
 def save_logs(run: Run, path) -> None:
