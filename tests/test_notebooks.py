@@ -1,0 +1,113 @@
+"""The notebooks in notebooks/ run top to bottom, shortened, and are stored without outputs.
+
+Each notebook starts with a cell tagged ``parameters`` that defines ``END_TIME`` (simulated
+s). The test inserts a cell after it that caps END_TIME at SHORT_END_TIME, executes the
+notebook in memory with nbclient (the stored file is not touched) and fails on any cell
+error. A last cell per notebook checks that the shortened run still tells its story.
+"""
+
+import json
+import sys
+from pathlib import Path
+
+import nbformat
+import pytest
+from nbclient import NotebookClient
+
+NOTEBOOK_DIR = Path(__file__).resolve().parents[1] / "notebooks"
+NOTEBOOKS = sorted(NOTEBOOK_DIR.glob("*.ipynb"))
+SHORT_END_TIME = 1.6
+"""s: past the first contact in both transitions (direct ~0.9 s, smooth ~1.3 s)."""
+KERNEL_NAME = "grinding-tests"
+CELL_TIMEOUT_S = 300
+
+CHECKS = {
+    "01_paper_scenario.ipynb": """
+assert run.failure is None, run.failure
+assert abs(run.t[-1] - END_TIME) < 2 * scenario.controller.control_period
+assert np.isfinite(metrics["t_contact_s"]), "the shortened run must reach the wall"
+""",
+    "02_wrist_admittance.ipynb": """
+assert worst < 1e-9 and others < 1e-12, (worst, others)
+for _, zeta, overshoot, t_peak, overshoot_formula, t_peak_formula in rows:
+    if zeta < 1:
+        assert abs(overshoot - overshoot_formula) < 1e-3 and abs(t_peak - t_peak_formula) <= h
+""",
+    "03_smooth_vs_direct.ipynb": """
+assert all(run.failure is None for run in runs.values())
+assert (metrics["direct"]["impact_force_overshoot_N"]
+        > 5 * metrics["smooth"]["impact_force_overshoot_N"]), metrics
+""",
+}
+
+
+@pytest.fixture(scope="module")
+def kernel_name(tmp_path_factory):
+    """A kernel spec that runs ipykernel in this interpreter (the venv's), found first.
+
+    JUPYTER_PATH comes before the user's and the system's Jupyter directories, so a
+    ``python3`` kernel of another Python elsewhere on the machine cannot be picked up.
+    """
+    root = tmp_path_factory.mktemp("jupyter")
+    spec = root / "kernels" / KERNEL_NAME
+    spec.mkdir(parents=True)
+    (spec / "kernel.json").write_text(json.dumps({
+        "argv": [sys.executable, "-m", "ipykernel_launcher", "-f", "{connection_file}"],
+        "display_name": "grinding tests",
+        "language": "python",
+    }))
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setenv("JUPYTER_PATH", str(root))
+        patch.setenv("JUPYTER_RUNTIME_DIR", str(root / "runtime"))  # connection files
+        yield KERNEL_NAME
+
+
+def _parameters_index(nb) -> int:
+    tagged = [i for i, cell in enumerate(nb.cells)
+              if "parameters" in cell.get("metadata", {}).get("tags", [])]
+    assert len(tagged) == 1, "exactly one cell tagged 'parameters'"
+    assert nb.cells[tagged[0]].cell_type == "code"
+    assert "END_TIME" in nb.cells[tagged[0]].source
+    return tagged[0]
+
+
+def _shortened(path: Path):
+    nb = nbformat.read(path, as_version=4)
+    i = _parameters_index(nb)
+    nb.cells.insert(i + 1, nbformat.v4.new_code_cell(
+        f"END_TIME = {SHORT_END_TIME} if END_TIME is None else min(END_TIME, {SHORT_END_TIME})",
+        metadata={"tags": ["injected-parameters"]}))
+    nb.cells.append(nbformat.v4.new_code_cell(CHECKS[path.name].strip()))
+    return nb
+
+
+def _outputs(nb):
+    return [out for cell in nb.cells if cell.cell_type == "code" for out in cell.outputs]
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
+def test_notebook_runs(path, kernel_name):
+    assert path.name in CHECKS, f"add a check for {path.name} to CHECKS"
+    nb = _shortened(path)
+    client = NotebookClient(nb, kernel_name=kernel_name, timeout=CELL_TIMEOUT_S,
+                            resources={"metadata": {"path": str(path.parent)}})
+    client.execute()  # raises CellExecutionError on the first failing cell
+    outputs = _outputs(nb)
+    assert not [out for out in outputs if out.output_type == "error"]
+    # The figures rendered inline (not swallowed by a non-interactive backend).
+    assert any("image/png" in out.get("data", {}) for out in outputs), "no inline figure"
+    warnings = [out.text for out in outputs
+                if out.output_type == "stream" and out.name == "stderr"]
+    assert not any("non-interactive" in text for text in warnings), warnings
+
+
+def test_notebooks_are_stored_without_outputs():
+    assert len(NOTEBOOKS) >= 3, f"expected at least 3 notebooks in {NOTEBOOK_DIR}"
+    for path in NOTEBOOKS:
+        nb = nbformat.read(path, as_version=4)
+        nbformat.validate(nb)
+        _parameters_index(nb)
+        for cell in nb.cells:
+            if cell.cell_type == "code":
+                assert cell.outputs == [], f"{path.name}: a cell has stored outputs"
+                assert cell.execution_count is None, f"{path.name}: a cell has an execution count"
