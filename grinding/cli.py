@@ -204,6 +204,13 @@ def cmd_graph(args) -> int:
     return 0
 
 
+def cmd_faults(args) -> int:
+    from grinding.faults import run_faults_command
+
+    return run_faults_command(args.out, names=args.only, end_time=args.end_time,
+                              scenario=args.scenario)
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(
         prog="grinding",
@@ -237,6 +244,16 @@ def main(argv=None) -> int:
     p.add_argument("--depth", type=_depth, default=None, metavar="N",
                    help="expand nested diagrams N levels (default: all)")
     p.set_defaults(func=cmd_graph)
+    p = sub.add_parser("faults", help="run the fault matrix: which faults the controller "
+                                      "survives (faults.md, faults.json)")
+    p.add_argument("scenario", nargs="?", default=None,
+                   help="base scenario YAML (default: the paper's scenario)")
+    p.add_argument("--out", required=True, help="folder for faults.md and faults.json")
+    p.add_argument("--only", nargs="+", default=None, metavar="FAULT",
+                   help="run only these faults (names as in grinding/faults.py)")
+    p.add_argument("--end-time", type=_positive_seconds, default=6.0, metavar="S",
+                   help="simulated seconds per fault (default 6)")
+    p.set_defaults(func=cmd_faults)
     args = parser.parse_args(argv)
     try:
         return args.func(args)

@@ -149,8 +149,10 @@ def build_controller(scenario: Scenario) -> Diagram:
 
 def make_disturbance(scenario: Scenario, tool_mass: float) -> GrindingDisturbance:
     d = scenario.disturbance
+    # faults.impact_factor scales the impacts (robustness trials); 1 is the scenario's.
     return GrindingDisturbance(
-        U=d.U, omega_0=d.omega_0, d=d.depth_of_cut, m=tool_mass, n=d.noise, delta=d.impact,
+        U=d.U, omega_0=d.omega_0, d=d.depth_of_cut, m=tool_mass, n=d.noise,
+        delta=d.impact * scenario.faults.impact_factor,
         impact_rate=d.impact_rate, seed=scenario.seed + 4,
         sample_period_s=scenario.controller.control_period)
 

@@ -240,6 +240,45 @@ class Disturbance:
 
 
 @dc.dataclass
+class Faults:
+    """Faults injected during a run, for robustness trials (issue 6); the defaults inject
+    nothing. The sensor faults act only inside the window ``[start_s, start_s + duration_s)``
+    (a sample taken at time t is faulty when t is in it); ``impact_factor`` acts over the
+    whole run. Random draws (spikes, noise, dropouts) come from the sensors' seeded streams
+    (``Scenario.seed``), so a scenario and seed repeat exactly."""
+
+    start_s: float = 2.5
+    """s: the window's start. The default is after the first contact (~1.3 s) and the
+    force ramp (0.5 s), while the tool slides along the wall (~2.4-4.2 s)."""
+    duration_s: float = 1.0
+    """s: the window's length."""
+    radars_dead: list[int] = dc.field(default_factory=list)
+    """Radar numbers (1-4) that give no return (+inf) in the window."""
+    radar_spike_m: float = 0.0
+    """m: in the window each radar reading jumps by this much (negative: reads short) with
+    probability ``radar_spike_probability`` per sample, independently per radar."""
+    radar_spike_probability: float = 0.0
+    """Per radar sample, in [0, 1]."""
+    radar_noise_std: float = 0.0
+    """m: extra Gaussian noise on every radar reading in the window."""
+    ft_bias: list[float] = dc.field(default_factory=lambda: [0.0] * 6)
+    """[torque (N m); force (N)] added to the F/T reading in the window, sensor frame S."""
+    ft_noise_std: list[float] = dc.field(default_factory=lambda: [0.0] * 6)
+    """[N m; N]: extra Gaussian noise per component of the F/T reading in the window."""
+    ft_dropout_probability: float = 0.0
+    """Per F/T sample, in [0, 1]: the sample is dropped, all six components read NaN."""
+    ft_saturation_N: float = 0.0
+    """N: in the window the F/T force components clip to +-this and the torques to
+    +-this x 0.1 m (N m); 0 = no saturation."""
+    impact_factor: float = 1.0
+    """The grinding impacts' amplitude (``disturbance.impact``) times this, whole run."""
+
+    def in_window(self, t: float) -> bool:
+        """Whether a sample taken at time ``t`` (s) is inside the fault window."""
+        return self.start_s <= t < self.start_s + self.duration_s
+
+
+@dc.dataclass
 class Scenario:
     """One run. ``load_scenario`` reads it from YAML; the defaults are the paper's scenario."""
 
@@ -251,6 +290,7 @@ class Scenario:
     task: Task = dc.field(default_factory=Task)
     controller: Controller = dc.field(default_factory=Controller)
     disturbance: Disturbance = dc.field(default_factory=Disturbance)
+    faults: Faults = dc.field(default_factory=Faults)
     seed: int = 0
     """Seeds every random draw of a run (sensor noise, disturbance): same seed, same run."""
 
@@ -437,3 +477,33 @@ def check_ranges(s: Scenario) -> None:
                  getattr(d, f), "non-negative")
     _require(len(s.arm.q0) == 6 and all(map(finite, s.arm.q0)), "arm.q0", s.arm.q0,
              "6 finite joint positions, rad")
+
+    _check_faults(s.faults)
+
+
+def _check_faults(f: Faults) -> None:
+    finite = math.isfinite
+    _require(finite(f.start_s) and f.start_s >= 0, "faults.start_s", f.start_s,
+             "a finite time >= 0, s")
+    _require(finite(f.duration_s) and f.duration_s >= 0, "faults.duration_s", f.duration_s,
+             "a finite duration >= 0, s")
+    _require(all(r in (1, 2, 3, 4) for r in f.radars_dead)
+             and len(set(f.radars_dead)) == len(f.radars_dead),
+             "faults.radars_dead", f.radars_dead, "distinct radar numbers among 1, 2, 3, 4")
+    _require(finite(f.radar_spike_m) and abs(f.radar_spike_m) <= 1.0, "faults.radar_spike_m",
+             f.radar_spike_m, "within [-1, 1] m")
+    for name in ("radar_spike_probability", "ft_dropout_probability"):
+        v = getattr(f, name)
+        _require(finite(v) and 0 <= v <= 1, f"faults.{name}", v, "a probability in [0, 1]")
+    _require(finite(f.radar_noise_std) and f.radar_noise_std >= 0, "faults.radar_noise_std",
+             f.radar_noise_std, "non-negative, m")
+    for name in ("ft_bias", "ft_noise_std"):
+        v = getattr(f, name)
+        _require(len(v) == 6 and all(map(finite, v)), f"faults.{name}", v,
+                 "6 finite numbers [torque N m; force N]")
+    _require(all(x >= 0 for x in f.ft_noise_std), "faults.ft_noise_std", f.ft_noise_std,
+             "non-negative")
+    _require(finite(f.ft_saturation_N) and f.ft_saturation_N >= 0, "faults.ft_saturation_N",
+             f.ft_saturation_N, "non-negative, N (0 = no saturation)")
+    _require(finite(f.impact_factor) and 0 <= f.impact_factor <= 100, "faults.impact_factor",
+             f.impact_factor, "in [0, 100]")

@@ -33,6 +33,15 @@ class ForceTorqueSensor(LeafSystem):
     with b the velocity-dependent terms. Output = F_ext in S plus bias and noise, with the
     noise redrawn every ``sample_period`` from a stream seeded by ``seed``.
 
+    ``faults`` (a ``grinding.scenario.Faults``, or None) injects faults into the samples
+    taken inside its window (a sample at t_k holds until t_k + ``sample_period``): the
+    reading plus ``ft_bias`` plus Gaussian noise of ``ft_noise_std``, then clipped to
+    +-``ft_saturation_N`` (forces, N) and +-0.1 m x ``ft_saturation_N`` (torques, N m) when
+    that is > 0, and with probability ``ft_dropout_probability`` a dropped sample: all six
+    components NaN. The draws of sample k come from ``np.random.default_rng([seed, k])``
+    after the sensor noise's, so a run repeats exactly, and without faults the readings are
+    those of a sensor without them.
+
     .. pydrake_system::
 
         name: ForceTorqueSensor
@@ -49,7 +58,7 @@ class ForceTorqueSensor(LeafSystem):
     """
 
     def __init__(self, plant: MultibodyPlant, *, bias=np.zeros(6), noise_std=np.zeros(6),
-                 sample_period: float = 1e-3, seed: int = 0):
+                 sample_period: float = 1e-3, seed: int = 0, faults=None):
         super().__init__()
         tool = plant.GetBodyByName(TOOL_BODY)
         joint = plant.GetJointByName(FT_JOINT)
@@ -75,17 +84,38 @@ class ForceTorqueSensor(LeafSystem):
         self._accelerations = self.DeclareAbstractInputPort(
             "body_spatial_accelerations",
             AbstractValue.Make([SpatialAcceleration()] * plant.num_bodies()))
-        # Discrete state: [sample counter, noise (6)].
-        self._state = self.DeclareDiscreteState(7)
-        if np.any(self._noise_std > 0):
+        self._faults = None  # configuration only: the same for every simulation
+        if faults is not None and (
+                np.any(np.asarray(faults.ft_bias) != 0) or np.any(faults.ft_noise_std)
+                or faults.ft_dropout_probability > 0 or faults.ft_saturation_N > 0):
+            self._faults = faults
+            self._fault_bias = np.asarray(faults.ft_bias, float)
+            self._fault_noise_std = np.asarray(faults.ft_noise_std, float)
+            s = faults.ft_saturation_N
+            self._saturation = np.array([0.1 * s] * 3 + [s] * 3)
+        # Discrete state: [sample counter, noise (6), fault offset (6), dropped (0/1),
+        # saturated (0/1)]; the last three stay 0 without faults.
+        self._state = self.DeclareDiscreteState(15)
+        if np.any(self._noise_std > 0) or self._faults is not None:
             self.DeclarePeriodicDiscreteUpdateEvent(sample_period, 0.0, self._draw_noise)
         self.DeclareVectorOutputPort("wrench", 6, self._calc_wrench)
 
     def _draw_noise(self, context, state):
-        k = context.get_discrete_state(self._state).get_value()[0]
+        x = context.get_discrete_state(self._state).get_value()
+        k = x[0]
         rng = np.random.default_rng([self._seed, int(k)])
-        state.get_mutable_vector(self._state).set_value(
-            np.concatenate([[k + 1], self._noise_std * rng.standard_normal(6)]))
+        noise = x[1:7]
+        if np.any(self._noise_std > 0):
+            noise = self._noise_std * rng.standard_normal(6)
+        faults = np.zeros(8)
+        if self._faults is not None and self._faults.in_window(context.get_time()):
+            faults[:6] = self._fault_bias
+            if np.any(self._fault_noise_std > 0):
+                faults[:6] += self._fault_noise_std * rng.standard_normal(6)
+            if self._faults.ft_dropout_probability > 0:
+                faults[6] = float(rng.random() < self._faults.ft_dropout_probability)
+            faults[7] = float(self._faults.ft_saturation_N > 0)
+        state.get_mutable_vector(self._state).set_value(np.concatenate([[k + 1], noise, faults]))
 
     def _calc_wrench(self, context, output: BasicVector):
         X_WT = self._poses.Eval(context)[self._tool_index]
@@ -103,5 +133,12 @@ class ForceTorqueSensor(LeafSystem):
         t_inertia = I @ alpha + _cross(w, I @ w) + m * _cross(p, a)
         f_ext = f_inertia - m * g - F_flange_T.translational()
         t_ext = t_inertia - _cross(p, m * g) - F_flange_T.rotational()
-        noise = context.get_discrete_state(self._state).get_value()[1:]
-        output.SetFromVector(np.concatenate([t_ext, f_ext]) + self._bias + noise)
+        x = context.get_discrete_state(self._state).get_value()
+        wrench = np.concatenate([t_ext, f_ext]) + self._bias + x[1:7]
+        if self._faults is not None:
+            wrench = wrench + x[7:13]
+            if x[14] > 0.5:
+                wrench = np.clip(wrench, -self._saturation, self._saturation)
+            if x[13] > 0.5:
+                wrench = np.full(6, np.nan)  # a dropped sample
+        output.SetFromVector(wrench)

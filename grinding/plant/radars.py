@@ -28,6 +28,14 @@ class Radars(LeafSystem):
     Ranges are sampled every ``sample_period`` (a zero-order hold, as a real radar's bus),
     with Gaussian noise of ``noise_std`` from a stream seeded by ``seed``.
 
+    ``faults`` (a ``grinding.scenario.Faults``, or None) injects faults into the samples
+    taken inside its window: extra Gaussian noise (``radar_noise_std``, m), spikes (each
+    reading jumps by ``radar_spike_m`` with probability ``radar_spike_probability``, per
+    radar and sample; a spike never makes a range negative) and dead radars
+    (``radars_dead``, numbers 1-4, read ``NO_RETURN``), in that order. The draws of sample
+    k come from ``np.random.default_rng([seed, k])`` after the sensor noise's, so a run
+    repeats exactly, and without faults the readings are those of a sensor without them.
+
     .. pydrake_system::
 
         name: Radars
@@ -42,7 +50,7 @@ class Radars(LeafSystem):
 
     def __init__(self, plant: MultibodyPlant, target_ids, *, max_range: float = 1.0,
                  sample_period: float = 0.01, noise_std: float = 0.0, seed: int = 0,
-                 tolerance: float = 1e-6, max_steps: int = 100):
+                 tolerance: float = 1e-6, max_steps: int = 100, faults=None):
         super().__init__()
         frames = [plant.GetFrameByName(name) for name in RADAR_FRAMES]
         self._body_indices = [int(f.body().index()) for f in frames]
@@ -53,6 +61,13 @@ class Radars(LeafSystem):
         self._seed = seed
         self._tolerance = tolerance
         self._max_steps = max_steps
+        self._faults = None  # configuration only: the same for every simulation
+        if faults is not None:
+            self._dead = np.isin(np.arange(1, 5), list(faults.radars_dead))
+            self._spike = (faults.radar_spike_m if faults.radar_spike_probability > 0
+                           else 0.0)
+            if self._dead.any() or self._spike != 0.0 or faults.radar_noise_std > 0:
+                self._faults = faults
         self._query = self.DeclareAbstractInputPort(
             "query_object", AbstractValue.Make(QueryObject()))
         self._poses = self.DeclareAbstractInputPort(
@@ -93,7 +108,24 @@ class Radars(LeafSystem):
     def _sample(self, context, state):
         k = context.get_discrete_state(self._state).get_value()[4]
         ranges = self.beam_ranges(context)
+        rng = None
         if self._noise_std > 0:
             rng = np.random.default_rng([self._seed, int(k)])
             ranges = ranges + self._noise_std * rng.standard_normal(4)
+        if self._faults is not None:
+            ranges = self._inject(ranges, context.get_time(), k, rng)
         state.get_mutable_vector(self._state).set_value(np.r_[ranges, k + 1])
+
+    def _inject(self, ranges, t, k, rng):
+        """The faults of a sample taken at time ``t`` (s), counter ``k``."""
+        f = self._faults
+        if not f.in_window(t):
+            return ranges
+        if rng is None:
+            rng = np.random.default_rng([self._seed, int(k)])
+        if f.radar_noise_std > 0:
+            ranges = ranges + f.radar_noise_std * rng.standard_normal(4)
+        if self._spike != 0.0:
+            jumps = rng.random(4) < f.radar_spike_probability
+            ranges = np.maximum(ranges + np.where(jumps, self._spike, 0.0), 0.0)
+        return np.where(self._dead, NO_RETURN, ranges)

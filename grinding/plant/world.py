@@ -69,13 +69,13 @@ def build_world(scenario: Scenario) -> Diagram:
     ft = sensors.force_torque
     ft_sensor = builder.AddNamedSystem("force_torque_sensor", ForceTorqueSensor(
         plant, bias=ft.bias, noise_std=ft.noise_std, sample_period=ft.sample_period,
-        seed=s + 2))
+        seed=s + 2, faults=scenario.faults))
     builder.Connect(plant.get_reaction_forces_output_port(),
                     ft_sensor.GetInputPort("reaction_forces"))
     radars = builder.AddNamedSystem("radars", Radars(
         plant, wall_ids, max_range=sensors.radars.max_range,
         sample_period=sensors.radars.sample_period, noise_std=sensors.radars.noise_std,
-        seed=s + 3))
+        seed=s + 3, faults=scenario.faults))
     builder.Connect(scene_graph.get_query_output_port(), radars.GetInputPort("query_object"))
     tool_motion = builder.AddNamedSystem("tool_motion", ToolMotion(plant, disc_id))
     builder.Connect(plant.get_contact_results_output_port(),

@@ -1,0 +1,293 @@
+"""Fault injection: the sensors' faults alone, the scenario's checks, and the closed loop
+holding bounds under a few faults (issue 6)."""
+
+import dataclasses as dc
+import json
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.controllers import InverseDynamicsController
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
+
+from grinding.faults import FAULTS, apply_fault, evaluate, run_matrix, write_matrix
+from grinding.metrics import FORCE_LIMIT_FACTOR, IMPACT_WINDOW_S, compute_metrics
+from grinding.plant.arm import make_arm_model
+from grinding.plant.contact_monitor import SIGNALS
+from grinding.plant.world import build_world, world_plant
+from grinding.scenario import Faults, Scenario, ScenarioError, load_scenario
+from grinding.simulate import simulate
+
+# A window well inside the short sensor runs; samples within MARGIN of its ends are not
+# asserted on (the 10 ms radar hold, event times rounded).
+START, DURATION, MARGIN = 0.1, 0.2, 0.011
+
+
+def held_readings(faults: Faults, *, seed=0, end=0.4, ft_noise=None):
+    """The arm held at q0 in free space (the wall 0.12 m ahead of the radars, out of the
+    disc's reach): logged t (s), F/T wrench (6) and radar ranges (4) at 1 kHz."""
+    scenario = Scenario(faults=faults, seed=seed)
+    if ft_noise is not None:
+        sensors = scenario.sensors
+        scenario = dc.replace(scenario, sensors=dc.replace(sensors, force_torque=dc.replace(
+            sensors.force_torque, noise_std=list(ft_noise))))
+    builder = DiagramBuilder()
+    world = builder.AddSystem(build_world(scenario))
+    hold = builder.AddSystem(InverseDynamicsController(
+        make_arm_model(), [400.0] * 6, [0.0] * 6, [40.0] * 6, False))
+    builder.Connect(world.GetOutputPort("measured_state"), hold.get_input_port_estimated_state())
+    target = builder.AddSystem(ConstantVectorSource(np.r_[scenario.arm.q0, np.zeros(6)]))
+    builder.Connect(target.get_output_port(), hold.get_input_port_desired_state())
+    builder.Connect(hold.get_output_port_control(), world.GetInputPort("actuation"))
+    torque = builder.AddSystem(ConstantVectorSource([0.0]))
+    builder.Connect(torque.get_output_port(), world.GetInputPort("disc_torque"))
+    wrench_log = LogVectorOutput(world.GetOutputPort("wrench"), builder, 1e-3)
+    ranges_log = LogVectorOutput(world.GetOutputPort("ranges"), builder, 1e-3)
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    plant = world_plant(world)
+    plant.SetPositions(plant.GetMyMutableContextFromRoot(context), scenario.arm.q0)
+    Simulator(diagram, context).AdvanceTo(end)
+    t = wrench_log.FindLog(context).sample_times()
+    return (t, wrench_log.FindLog(context).data().T,
+            ranges_log.FindLog(context).data().T)
+
+
+def window(t):
+    """Masks: surely inside the fault window, surely outside it (after the first plant
+    step: the F/T's compensation uses the plant's body accelerations, zero at t = 0)."""
+    inside = (t > START + MARGIN) & (t < START + DURATION - MARGIN)
+    outside = (t > 0.002) & ((t < START - MARGIN) | (t > START + DURATION + MARGIN))
+    return inside, outside
+
+
+def faults(**kwargs) -> Faults:
+    return Faults(start_s=START, duration_s=DURATION, **kwargs)
+
+
+# --- the sensors alone ------------------------------------------------------------------
+
+
+def test_no_fault_readings():
+    # Held in free space, compensated: the F/T reads ~0; every radar 1.5 - 1.38 = 0.12 m.
+    t, wrench, ranges = held_readings(Faults())
+    np.testing.assert_allclose(wrench[t > 0.002], 0.0, atol=0.05)
+    np.testing.assert_allclose(ranges, 0.12, atol=1e-3)
+
+
+def test_dead_radars_read_no_return_only_inside_the_window():
+    t, _, ranges = held_readings(faults(radars_dead=[1, 3]))
+    inside, outside = window(t)
+    assert np.all(np.isinf(ranges[inside][:, [0, 2]]))
+    np.testing.assert_allclose(ranges[inside][:, [1, 3]], 0.12, atol=1e-3)
+    np.testing.assert_allclose(ranges[outside], 0.12, atol=1e-3)
+
+
+def test_radar_spikes_jump_by_the_amount_at_the_probability():
+    t, _, ranges = held_readings(faults(radar_spike_m=0.05, radar_spike_probability=0.5))
+    inside, outside = window(t)
+    samples = ranges[inside][::10]  # one logged row per 10 ms radar sample
+    spiked = np.isclose(samples, 0.17, atol=1e-3)
+    assert np.all(spiked | np.isclose(samples, 0.12, atol=1e-3))
+    # 18 samples x 4 radars = 72 draws at p = 0.5: std 4.2, so 36 +- 21 is 5 sigma.
+    assert 15 <= spiked.sum() <= 57
+    np.testing.assert_allclose(ranges[outside], 0.12, atol=1e-3)
+
+
+def test_radar_noise_burst():
+    t, _, ranges = held_readings(faults(radar_noise_std=0.01))
+    inside, outside = window(t)
+    samples = ranges[inside][::10]
+    # 72 draws of std 1 cm: the sample std lies within 0.6-1.4 cm (well beyond 4 sigma).
+    assert 0.006 < np.std(samples - 0.12) < 0.014
+    np.testing.assert_allclose(ranges[outside], 0.12, atol=1e-3)
+
+
+def test_ft_bias_appears_only_inside_the_window():
+    bias = [0.2, 0.0, -0.3, 5.0, 0.0, -2.0]
+    t, wrench, _ = held_readings(faults(ft_bias=bias))
+    inside, outside = window(t)
+    np.testing.assert_allclose(wrench[inside], np.tile(bias, (inside.sum(), 1)), atol=0.05)
+    np.testing.assert_allclose(wrench[outside], 0.0, atol=0.05)
+
+
+def test_ft_dropout_gives_nan_at_the_probability_inside_the_window():
+    t, wrench, _ = held_readings(faults(ft_dropout_probability=0.3))
+    inside, outside = window(t)
+    dropped = np.isnan(wrench[inside])
+    assert np.all(dropped.all(axis=1) == dropped.any(axis=1))  # all six or none
+    n = inside.sum()  # ~178 samples: mean 53, std 6.1; +-30 is ~5 sigma
+    assert abs(dropped[:, 0].sum() - 0.3 * n) < 30
+    assert not np.any(np.isnan(wrench[outside]))
+
+
+def test_ft_saturation_clips_forces_and_torques():
+    # A 500 N / 50 N m bias would read through; saturation at 100 N clips the forces to
+    # 100 N and the torques to 100 x 0.1 = 10 N m, keeping the sign.
+    bias = [50.0, 0.0, -50.0, 500.0, -500.0, 0.0]
+    t, wrench, _ = held_readings(faults(ft_bias=bias, ft_saturation_N=100.0))
+    inside, outside = window(t)
+    expected = np.tile([10.0, 0.0, -10.0, 100.0, -100.0, 0.0], (inside.sum(), 1))
+    np.testing.assert_allclose(wrench[inside], expected, atol=0.05)
+    np.testing.assert_allclose(wrench[outside], 0.0, atol=0.05)
+
+
+def test_ft_noise_burst_leaves_the_sensor_noise_as_it_was():
+    base = [0.01] * 3 + [0.1] * 3
+    burst = faults(ft_noise_std=[0.5] * 3 + [5.0] * 3)
+    t, plain, _ = held_readings(Faults(), ft_noise=base)
+    t2, noisy, _ = held_readings(burst, ft_noise=base)
+    inside, outside = window(t)
+    np.testing.assert_array_equal(t, t2)
+    # Outside the window exactly the readings of the sensor without faults.
+    np.testing.assert_array_equal(noisy[outside], plain[outside])
+    extra = (noisy - plain)[inside]
+    np.testing.assert_allclose(np.std(extra[:, 3:]), 5.0, rtol=0.15)
+    np.testing.assert_allclose(np.std(extra[:, :3]), 0.5, rtol=0.15)
+
+
+def test_same_seed_same_readings_other_seed_others():
+    f = faults(radar_spike_m=0.05, radar_spike_probability=0.3, radar_noise_std=0.002,
+               ft_noise_std=[0.5] * 6, ft_dropout_probability=0.2)
+    a, b, c = (held_readings(f, seed=s, end=0.25) for s in (3, 3, 4))
+    for x, y in zip(a, b):
+        np.testing.assert_array_equal(x, y)  # NaN where NaN
+    inside, _ = window(a[0])
+    assert not np.array_equal(a[1][inside], c[1][inside], equal_nan=True)
+    assert not np.array_equal(a[2][inside], c[2][inside])
+
+
+# --- the scenario -----------------------------------------------------------------------
+
+
+def test_default_faults_inject_nothing():
+    f = load_scenario().faults
+    assert f == Faults()
+    assert (f.radars_dead, f.ft_dropout_probability, f.ft_saturation_N, f.impact_factor) \
+        == ([], 0.0, 0.0, 1.0)
+    assert (f.start_s, f.duration_s) == (2.5, 1.0)
+    assert f.in_window(2.5) and f.in_window(3.49) and not f.in_window(3.5)
+
+
+@pytest.mark.parametrize("text, names", [
+    ("faults: {radars_dead: [0]}", ["faults.radars_dead", "[0]", "1, 2, 3, 4"]),
+    ("faults: {radars_dead: [5, 1]}", ["faults.radars_dead", "[5, 1]"]),
+    ("faults: {radars_dead: [2, 2]}", ["faults.radars_dead", "distinct"]),
+    ("faults: {radars_dead: [1.5]}", ["faults.radars_dead[0]", "expected a int"]),
+    ("faults: {start_s: -1.0}", ["faults.start_s", "-1.0", ">= 0"]),
+    ("faults: {duration_s: -0.5}", ["faults.duration_s", "-0.5"]),
+    ("faults: {radar_spike_probability: 1.5}",
+     ["faults.radar_spike_probability", "1.5", "[0, 1]"]),
+    ("faults: {radar_spike_m: 3.0}", ["faults.radar_spike_m", "3.0", "[-1, 1] m"]),
+    ("faults: {radar_noise_std: -0.01}", ["faults.radar_noise_std", "non-negative"]),
+    ("faults: {ft_bias: [0, 0, 5]}", ["faults.ft_bias", "6 finite"]),
+    ("faults: {ft_noise_std: [0, 0, 0, -1, 0, 0]}", ["faults.ft_noise_std", "non-negative"]),
+    ("faults: {ft_dropout_probability: -0.1}",
+     ["faults.ft_dropout_probability", "-0.1", "probability"]),
+    ("faults: {ft_saturation_N: -100.0}", ["faults.ft_saturation_N", "-100.0", "0 ="]),
+    ("faults: {impact_factor: -1.0}", ["faults.impact_factor", "-1.0", "[0, 100]"]),
+    ("faults: {radar_dead: [1]}", ["faults.radar_dead", "did you mean 'radars_dead'"]),
+])
+def test_bad_faults_name_the_field(text, names):
+    with pytest.raises(ScenarioError) as error:
+        load_scenario(text=text)
+    for name in names:
+        assert name in str(error.value)
+
+
+def test_fault_overrides_merge_onto_the_base():
+    base = Scenario(seed=7)
+    assert apply_fault(base, "none") == base
+    hole = apply_fault(base, "wall_hole")
+    assert (hole.wall.feature, hole.wall.feature_y, hole.seed) == ("hole", 0.1, 7)
+    assert hole.wall.surface_point == base.wall.surface_point
+    assert apply_fault(base, "radars_1_2_dead").faults.radars_dead == [1, 2]
+    for fault in FAULTS:  # every override is a valid scenario
+        apply_fault(base, fault)
+
+
+# --- the closed loop --------------------------------------------------------------------
+# Runs to 4.5 s: contact ~1.24 s, the ramp done by ~1.75 s, the fault window 2.5-3.5 s
+# while the tool slides along +y, then 1 s after it.
+END = 4.5
+
+
+def closed_loop(name):
+    run = simulate(apply_fault(Scenario(), name), end_time=END)
+    metrics = compute_metrics(run)
+    return run, metrics, evaluate(name, run, metrics)
+
+
+def test_radar_1_dead_survives_within_the_force_bound():
+    run, metrics, row = closed_loop("radar_1_dead")
+    assert run.failure is None and row["survived"], row["why"]
+    # On a flat wall the three live radars span the same plane as four: d_wall and the
+    # wall normal estimate are unchanged, so the force loop sees nothing but the grinding
+    # disturbance and the force stays within the paper's 2 N of F_d (no fault: 1.1 N).
+    assert row["force_error_max_N"] < 2.0
+    assert row["recovery_s"] == 0.0
+    # The dead radar read +inf inside the window: the estimate used three returns.
+    in_window = (run.t > 2.52) & (run.t < 3.48)
+    assert np.all(np.isfinite(run.logs["d_wall"][in_window]))
+
+
+def test_ft_dropouts_never_reach_the_actuation():
+    run, metrics, row = closed_loop("ft_dropout")
+    in_window = (run.t >= 2.5) & (run.t < 3.5)
+    dropped = np.isnan(run.logs["f_measured"][:, 0])
+    assert dropped[in_window].mean() == pytest.approx(0.2, abs=0.06)  # 1000 draws, 5 sigma
+    assert not dropped[~in_window].any()
+    assert np.all(np.isfinite(run.logs["actuation"]))
+    assert np.all(np.isfinite(run.logs["f_cmd"]))
+    assert row["survived"], row["why"]
+    # A dropped sample only drops the proportional term for 1 ms (F_cmd = F_d + K_IF I):
+    # the force stays within the paper's 2 N.
+    assert row["force_error_max_N"] < 2.0
+
+
+def test_all_radars_dead_never_drives_the_tool_into_the_wall():
+    run, metrics, row = closed_loop("radars_all_dead")
+    assert run.failure is None, run.failure
+    f_n = run.logs["contact_truth"][:, SIGNALS.index("f_normal")]
+    after = run.t > metrics["t_contact_s"] + IMPACT_WINDOW_S
+    assert np.max(f_n[after]) <= FORCE_LIMIT_FACTOR * run.scenario.task.force
+    assert not metrics["limits"]["normal_force_limit_tripped"]
+    # Blind, the tool stays on the wall on the F/T alone (S_f held at 1 after contact).
+    in_window = (run.t > 2.52) & (run.t < 3.48)
+    assert np.all(np.isinf(run.logs["d_wall"][in_window]))
+    assert np.all(run.logs["s_f"][in_window] == 1.0)
+
+
+def test_write_matrix(tmp_path):
+    rows = [dict(fault="x", survived=True, why="", peak_normal_force_N=93.6,
+                 force_error_max_N=1.1, force_error_max_from_onset_N=0.6, recovery_s=0.0,
+                 t_fault_s=2.5, description="d"),
+            dict(fault="y", survived=False, why="normal_force_limit", peak_normal_force_N=200.0,
+                 force_error_max_N=float("nan"), force_error_max_from_onset_N=None,
+                 recovery_s=None, t_fault_s=2.5, description="e")]
+    write_matrix(rows, tmp_path)
+    table = (tmp_path / "faults.md").read_text()
+    assert "| x | yes | 93.6 | 1.1 | 0.6 | 0.00 | 2.50 |" in table
+    assert "| y | **no** | 200.0 | - | - | - | 2.50 | normal_force_limit |" in table
+    data = json.loads((tmp_path / "faults.json").read_text())
+    assert data[1]["force_error_max_N"] is None and data[0]["survived"] is True
+
+
+def test_run_matrix_rejects_unknown_faults():
+    with pytest.raises(ScenarioError, match="radar_9_dead"):
+        run_matrix(Scenario(), names=["radar_9_dead"])
+
+
+def test_cli_faults_writes_the_table(tmp_path, capsys):
+    from grinding.cli import main
+
+    out = tmp_path / "faults"
+    assert main(["faults", "--only", "none", "radar_1_dead", "--end-time", "1.5",
+                 "--out", str(out)]) == 0
+    rows = json.loads((out / "faults.json").read_text())
+    assert [row["fault"] for row in rows] == ["none", "radar_1_dead"]
+    assert all(row["survived"] for row in rows)
+    assert "| radar_1_dead |" in (out / "faults.md").read_text()
+    assert main(["faults", "--only", "nosuch", "--out", str(out)]) == 2
+    assert "unknown" in capsys.readouterr().err
