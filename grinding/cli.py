@@ -4,12 +4,12 @@ or draw the block diagram."""
 import argparse
 import dataclasses as dc
 import functools
-import json
 import sys
 from pathlib import Path
 
 import numpy as np
 
+from grinding.metrics import write_json
 from grinding.scenario import ScenarioError, load_scenario
 
 
@@ -101,21 +101,6 @@ def run_one(scenario, out: Path, label: str, end_time=None, reference=True, mesh
     if run.failure:
         print(f"{label}: {run.failure} (logs up to then are in {out})", file=sys.stderr)
     return metrics, run
-
-
-def _finite_or_none(value):
-    """JSON has no NaN: a metric without samples (no steady window yet) is null."""
-    if isinstance(value, float) and not np.isfinite(value):
-        return None
-    if isinstance(value, dict):
-        return {k: _finite_or_none(v) for k, v in value.items()}
-    if isinstance(value, list):
-        return [_finite_or_none(v) for v in value]
-    return value
-
-
-def write_json(data, path: Path) -> None:
-    path.write_text(json.dumps(_finite_or_none(data), indent=2) + "\n")
 
 
 SUMMARY = ("t_contact_s", "impact_force_overshoot_N", "peak_normal_force_N",

@@ -12,7 +12,7 @@ import dataclasses as dc
 import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import (ConstantVectorSource, LogVectorOutput, MatrixGain,
-                                        Multiplexer, VectorLogSink)
+                                        Multiplexer)
 
 from grinding.plant.arm import TCP_FRAME, make_arm_model
 from grinding.plant.world import build_world, world_plant

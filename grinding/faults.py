@@ -24,7 +24,6 @@ stiffness). ``run_matrix`` simulates each and returns one row per fault:
 """
 
 import dataclasses as dc
-import json
 import math
 import sys
 from pathlib import Path
@@ -32,6 +31,7 @@ from pathlib import Path
 import numpy as np
 from pydrake.common.yaml import yaml_dump, yaml_dump_typed, yaml_load
 
+from grinding.metrics import IMPACT_WINDOW_S, compute_metrics, write_json
 from grinding.plant.contact_monitor import SIGNALS
 from grinding.plant.wall import X_W_surface
 from grinding.scenario import Scenario, ScenarioError, load_scenario
@@ -128,7 +128,6 @@ def _finite_max(x) -> float:
 
 def evaluate(name: str, run, metrics: dict) -> dict:
     """One row of the matrix from a run and its metrics (see the module docstring)."""
-    from grinding.metrics import IMPACT_WINDOW_S
 
     s = run.scenario
     f_n = run.logs["contact_truth"][:, SIGNALS.index("f_normal")]
@@ -169,7 +168,6 @@ def run_matrix(base: Scenario, names=None, end_time: float = 6.0, progress=None)
     """Runs ``base`` with each fault of ``names`` (default: all of ``FAULTS``) to
     ``end_time`` (s) and returns one row (a dict, see the module docstring) per fault.
     ``progress(name, t, end_time)`` is called while each one runs."""
-    from grinding.metrics import compute_metrics
     from grinding.simulate import simulate
 
     names = [f.name for f in FAULTS] if names is None else list(names)
@@ -216,16 +214,6 @@ def matrix_markdown(rows: list) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _json_safe(value):
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, dict):
-        return {k: _json_safe(v) for k, v in value.items()}
-    if isinstance(value, list):
-        return [_json_safe(v) for v in value]
-    return value
-
-
 def write_matrix(rows: list, out_dir) -> None:
     """Writes ``faults.md`` (a Markdown table) and ``faults.json`` (the rows) to ``out_dir``."""
     out = Path(out_dir)
@@ -235,7 +223,7 @@ def write_matrix(rows: list, out_dir) -> None:
               f"Recovery: from the onset until |F - F_d| stays below {RECOVERY_BAND_N:g} N "
               f"to the end.\n\n")
     (out / "faults.md").write_text(header + matrix_markdown(rows))
-    (out / "faults.json").write_text(json.dumps(_json_safe(rows), indent=2) + "\n")
+    write_json(rows, out / "faults.json")
 
 
 def run_faults_command(out_dir, names=None, end_time: float = 6.0, scenario=None) -> int:

@@ -7,6 +7,9 @@ the position-controlled directions: all three axes while S_f <= 0.01, the plane 
 the disc axis once S_f rises (the normal axis is then force controlled by design).
 """
 
+import json
+from pathlib import Path
+
 import numpy as np
 
 from grinding.plant.contact_monitor import SIGNALS
@@ -120,3 +123,19 @@ def compute_metrics(run: Run) -> dict:
         "wall_time_s": run.wall_time_s,
         "real_time_factor": sim_time / run.wall_time_s if run.wall_time_s > 0 else float("nan"),
     }
+
+
+def _finite_or_none(value):
+    """JSON has no NaN: a metric without samples (no steady window yet) is null."""
+    if isinstance(value, float) and not np.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _finite_or_none(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_finite_or_none(v) for v in value]
+    return value
+
+
+def write_json(data, path) -> None:
+    """Writes ``data`` as indented JSON, NaN and infinities as null."""
+    Path(path).write_text(json.dumps(_finite_or_none(data), indent=2) + "\n")

@@ -4,7 +4,9 @@ import numpy as np
 import pytest
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
+from pydrake.systems.framework import DiagramBuilder, LeafSystem
+
+from rigs import add_held_arm
 
 from grinding.plant.arm import TCP_FRAME, make_arm_model
 from grinding.plant.grinding_process import disc_force_on_tool_W
@@ -72,20 +74,9 @@ def test_pressed_disc_settles_at_force_and_ft_agrees(force):
 def test_disc_torque_reaches_the_tool_and_the_ft_sensor():
     """A 3 N m grinding torque about the disc axle, the arm held in free space: the
     compensated F/T reads 3 N m about x_S and nothing else (weight and inertia removed)."""
-    from pydrake.systems.controllers import InverseDynamicsController
-    from pydrake.systems.primitives import ConstantVectorSource
-
     scenario = Scenario(wall=Wall(surface_point=[3.0, 0.0, 1.2]))  # out of reach
     builder = DiagramBuilder()
-    world = builder.AddSystem(build_world(scenario))
-    hold = builder.AddSystem(InverseDynamicsController(
-        make_arm_model(), [400.0] * 6, [0.0] * 6, [40.0] * 6, False))
-    builder.Connect(world.GetOutputPort("measured_state"), hold.get_input_port_estimated_state())
-    target = builder.AddSystem(ConstantVectorSource(np.r_[scenario.arm.q0, np.zeros(6)]))
-    builder.Connect(target.get_output_port(), hold.get_input_port_desired_state())
-    builder.Connect(hold.get_output_port_control(), world.GetInputPort("actuation"))
-    torque = builder.AddSystem(ConstantVectorSource([3.0]))
-    builder.Connect(torque.get_output_port(), world.GetInputPort("disc_torque"))
+    world = add_held_arm(builder, scenario, disc_torque=3.0)
     diagram = builder.Build()
     context = diagram.CreateDefaultContext()
     plant = world_plant(world)

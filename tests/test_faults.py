@@ -7,15 +7,14 @@ import json
 import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.controllers import InverseDynamicsController
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
+from pydrake.systems.primitives import LogVectorOutput
+from rigs import add_held_arm
 
 from grinding.faults import FAULTS, apply_fault, evaluate, run_matrix, write_matrix
 from grinding.metrics import FORCE_LIMIT_FACTOR, IMPACT_WINDOW_S, compute_metrics
-from grinding.plant.arm import make_arm_model
 from grinding.plant.contact_monitor import SIGNALS
-from grinding.plant.world import build_world, world_plant
+from grinding.plant.world import world_plant
 from grinding.scenario import Faults, Scenario, ScenarioError, load_scenario
 from grinding.simulate import simulate
 
@@ -33,15 +32,7 @@ def held_readings(faults: Faults, *, seed=0, end=0.4, ft_noise=None):
         scenario = dc.replace(scenario, sensors=dc.replace(sensors, force_torque=dc.replace(
             sensors.force_torque, noise_std=list(ft_noise))))
     builder = DiagramBuilder()
-    world = builder.AddSystem(build_world(scenario))
-    hold = builder.AddSystem(InverseDynamicsController(
-        make_arm_model(), [400.0] * 6, [0.0] * 6, [40.0] * 6, False))
-    builder.Connect(world.GetOutputPort("measured_state"), hold.get_input_port_estimated_state())
-    target = builder.AddSystem(ConstantVectorSource(np.r_[scenario.arm.q0, np.zeros(6)]))
-    builder.Connect(target.get_output_port(), hold.get_input_port_desired_state())
-    builder.Connect(hold.get_output_port_control(), world.GetInputPort("actuation"))
-    torque = builder.AddSystem(ConstantVectorSource([0.0]))
-    builder.Connect(torque.get_output_port(), world.GetInputPort("disc_torque"))
+    world = add_held_arm(builder, scenario)
     wrench_log = LogVectorOutput(world.GetOutputPort("wrench"), builder, 1e-3)
     ranges_log = LogVectorOutput(world.GetOutputPort("ranges"), builder, 1e-3)
     diagram = builder.Build()

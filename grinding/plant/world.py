@@ -14,7 +14,7 @@ SceneGraph, with named ports:
 
 from __future__ import annotations
 
-from pydrake.geometry import ProximityProperties, Role, RoleAssign
+from pydrake.geometry import ProximityProperties, RoleAssign
 from pydrake.multibody.plant import (AddMultibodyPlant, CoulombFriction, MultibodyPlant,
                                      MultibodyPlantConfig)
 from pydrake.systems.framework import Diagram, DiagramBuilder

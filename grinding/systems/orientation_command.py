@@ -72,7 +72,6 @@ class OrientationCommand(LeafSystem):
             if not np.allclose(joint.revolute_axis(), axis):
                 raise ValueError(f"plant: {joint.name()} must turn about {axis} "
                                  "(pitch then yaw, as in urdf/grinding_arm.urdf)")
-        self._plant = plant
         self._wrist_q = wrist_q
         self._tool_frame = tool_frame
         self._link_4 = joints[0].child_body().body_frame()
@@ -122,7 +121,7 @@ class OrientationCommand(LeafSystem):
         measured = self._state_port.Eval(context)
         if not np.all(np.isfinite(measured)):
             return  # hold everything
-        plant, plant_context = self._plant, self._model_cache.Eval(context)
+        plant_context = self._model_cache.Eval(context)
         R_WT = self._tool_frame.CalcPoseInWorld(plant_context).rotation().matrix()
         if x[7] < 0.5:  # first finite measurement: hold the tool where it is
             x[3:6] = R_WT[:, 0]

@@ -1,6 +1,5 @@
 """Direct kinematics of the tool centre point (paper Fig. 2, "direct kinematics")."""
 
-import numpy as np
 from pydrake.systems.framework import LeafSystem
 
 from grinding.plant.arm import JOINTS, TCP_FRAME
