@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from grinding.metrics import write_json
-from grinding.scenario import ScenarioError, load_scenario
+from grinding.scenario import ScenarioError, load_scenario, writable_dir
 
 
 def _positive_seconds(text: str) -> float:
@@ -21,18 +21,6 @@ def _positive_seconds(text: str) -> float:
     if not value > 0 or value == float("inf"):
         raise argparse.ArgumentTypeError(f"{text!r} is not a positive number of seconds")
     return value
-
-
-def _out_dir(path: str) -> Path:
-    out = Path(path)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        probe = out / ".write_test"
-        probe.write_text("")
-        probe.unlink()
-    except OSError as error:
-        raise ScenarioError(f"--out {path!r}: cannot write there ({error.strerror})") from None
-    return out
 
 
 def _progress(label: str):
@@ -117,7 +105,7 @@ def _print_summary(metrics: dict) -> None:
 
 def cmd_run(args) -> int:
     scenario = load_scenario(args.scenario)
-    out = _out_dir(args.out)
+    out = writable_dir(args.out)
     meshcat = None
     if args.meshcat:
         from grinding.visualization import make_meshcat
@@ -136,13 +124,13 @@ def cmd_compare(args) -> int:
     from grinding.figures import write_comparison
 
     scenario = load_scenario(args.scenario)
-    out = _out_dir(args.out)
+    out = writable_dir(args.out)
     results, runs = {}, {}
     for transition in ("smooth", "direct"):
         variant = dc.replace(scenario, controller=dc.replace(scenario.controller,
                                                              transition=transition))
         results[transition], runs[transition] = run_one(
-            variant, _out_dir(out / transition), transition, args.end_time, reference=False)
+            variant, writable_dir(out / transition), transition, args.end_time, reference=False)
     write_json(results, out / "metrics.json")
     write_comparison(runs, out)
     print(f"smooth and direct -> {out}/metrics.json, {out}/compare_force.png")

@@ -34,7 +34,7 @@ from pydrake.common.yaml import yaml_dump, yaml_dump_typed, yaml_load
 from grinding.metrics import IMPACT_WINDOW_S, compute_metrics, write_json
 from grinding.plant.contact_monitor import SIGNALS
 from grinding.plant.wall import X_W_surface
-from grinding.scenario import Scenario, ScenarioError, load_scenario
+from grinding.scenario import Scenario, ScenarioError, load_scenario, writable_dir
 
 RECOVERY_BAND_N = 5.0
 """N: the force error band a run must return to (and stay in) to have recovered."""
@@ -232,13 +232,7 @@ def run_faults_command(out_dir, names=None, end_time: float = 6.0, scenario=None
     the table. Returns 0 when every fault was survived, else 1; a bad scenario, fault name
     or out folder raises ScenarioError (the CLI prints it and exits 2)."""
     base = load_scenario(scenario)
-    out = Path(out_dir)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        (out / "faults.json").touch()
-    except OSError as error:
-        raise ScenarioError(f"--out {str(out_dir)!r}: cannot write there "
-                            f"({error.strerror})") from None
+    out = writable_dir(out_dir)
     shown = {}
 
     def progress(name, t, end):

@@ -373,6 +373,21 @@ def _check_value(value, hint, path: str) -> None:
         raise ScenarioError(f"{path}: expected a {hint.__name__}, got {value!r}")
 
 
+def writable_dir(path) -> Path:
+    """The out folder ``path``, made if needed; ScenarioError naming it if it cannot be
+    written (the CLI exits 2)."""
+    out = Path(path)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / ".write_test"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as error:
+        raise ScenarioError(f"--out {str(path)!r}: cannot write there ({error.strerror})") \
+            from None
+    return out
+
+
 def _require(ok: bool, field: str, value, allowed: str) -> None:
     if not ok:
         raise ScenarioError(f"{field} = {value!r}: must be {allowed}")
