@@ -48,7 +48,8 @@ def make_trajectory(scenario: Scenario, model=None) -> TrajectorySource:
     task = scenario.task
     waypoints = [start_position(scenario, model)] + [np.asarray(w) for w in task.waypoints]
     return TrajectorySource(waypoints, task.v_max, task.a_max, task.j_max,
-                            dwell_s=task.dwell_s)
+                            dwell_s=task.dwell_s,
+                            control_period_s=scenario.controller.control_period)
 
 
 MONITORED = {
@@ -59,6 +60,7 @@ MONITORED = {
     "v_tcp": ("direct_kinematics", "v_tcp"),
     "x_tool": ("direct_kinematics", "x_tool"),
     "s_f": ("selection_blender", "s_f"),
+    "pause": ("selection_blender", "pause"),
     "f_d": ("force_control_loop", "f_d"),
     "f_cmd": ("force_control_loop", "f_cmd"),
     "t_impact": ("force_control_loop", "t_impact"),
@@ -123,6 +125,8 @@ def build_controller(scenario: Scenario) -> Diagram:
     connect(kinematics.GetOutputPort("p_tcp"), position.GetInputPort("p_measured"))
     connect(kinematics.GetOutputPort("v_tcp"), position.GetInputPort("v_measured"))
     connect(radar.GetOutputPort("d_wall"), blender.GetInputPort("d_wall"))
+    connect(radar.GetOutputPort("valid"), blender.GetInputPort("radars_valid"))
+    connect(blender.GetOutputPort("pause"), trajectory.GetInputPort("pause"))
     for system in (blender, force):
         connect(normal_force.get_output_port(), system.GetInputPort("normal_force_measured"))
     connect(blender.GetOutputPort("s_f"), force.GetInputPort("s_f"))

@@ -12,20 +12,24 @@ D_INITIAL = 0.02  # m, radar range when the disc face touches the wall
 D_FINAL = 0.10  # m
 
 
-def _outputs(system, d_wall, force=0.0, context=None):
-    if context is None:
-        context = system.CreateDefaultContext()
+def _fix(system, context, d_wall, force, valid):
     system.GetInputPort("d_wall").FixValue(context, [d_wall])
     system.GetInputPort("normal_force_measured").FixValue(context, [force])
+    system.GetInputPort("radars_valid").FixValue(context, [valid])
+
+
+def _outputs(system, d_wall, force=0.0, context=None, valid=1.0):
+    if context is None:
+        context = system.CreateDefaultContext()
+    _fix(system, context, d_wall, force, valid)
     s_f = system.GetOutputPort("s_f").Eval(context)[0]
     s_v = system.GetOutputPort("s_v").Eval(context)[0]
     return s_f, s_v
 
 
-def _update(system, context, force, d_wall=1.0):
+def _update(system, context, force, d_wall=1.0, valid=1.0):
     """One periodic update with the given inputs, copied back into the context."""
-    system.GetInputPort("d_wall").FixValue(context, [d_wall])
-    system.GetInputPort("normal_force_measured").FixValue(context, [force])
+    _fix(system, context, d_wall, force, valid)
     # the result of the system's (unique) periodic discrete update at the context time
     new_state = system.EvalUniquePeriodicDiscreteUpdate(context)
     context.SetDiscreteState(new_state)
@@ -130,8 +134,52 @@ def test_wall_seen_within_the_blending_range():
     context = system.CreateDefaultContext()
     for d_wall, seen in ((D_INITIAL, 1.0), (D_FINAL, 1.0), (D_FINAL + 1e-6, 0.0),
                          (math.inf, 0.0), (math.nan, 0.0)):
-        system.GetInputPort("d_wall").FixValue(context, [d_wall])
+        _fix(system, context, d_wall, 0.0, 1.0)
         assert system.GetOutputPort("wall_seen").Eval(context)[0] == seen
+
+
+def _blind_outputs(system, context, d_wall, valid):
+    """(s_f, s_v, wall_seen, pause) for the inputs, force 0."""
+    _fix(system, context, d_wall, 0.0, valid)
+    return tuple(system.GetOutputPort(name).Eval(context)[0]
+                 for name in ("s_f", "s_v", "wall_seen", "pause"))
+
+
+def test_smooth_blind_before_contact_holds_the_approach():
+    # Two returns (d_wall 0.06 m, the plane unknown): S_f = 1 rather than the smooth
+    # law's 0.1, the wall reported unseen (the force loop pushes nothing) and the plan
+    # paused. With no return at all the same, where the smooth law would give S_f = 0.
+    system = SelectionBlender(D_INITIAL, D_FINAL, force_threshold=5.0)
+    context = system.CreateDefaultContext()
+    for d_wall in (0.06, math.inf):
+        for valid in (0.0, math.nan):  # NaN: no estimate, as blind as 0
+            assert _blind_outputs(system, context, d_wall, valid) == (1.0, 0.0, 0.0, 1.0)
+    # The plane seen again: back on the smooth law at the distance, the plan running.
+    s_f, s_v, seen, pause = _blind_outputs(system, context, 0.06, 1.0)
+    assert (s_f, s_v, seen, pause) == (pytest.approx(0.1), pytest.approx(0.9), 1.0, 0.0)
+    # In contact (the latch set) blindness pauses nothing: S_f stays 1 on the F/T.
+    _update(system, context, force=6.0, d_wall=0.06, valid=0.0)
+    assert _blind_outputs(system, context, 0.06, 0.0) == (1.0, 0.0, 1.0, 0.0)
+    assert _blind_outputs(system, context, math.inf, 0.0) == (1.0, 0.0, 0.0, 0.0)
+
+
+def test_direct_blind_before_contact_pauses_and_keeps_s_f():
+    # Direct switching keeps S_f = 0 until the force latch; blind, the plan still pauses.
+    system = SelectionBlender(D_INITIAL, D_FINAL, mode="direct", force_threshold=5.0)
+    context = system.CreateDefaultContext()
+    assert _blind_outputs(system, context, 0.06, 0.0) == (0.0, 1.0, 0.0, 1.0)
+    assert _blind_outputs(system, context, 0.06, 1.0) == (0.0, 1.0, 1.0, 0.0)
+    _update(system, context, force=6.0, valid=0.0)
+    assert _blind_outputs(system, context, 0.06, 0.0) == (1.0, 0.0, 1.0, 0.0)
+
+
+def test_pause_feeds_through_from_radars_valid_only():
+    system = SelectionBlender(D_INITIAL, D_FINAL)
+    pause = system.GetOutputPort("pause").get_index()
+    for name, expected in (("radars_valid", True), ("d_wall", False),
+                           ("normal_force_measured", False)):
+        port = system.GetInputPort(name).get_index()
+        assert system.HasDirectFeedthrough(input_port=port, output_port=pause) == expected
 
 
 def test_direct_mode_latch():
@@ -158,8 +206,7 @@ def test_direct_mode_periodic_in_simulator():
     )
     simulator = Simulator(system)
     context = simulator.get_mutable_context()
-    system.GetInputPort("d_wall").FixValue(context, [0.5])
-    system.GetInputPort("normal_force_measured").FixValue(context, [0.0])
+    _fix(system, context, 0.5, 0.0, 1.0)
     simulator.AdvanceTo(0.0105)
     assert system.GetOutputPort("s_f").Eval(context)[0] == 0.0
     system.GetInputPort("normal_force_measured").FixValue(context, [6.0])

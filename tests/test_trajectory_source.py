@@ -10,8 +10,11 @@ phase switches at 0, .2, .5, .7, 2.0, 2.2, 2.5, 2.7 s. With start delay 0.5 s an
 departures 0.5, 3.5, 6.2 s; arrivals 0, 3.2, 6.2, 8.9 s; duration 9.1 s.
 """
 
+import math
+
 import numpy as np
 import pytest
+from pydrake.systems.analysis import Simulator
 
 from grinding.systems.trajectory_source import TrajectorySource
 
@@ -60,7 +63,7 @@ def dense(chain):
 
 
 def test_ports(chain):
-    assert chain.num_input_ports() == 0
+    assert chain.num_input_ports() == 1 and chain.GetInputPort("pause").size() == 1
     for name in ("r_d", "dr_d", "ddr_d"):
         assert chain.GetOutputPort(name).size() == 3
 
@@ -169,6 +172,43 @@ def test_start_delay_and_dwell_hold_position(chain):
         np.testing.assert_allclose(ddr, 0.0, atol=1e-12)
 
 
+def test_pause_stops_the_clock_and_resume_shifts_the_rest():
+    # Segment 0 departs at 0.5 s. Paused from the update at t = 1.0 s (tau = 0.5 s into the
+    # segment, the end of its constant-acceleration phase: s = 1/150 + 0.075 m) to the one
+    # at 1.5 s, the outputs hold r there with dr = ddr = 0. Resumed, the plan runs 0.5 s
+    # late: at t = 2.0 s it is where it was at 1.5 s (mid-cruise, tau = 1.0 s:
+    # s = 0.175 + 0.5 * 0.3 = 0.325 m, ds = V, dds = 0). The update at the end time of an
+    # AdvanceTo runs at the start of the next one.
+    chain = make_chain()
+    simulator = Simulator(chain)
+    context = simulator.get_mutable_context()
+    pause = chain.GetInputPort("pause")
+    u = P1 - P0
+
+    def outputs():
+        return [chain.GetOutputPort(name).Eval(context) for name in ("r_d", "dr_d", "ddr_d")]
+
+    pause.FixValue(context, [math.nan])  # no signal runs the clock
+    simulator.AdvanceTo(1.0)
+    pause.FixValue(context, [1.0])
+    for t in (1.2, 1.5):
+        simulator.AdvanceTo(t)
+        r, dr, ddr = outputs()
+        np.testing.assert_allclose(r, P0 + (1 / 150 + 0.075) * u, rtol=0, atol=1e-12)
+        assert np.all(dr == 0.0) and np.all(ddr == 0.0)
+    pause.FixValue(context, [0.0])
+    simulator.AdvanceTo(2.0)
+    r, dr, ddr = outputs()
+    np.testing.assert_allclose(r, P0 + 0.325 * u, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(dr, V * u, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(ddr, 0.0, rtol=0, atol=1e-12)
+    # The whole rest of the plan is late by the pause: waypoint 3 at 8.9 + 0.5 s.
+    simulator.AdvanceTo(9.35)
+    assert np.linalg.norm(outputs()[0] - P3) > 1e-6
+    simulator.AdvanceTo(9.4)
+    np.testing.assert_allclose(outputs()[0], P3, rtol=0, atol=1e-9)
+
+
 GOOD = dict(waypoints=[[0, 0, 0], [1, 0, 0]], v_max=0.5, a_max=1.0, j_max=5.0)
 
 
@@ -187,6 +227,7 @@ GOOD = dict(waypoints=[[0, 0, 0], [1, 0, 0]], v_max=0.5, a_max=1.0, j_max=5.0)
         (dict(dwell_s=[0.1, 0.2]), "dwell_s"),
         (dict(dwell_s=[-0.1]), "dwell_s"),
         (dict(start_delay_s=-1.0), "start_delay_s"),
+        (dict(control_period_s=0.0), "control_period_s"),
     ],
 )
 def test_bad_arguments_raise(bad, name):

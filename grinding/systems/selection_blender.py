@@ -30,9 +30,12 @@ class SelectionBlender(LeafSystem):
         input_ports:
         - d_wall
         - normal_force_measured
+        - radars_valid
         output_ports:
         - s_f
         - s_v
+        - wall_seen
+        - pause
 
     Inputs:
 
@@ -40,7 +43,10 @@ class SelectionBlender(LeafSystem):
       upstream), measured from the radars, which sit behind the disc face, to the wall
       along the tool axis. ``+inf`` or NaN means "no radar return".
     - ``normal_force_measured`` (1, N): normal contact force from the force/torque
-      sensor, positive when the tool pushes on the wall. Used only in ``direct`` mode.
+      sensor, positive when the tool pushes on the wall. It sets the contact latch
+      (below) in both modes.
+    - ``radars_valid`` (1): 1 while the radars give the wall's plane (RadarOrientation's
+      ``valid``: at least three returns not on one line), else 0.
 
     Outputs (dimensionless, in [0, 1]):
 
@@ -56,7 +62,7 @@ class SelectionBlender(LeafSystem):
     so S_f = s_f0 at D_wall = d_initial (the range at contact, non-zero because the
     radars sit behind the disc), S_f = s_f_final at D_wall = d_final, and S_f decreases
     strictly between them. Below d_initial S_f keeps growing and is clipped at 1.
-    In this mode the block is stateless and direct-feedthrough from ``d_wall``.
+    In this mode S_f has direct feedthrough from ``d_wall`` (and ``radars_valid``, below).
     D_wall = +inf gives S_f = 0, and so does a NaN D_wall: a missing reading must never
     put NaN into the control law, and "no return" means "no wall in range".
 
@@ -75,7 +81,23 @@ class SelectionBlender(LeafSystem):
     sees: a step down), S_f returns to the smooth law, which brings the tool back to the
     wall as on the first approach.
 
-    ``wall_seen`` (1): 1 while d_wall <= d_final (the wall is within the blending range).
+    **Blind before contact** (both modes): until the first contact, while
+    ``radars_valid`` is 0 (two radars or more without a return: the distance, if any, is
+    that of one side of the disc, and the tool's tilt to the wall is unknown), the
+    approach holds. ``pause`` = 1 stops the trajectory's clock (TrajectorySource), so the
+    plan does not run on towards the wall, and in smooth mode S_f = 1 with ``wall_seen``
+    = 0: the force loop then commands nothing and the normal axis only damps (the hybrid
+    law's K_Dn term), so the tool stops where it is, ~v / K_Dn (0.7 mm at 0.1 m/s and
+    150 1/s) further on. Without the hold S_f would fall to 0 with the returns (the
+    smooth law at D_wall = +inf) and the position loop would drive the tool along the
+    plan into the wall at full speed (594 N measured with all four radars dark from
+    0.7 s on the paper's scenario). When the plane is seen again S_f returns to the smooth
+    law at the distance the tool stopped at and the plan resumes from where it paused.
+    Once in contact the hold never applies: S_f is latched at 1 and the F/T sensor keeps
+    the tool on the wall; OrientationCommand holds the orientation while blind.
+
+    ``wall_seen`` (1): 1 while d_wall <= d_final (the wall is within the blending range)
+    and the approach is not blind. ``pause`` (1): 1 while blind before contact, else 0.
 
     Arguments: ``d_initial`` (m), ``d_final`` (m) with d_final > d_initial >= 0;
     ``s_f_final`` and ``s_f0`` with 0 < s_f_final < s_f0 <= 1 (the paper uses
@@ -136,15 +158,17 @@ class SelectionBlender(LeafSystem):
 
         self._d_wall_port = self.DeclareVectorInputPort(name="d_wall", size=1)
         self._force_port = self.DeclareVectorInputPort(name="normal_force_measured", size=1)
+        self._valid_port = self.DeclareVectorInputPort(name="radars_valid", size=1)
 
         # Latch: 0 until the force first exceeds the threshold, then 1 (both modes).
         self._latch_index = self.DeclareDiscreteState(1)
         self.DeclarePeriodicDiscreteUpdateEvent(
             period_sec=control_period_s, offset_sec=0.0, update=self._update_latch
         )
+        blind = {self.xd_ticket(), self._valid_port.ticket()}
         prerequisites = {self.xd_ticket()}
         if mode == "smooth":
-            prerequisites.add(self._d_wall_port.ticket())
+            prerequisites |= blind | {self._d_wall_port.ticket()}
         self._s_f_port = self.DeclareVectorOutputPort(
             name="s_f", size=1, calc=self._calc_s_f, prerequisites_of_calc=prerequisites
         )
@@ -153,9 +177,14 @@ class SelectionBlender(LeafSystem):
         )
         self._wall_seen_port = self.DeclareVectorOutputPort(
             name="wall_seen", size=1,
-            calc=lambda context, out: out.SetAtIndex(
-                0, float(self._d_wall_port.Eval(context)[0] <= self._d_final)),
-            prerequisites_of_calc={self._d_wall_port.ticket()})
+            calc=lambda context, out: out.SetAtIndex(0, float(
+                self._d_wall_port.Eval(context)[0] <= self._d_final
+                and not self._blind(context))),
+            prerequisites_of_calc=blind | {self._d_wall_port.ticket()})
+        self._pause_port = self.DeclareVectorOutputPort(
+            name="pause", size=1,
+            calc=lambda context, out: out.SetAtIndex(0, float(self._blind(context))),
+            prerequisites_of_calc=blind)
 
     @property
     def k_a(self):
@@ -194,9 +223,16 @@ class SelectionBlender(LeafSystem):
                 # along the smooth law. A wall out of view (a hole, the edge) keeps S_f.
                 discrete_state.get_mutable_vector(self._latch_index).SetAtIndex(0, 0.0)
 
+    def _blind(self, context):
+        """Before the first contact, without the wall's plane from the radars."""
+        return (context.get_discrete_state(self._latch_index).GetAtIndex(0) < 0.5
+                and not self._valid_port.Eval(context)[0] >= 0.5)  # NaN: blind
+
     def _s_f_value(self, context):
         latched = context.get_discrete_state(self._latch_index).GetAtIndex(0)
         if self._mode == "smooth":
+            if self._blind(context):
+                return 1.0  # hold: the force loop only damps the normal axis
             return max(latched, self.smooth_s_f(self._d_wall_port.Eval(context)[0]))
         return latched
 

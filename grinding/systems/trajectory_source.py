@@ -120,15 +120,29 @@ class TrajectorySource(LeafSystem):
 
     Timeline: at rest on ``waypoints[0]`` for ``start_delay_s``, then segment i, then at
     rest on ``waypoints[i+1]`` for ``dwell_s[i]``, and so on; after the end, at rest on the
-    last waypoint. The outputs are a pure function of the context's time.
+    last waypoint. ``evaluate(tau)`` gives the profile at time tau of this timeline, a pure
+    function; ``duration()`` and ``arrival_times()`` are on it too.
+
+    **Pause.** The outputs follow an internal clock tau = t - lag, which stops while the
+    ``pause`` input is 1: a periodic update every ``control_period_s`` samples ``pause``;
+    at the first sample t_k with pause >= 0.5 the clock holds tau_hold = t_k - lag, and
+    the outputs are ``r_d`` = r(tau_hold), ``dr_d`` = ``ddr_d`` = 0 (the tool is held where
+    the plan had got to); at the first sample t_k with pause < 0.5 the clock runs again
+    from tau_hold (lag <- t_k - tau_hold), so the rest of the plan is shifted by the time
+    paused. Never paused, tau = t and the outputs are exactly ``evaluate(t)``. State (in
+    the context): [lag (s), tau_hold (s, NaN while running)].
 
     .. pydrake_system::
 
         name: TrajectorySource
+        input_ports:
+        - pause
         output_ports:
         - r_d
         - dr_d
         - ddr_d
+
+    Input port: ``pause`` (1): 1 stops the internal clock, 0 runs it (only sampled).
 
     Output ports (all 3-vectors, expressed in the world frame W):
 
@@ -144,13 +158,15 @@ class TrajectorySource(LeafSystem):
         dwell_s: N-1 times (s, >= 0) to wait at rest after reaching waypoints 1..N-1;
             zeros when None.
         start_delay_s: time (s, >= 0) at rest on waypoints[0] before the first segment.
+        control_period_s: period (s, > 0) at which ``pause`` is sampled.
 
     Raises:
         ValueError: on a bad argument (the message names it).
         RuntimeError: if ruckig fails on a segment or leaves its straight line.
     """
 
-    def __init__(self, waypoints, v_max, a_max, j_max, dwell_s=None, start_delay_s=0.0):
+    def __init__(self, waypoints, v_max, a_max, j_max, dwell_s=None, start_delay_s=0.0,
+                 control_period_s=1e-3):
         super().__init__()
         try:
             points = np.array(waypoints, dtype=float)
@@ -197,24 +213,19 @@ class TrajectorySource(LeafSystem):
             t += dwell[i]
         self._duration = t
 
-        self._r_d_port = self.DeclareVectorOutputPort(
-            name="r_d",
-            model_value=BasicVector(3),
-            calc=lambda context, out: out.SetFromVector(self.evaluate(context.get_time())[0]),
-            prerequisites_of_calc={self.time_ticket()},
-        )
-        self._dr_d_port = self.DeclareVectorOutputPort(
-            name="dr_d",
-            model_value=BasicVector(3),
-            calc=lambda context, out: out.SetFromVector(self.evaluate(context.get_time())[1]),
-            prerequisites_of_calc={self.time_ticket()},
-        )
-        self._ddr_d_port = self.DeclareVectorOutputPort(
-            name="ddr_d",
-            model_value=BasicVector(3),
-            calc=lambda context, out: out.SetFromVector(self.evaluate(context.get_time())[2]),
-            prerequisites_of_calc={self.time_ticket()},
-        )
+        self._pause_port = self.DeclareVectorInputPort(name="pause", size=1)
+        # [lag (s): time lost to pauses; tau_hold (s): the held clock, NaN while running]
+        self._clock_index = self.DeclareDiscreteState(np.array([0.0, np.nan]))
+        self.DeclarePeriodicDiscreteUpdateEvent(
+            period_sec=_positive("control_period_s", control_period_s), offset_sec=0.0,
+            update=self._update_clock)
+        for index, name in enumerate(("r_d", "dr_d", "ddr_d")):
+            self.DeclareVectorOutputPort(
+                name=name,
+                model_value=BasicVector(3),
+                calc=lambda context, out, i=index: out.SetFromVector(self._outputs(context)[i]),
+                prerequisites_of_calc={self.time_ticket(), self.xd_ticket()},
+            )
 
     @staticmethod
     def _plan_segment(index, p_start, p_end, limits):
@@ -255,8 +266,26 @@ class TrajectorySource(LeafSystem):
                 raise RuntimeError(f"ruckig left the straight line on {where} at t = {t} s")
         return segment
 
+    def _update_clock(self, context, discrete_state):
+        lag, tau_hold = context.get_discrete_state(self._clock_index).get_value()
+        t = context.get_time()
+        pause = self._pause_port.Eval(context)[0] >= 0.5  # False for NaN: runs
+        if pause and np.isnan(tau_hold):
+            tau_hold = t - lag
+        elif not pause and not np.isnan(tau_hold):
+            lag, tau_hold = t - tau_hold, np.nan
+        discrete_state.get_mutable_vector(self._clock_index).SetFromVector([lag, tau_hold])
+
+    def _outputs(self, context):
+        lag, tau_hold = context.get_discrete_state(self._clock_index).get_value()
+        if np.isnan(tau_hold):
+            return self.evaluate(context.get_time() - lag)
+        rest = np.zeros(3)
+        return self.evaluate(tau_hold)[0], rest, rest
+
     def duration(self):
-        """Total time (s) from t = 0 to rest on the last waypoint, delays and dwells included."""
+        """Total time (s) from t = 0 to rest on the last waypoint, delays and dwells included
+        (of the plan as made: a pause makes a run's path end later by the time paused)."""
         return self._duration
 
     def arrival_times(self):
