@@ -224,8 +224,9 @@ def main(argv=None) -> int:
     p.add_argument("--out", required=True, help="folder for faults.md and faults.json")
     p.add_argument("--only", nargs="+", default=None, metavar="FAULT",
                    help="run only these faults (names as in grinding/faults.py)")
-    p.add_argument("--end-time", type=_positive_seconds, default=6.0, metavar="S",
-                   help="simulated seconds per fault (default 6)")
+    p.add_argument("--end-time", type=_positive_seconds, default=None, metavar="S",
+                   help="simulated seconds per fault (default: each fault's end_s in "
+                        "grinding/faults.py, the runs its bounds are stated for)")
     p.set_defaults(func=cmd_faults)
     args = parser.parse_args(argv)
     try:

@@ -2,7 +2,9 @@
 holding bounds under a few faults (issue 6)."""
 
 import dataclasses as dc
+import functools
 import json
+import math
 
 import numpy as np
 import pytest
@@ -11,12 +13,11 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 from rigs import add_held_arm
 
-from grinding.faults import FAULTS, apply_fault, evaluate, run_matrix, write_matrix
-from grinding.metrics import FORCE_LIMIT_FACTOR, IMPACT_WINDOW_S, compute_metrics
+from grinding.faults import (FAULTS, FAULTS_BY_NAME, Fault, apply_fault, run_fault,
+                             run_matrix, write_matrix)
 from grinding.plant.contact_monitor import SIGNALS
 from grinding.plant.world import world_plant
 from grinding.scenario import Faults, Scenario, ScenarioError, load_scenario
-from grinding.simulate import simulate
 
 # A window well inside the short sensor runs; samples within MARGIN of its ends are not
 # asserted on (the 10 ms radar hold, event times rounded).
@@ -193,34 +194,103 @@ def test_fault_overrides_merge_onto_the_base():
     hole = apply_fault(base, "wall_hole")
     assert (hole.wall.feature, hole.wall.feature_y, hole.seed) == ("hole", 0.1, 7)
     assert hole.wall.surface_point == base.wall.surface_point
-    assert apply_fault(base, "radars_1_2_dead").faults.radars_dead == [1, 2]
+    dark = apply_fault(base, "approach_radars_1_2_dead").faults
+    assert (dark.radars_dead, dark.start_s, dark.duration_s) == ([1, 2], 0.7, 1.0)
     for fault in FAULTS:  # every override is a valid scenario
         apply_fault(base, fault)
 
 
+def test_a_fault_on_another_wall_merges_its_scenario_file_first():
+    # The file's keys, then the override's, onto the base: the seed stays the base's.
+    tilted = apply_fault(Scenario(seed=7), "tilted_approach_radars_2_3_dead")
+    assert (tilted.wall.yaw_deg, tilted.faults.radars_dead, tilted.seed) == (10.0, [2, 3], 7)
+    curved = apply_fault(Scenario(seed=7), "curved_sliding_radars_all_dead")
+    assert (curved.wall.shape, curved.wall.radius, curved.controller.wall_curvature_max) \
+        == ("cylinder", 1.0, 1.0)
+    assert (curved.faults.start_s, curved.faults.radars_dead) == (2.5, [1, 2, 3, 4])
+
+
+@pytest.mark.parametrize("kwargs, names", [
+    (dict(base="tilted.yaml"), ["fault x", "base", "'tilted.yaml'", "no such file"]),
+    (dict(error_bound_N=-1.0), ["fault x", "error_bound_N", "-1.0", ">= 0"]),
+    (dict(recovery_bound_s=math.inf), ["fault x", "recovery_bound_s", "inf"]),
+])
+def test_bad_fault_names_the_field(kwargs, names):
+    with pytest.raises(ScenarioError) as error:
+        Fault(**{**dict(name="x", description="d", override="", error_bound_N=1.0,
+                        recovery_bound_s=1.0), **kwargs})
+    for name in names:
+        assert name in str(error.value)
+
+
 # --- the closed loop --------------------------------------------------------------------
-# Runs to 4.5 s: contact ~1.24 s, the ramp done by ~1.75 s, the fault window 2.5-3.5 s
-# while the tool slides along +y, then 1 s after it.
-END = 4.5
+# Each fault runs once, for its end_s (grinding.faults.END_S, APPROACH_END_S), and every
+# test below reads the same runs.
 
 
+@functools.cache
 def closed_loop(name):
-    run = simulate(apply_fault(Scenario(), name), end_time=END)
-    metrics = compute_metrics(run)
-    return run, metrics, evaluate(name, run, metrics)
+    return run_fault(Scenario(), FAULTS_BY_NAME[name])
 
 
-def test_radar_1_dead_survives_within_the_force_bound():
-    run, metrics, row = closed_loop("radar_1_dead")
-    assert run.failure is None and row["survived"], row["why"]
-    # On a flat wall the three live radars span the same plane as four: d_wall and the
-    # wall normal estimate are unchanged, so the force loop sees nothing but the grinding
-    # disturbance and the force stays within the paper's 2 N of F_d (no fault: 1.1 N).
-    assert row["force_error_max_N"] < 2.0
-    assert row["recovery_s"] == 0.0
-    # The dead radar read +inf inside the window: the estimate used three returns.
-    in_window = (run.t > 2.52) & (run.t < 3.48)
-    assert np.all(np.isfinite(run.logs["d_wall"][in_window]))
+def _f_normal(run):
+    return run.logs["contact_truth"][:, SIGNALS.index("f_normal")]
+
+
+@pytest.mark.parametrize("fault", [pytest.param(
+    fault, id=fault.name, marks=[pytest.mark.xfail(strict=True, reason=fault.known_failure)]
+    if fault.known_failure else []) for fault in FAULTS])
+def test_fault_within_its_bounds(fault):
+    run, metrics, row = closed_loop(fault.name)
+    assert run.failure is None, run.failure
+    assert row["survived"], row["why"]
+    assert not metrics["limits"]["normal_force_limit_tripped"]  # 1.5 F_final = 135 N
+    assert row["force_error_max_from_onset_N"] <= fault.error_bound_N
+    assert row["recovery_s"] is not None and row["recovery_s"] <= fault.recovery_bound_s
+    assert row["within_bounds"]
+
+
+BLIND_APPROACHES = ["approach_radars_1_2_dead", "approach_radars_all_dead",
+                    "tilted_approach_radars_2_3_dead", "curved_approach_radars_all_dead"]
+
+
+@pytest.mark.parametrize("name", BLIND_APPROACHES)
+def test_blind_approach_holds_then_makes_contact(name):
+    run, metrics, row = closed_loop(name)
+    f = run.scenario.faults
+    t, paused = run.t, run.logs["pause"][:, 0] > 0.5
+    # Paused from the first radar sample in the window (10 ms) to its end, and only then.
+    assert np.all(paused[(t > f.start_s + MARGIN) & (t < f.start_s + f.duration_s - MARGIN)])
+    assert not paused[(t < f.start_s) | (t > f.start_s + f.duration_s + MARGIN)].any()
+    # While blind the tool never touches the wall, and stops within 1.5 mm of where the
+    # pause found it (v / K_Dn = 0.7 mm from 0.1 m/s).
+    assert np.max(_f_normal(run)[paused]) == 0.0
+    p_tcp = run.logs["p_tcp"][paused]
+    assert np.max(np.linalg.norm(p_tcp - p_tcp[0], axis=1)) < 1.5e-3
+    # Then the plan resumes where it paused: contact after the window (the fault-free
+    # contact is 0.54-0.71 s after the window's start), and the force ramps to F_final.
+    assert f.start_s + f.duration_s < metrics["t_contact_s"] < f.start_s + f.duration_s + 0.7
+    late = t > t[-1] - 0.1
+    assert np.all(run.logs["f_d"][late, 0] == run.scenario.task.force)
+    np.testing.assert_allclose(_f_normal(run)[late], run.scenario.task.force, atol=2.0)
+
+
+@pytest.mark.parametrize("name", ["approach_radar_1_dead", "approach_radar_spikes",
+                                  "approach_radar_noise"])
+def test_three_returns_or_more_never_pause_the_approach(name):
+    run, metrics, row = closed_loop(name)
+    assert not (run.logs["pause"][:, 0] > 0.5).any()
+
+
+@pytest.mark.parametrize("name", ["tilted_sliding_radars_all_dead",
+                                  "curved_sliding_radars_all_dead"])
+def test_blind_while_sliding_stays_on_the_wall_on_the_ft_alone(name):
+    run, metrics, row = closed_loop(name)
+    in_window = (run.t > 2.5 + MARGIN) & (run.t < 3.5 - MARGIN)
+    assert np.all(np.isinf(run.logs["d_wall"][in_window]))
+    assert np.all(run.logs["s_f"][in_window] == 1.0)
+    assert not (run.logs["pause"][:, 0] > 0.5).any()  # in contact nothing pauses
+    assert np.all(_f_normal(run)[in_window] > 80.0)
 
 
 def test_ft_dropouts_never_reach_the_actuation():
@@ -231,36 +301,22 @@ def test_ft_dropouts_never_reach_the_actuation():
     assert not dropped[~in_window].any()
     assert np.all(np.isfinite(run.logs["actuation"]))
     assert np.all(np.isfinite(run.logs["f_cmd"]))
-    assert row["survived"], row["why"]
-    # A dropped sample only drops the proportional term for 1 ms (F_cmd = F_d + K_IF I):
-    # the force stays within the paper's 2 N.
-    assert row["force_error_max_N"] < 2.0
-
-
-def test_all_radars_dead_never_drives_the_tool_into_the_wall():
-    run, metrics, row = closed_loop("radars_all_dead")
-    assert run.failure is None, run.failure
-    f_n = run.logs["contact_truth"][:, SIGNALS.index("f_normal")]
-    after = run.t > metrics["t_contact_s"] + IMPACT_WINDOW_S
-    assert np.max(f_n[after]) <= FORCE_LIMIT_FACTOR * run.scenario.task.force
-    assert not metrics["limits"]["normal_force_limit_tripped"]
-    # Blind, the tool stays on the wall on the F/T alone (S_f held at 1 after contact).
-    in_window = (run.t > 2.52) & (run.t < 3.48)
-    assert np.all(np.isinf(run.logs["d_wall"][in_window]))
-    assert np.all(run.logs["s_f"][in_window] == 1.0)
 
 
 def test_write_matrix(tmp_path):
-    rows = [dict(fault="x", survived=True, why="", peak_normal_force_N=93.6,
-                 force_error_max_N=1.1, force_error_max_from_onset_N=0.6, recovery_s=0.0,
-                 t_fault_s=2.5, description="d"),
-            dict(fault="y", survived=False, why="normal_force_limit", peak_normal_force_N=200.0,
-                 force_error_max_N=float("nan"), force_error_max_from_onset_N=None,
-                 recovery_s=None, t_fault_s=2.5, description="e")]
+    rows = [dict(fault="x", survived=True, within_bounds=True, why="",
+                 peak_normal_force_N=93.6, force_error_max_N=1.1,
+                 force_error_max_from_onset_N=0.6, error_bound_N=2.0, recovery_s=0.0,
+                 recovery_bound_s=0.5, t_fault_s=2.5, description="d"),
+            dict(fault="y", survived=False, within_bounds=False, why="normal_force_limit",
+                 peak_normal_force_N=200.0, force_error_max_N=float("nan"),
+                 force_error_max_from_onset_N=None, error_bound_N=4.0, recovery_s=None,
+                 recovery_bound_s=1.0, t_fault_s=2.5, description="e")]
     write_matrix(rows, tmp_path)
     table = (tmp_path / "faults.md").read_text()
-    assert "| x | yes | 93.6 | 1.1 | 0.6 | 0.00 | 2.50 |" in table
-    assert "| y | **no** | 200.0 | - | - | - | 2.50 | normal_force_limit |" in table
+    assert "| x | yes | yes | 93.6 | 1.1 | 0.6 | 2.0 | 0.00 | 0.50 | 2.50 |  | d |" in table
+    assert ("| y | **no** | **no** | 200.0 | - | - | 4.0 | - | 1.00 | 2.50 | "
+            "normal_force_limit | e |") in table
     data = json.loads((tmp_path / "faults.json").read_text())
     assert data[1]["force_error_max_N"] is None and data[0]["survived"] is True
 
@@ -273,12 +329,14 @@ def test_run_matrix_rejects_unknown_faults():
 def test_cli_faults_writes_the_table(tmp_path, capsys):
     from grinding.cli import main
 
+    # Shortened to 1.5 s: one radar dark from 0.7 s, contact at 1.24 s as without it.
     out = tmp_path / "faults"
-    assert main(["faults", "--only", "none", "radar_1_dead", "--end-time", "1.5",
+    assert main(["faults", "--only", "approach_radar_1_dead", "--end-time", "1.5",
                  "--out", str(out)]) == 0
     rows = json.loads((out / "faults.json").read_text())
-    assert [row["fault"] for row in rows] == ["none", "radar_1_dead"]
-    assert all(row["survived"] for row in rows)
-    assert "| radar_1_dead |" in (out / "faults.md").read_text()
+    assert [row["fault"] for row in rows] == ["approach_radar_1_dead"]
+    assert rows[0]["within_bounds"] and rows[0]["error_bound_N"] == \
+        FAULTS_BY_NAME["approach_radar_1_dead"].error_bound_N
+    assert "| approach_radar_1_dead | yes | yes |" in (out / "faults.md").read_text()
     assert main(["faults", "--only", "nosuch", "--out", str(out)]) == 2
     assert "unknown" in capsys.readouterr().err
