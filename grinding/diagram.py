@@ -27,6 +27,7 @@ from grinding.systems.selection_blender import SelectionBlender
 from grinding.systems.tool_kinematics import ToolKinematics
 from grinding.systems.trajectory_source import TrajectorySource
 from grinding.systems.wrist_admittance import WristAdmittance, admittance_gains
+from grinding.systems.wrench_filter import WrenchFilter
 from grinding.visualization import add_visualizers
 
 RADAR_SETBACK = 0.05
@@ -86,6 +87,7 @@ def build_controller(scenario: Scenario) -> Diagram:
     K_Pr, K_Dr = PositionLoop.gains_from_bandwidth(c.position_bandwidth)
     position = add("position_control_loop", PositionLoop(K_Pr, K_Dr))
     radar = add("radar_orientation", RadarOrientation(radar_setback=RADAR_SETBACK))
+    wrench_filter = add("wrench_filter", WrenchFilter(c.wrench_filter_hz, period))
     # F_res: the wall's push on the tool is along -x of the sensor frame (= tool axis).
     normal_force = add("normal_force_from_ft", MatrixGain(np.array([[0, 0, 0, -1.0, 0, 0]])))
     d_initial = RADAR_SETBACK + RADAR_OFFSET**2 * c.wall_curvature_max / 2
@@ -113,8 +115,9 @@ def build_controller(scenario: Scenario) -> Diagram:
     state = builder.ExportInput(kinematics.GetInputPort("measured_state"), "measured_state")
     for system in (law, orientation, admittance):
         builder.ConnectInput(state, system.GetInputPort("measured_state"))
-    wrench = builder.ExportInput(normal_force.get_input_port(), "wrench")
-    builder.ConnectInput(wrench, admittance.GetInputPort("wrench"))
+    builder.ExportInput(wrench_filter.GetInputPort("wrench"), "wrench")
+    for port in (normal_force.get_input_port(), admittance.GetInputPort("wrench")):
+        builder.Connect(wrench_filter.GetOutputPort("wrench_filtered"), port)
     builder.ExportInput(radar.GetInputPort("ranges"), "ranges")
 
     connect = builder.Connect

@@ -15,6 +15,7 @@ import math
 import typing
 from pathlib import Path
 
+import numpy as np
 from pydrake.common.yaml import yaml_load, yaml_load_typed
 
 
@@ -27,7 +28,7 @@ class PlantConfig:
     """The discrete MultibodyPlant (DESIGN.md section 4)."""
 
     time_step: float = 1e-3
-    """Plant step, s. The SAP solver is used: the default approximation is not SAP."""
+    """Plant step, s. Drake's SAP solver with the "similar" approximation (world.py)."""
 
 
 @dc.dataclass
@@ -76,9 +77,11 @@ class Contact:
 
     pressure_stiffness: float = 8.0e6
     """Pa/m. Drake's hydroelastic modulus is this times the shape's depth scale."""
-    relaxation_time: float = 0.005
-    """s. SAP's linear (Kelvin-Voigt) dissipation, d = relaxation_time * k: with the default
-    stiffness and ~10 kg of effective arm mass a damping ratio of ~0.35, that of a rubber pad."""
+    hunt_crossley_dissipation: float = 10.0
+    """s/m. Hunt-Crossley dissipation d of the wall, f = k x (1 + d xdot) (Drake's "similar"
+    approximation): pressed at 90 N the wall damps like a 900 N s/m dashpot, with ~10 kg of
+    effective arm mass and the default stiffness a damping ratio of ~0.3, a rubber pad's;
+    at the first touch (x = 0) it does not damp at all."""
     static_friction: float = 0.03
     dynamic_friction: float = 0.02
     """Coulomb coefficients of the disc's face against the tool's translation. The disc spins
@@ -172,12 +175,15 @@ class Task:
 class Wrist:
     """Wrist admittance (eqs. 15-20) and the radar orientation command (Section II-E)."""
 
-    omega_i: float = 12.0
+    omega_i: float = 7.0
     """rad/s, eq. (18): the admittance's natural frequency."""
     zeta_i: float = 1.0
     """eq. (18): critically damped, no overshoot after an impact."""
     K_i: float = 20.0
-    """N m/rad: admittance stiffness; M_i = K_i / omega_i^2, D_i = 2 zeta_i sqrt(M_i K_i)."""
+    """N m/rad: admittance stiffness; M_i = K_i / omega_i^2, D_i = 2 zeta_i sqrt(M_i K_i).
+    M_i (0.41 kg m^2) must exceed the wrist's own inertia (0.27 kg m^2 on joints 5-6) by
+    the PD's feedthrough, or the wrist oscillates on a stiff wall (checked: see
+    WristAdmittance)."""
     K_reac: float = 1.0
     """eq. (15)."""
     omega_pd: float = 100.0
@@ -198,12 +204,16 @@ class Controller:
     """s (1 kHz, a typical torque-controlled arm's servo rate)."""
     position_bandwidth: float = 30.0
     """rad/s: eq. (8) with K_Pr = omega^2, K_Dr = 2 omega (critically damped)."""
-    K_PF: float = 1.5
-    """eq. (7) proportional force gain."""
+    K_PF: float = 0.8
+    """eq. (7) proportional force gain, in [0, 1): on a wall stiff enough that the force
+    follows the command within the loop's delay, K_PF is the loop gain."""
     K_IF: float = 20.0
     """1/s: integral force gain, our addition (0 is the paper's law)."""
     K_Dn: float = 150.0
     """1/s: damping on the force-controlled axis, our addition (DESIGN.md 4b)."""
+    wrench_filter_hz: float = 50.0
+    """Hz: first-order low-pass on the F/T wrench before every block that reads it
+    (WrenchFilter); at 50 Hz a 5 N sensor noise leaves 2 N."""
     d_final_gap: float = 0.04
     """m: gap between disc and wall where S_f = s_f_final (eq. 12's D_final, minus the
     radars' set-back, which gives D_initial)."""
@@ -422,8 +432,8 @@ def check_ranges(s: Scenario) -> None:
     c = s.contact
     _require(finite(c.pressure_stiffness) and c.pressure_stiffness > 0,
              "contact.pressure_stiffness", c.pressure_stiffness, "positive, Pa/m")
-    _require(finite(c.relaxation_time) and c.relaxation_time > 0, "contact.relaxation_time",
-             c.relaxation_time, "positive, s (0 makes SAP fail to converge)")
+    _require(finite(c.hunt_crossley_dissipation) and c.hunt_crossley_dissipation > 0,
+             "contact.hunt_crossley_dissipation", c.hunt_crossley_dissipation, "positive, s/m")
     _require(0 <= c.dynamic_friction <= c.static_friction, "contact.dynamic_friction",
              c.dynamic_friction, f"in [0, static_friction = {c.static_friction}]")
     _require(c.disc_resolution_hint > 0, "contact.disc_resolution_hint",
@@ -467,7 +477,13 @@ def check_ranges(s: Scenario) -> None:
     for f in ("position_bandwidth", "d_final_gap", "contact_force_threshold"):
         _require(finite(getattr(c, f)) and getattr(c, f) > 0, f"controller.{f}",
                  getattr(c, f), "positive")
-    for f in ("K_PF", "K_IF", "K_Dn"):
+    _require(finite(c.K_PF) and 0 <= c.K_PF < 1, "controller.K_PF", c.K_PF,
+             "in [0, 1): on a stiff wall the measured force follows the command within the "
+             "loop's delay and K_PF is the loop gain")
+    _require(finite(c.wrench_filter_hz) and 0 < c.wrench_filter_hz < 0.5 / c.control_period,
+             "controller.wrench_filter_hz", c.wrench_filter_hz,
+             f"in (0, {0.5 / c.control_period:g}) Hz, below the control rate's Nyquist rate")
+    for f in ("K_IF", "K_Dn"):
         _require(finite(getattr(c, f)) and getattr(c, f) >= 0, f"controller.{f}",
                  getattr(c, f), "non-negative")
     _require(0 < c.s_f_final < 1, "controller.s_f_final", c.s_f_final, "in (0, 1)")
@@ -492,8 +508,31 @@ def check_ranges(s: Scenario) -> None:
                  getattr(d, f), "non-negative")
     _require(len(s.arm.q0) == 6 and all(map(finite, s.arm.q0)), "arm.q0", s.arm.q0,
              "6 finite joint positions, rad")
+    _check_wrist_feedthrough(s)
 
     _check_faults(s.faults)
+
+
+def _check_wrist_feedthrough(s: Scenario) -> None:
+    """The wrist admittance's inertia M_i = K_i / omega_i^2 against the wrist's own at q0
+    (``grinding.systems.wrist_admittance.feedthrough_gain``): a gain of 1 or more puts the
+    wrist into a 500 Hz oscillation on a stiff wall."""
+    from grinding.plant.arm import make_arm_model
+    from grinding.systems.wrist_admittance import admittance_gains, feedthrough_gain
+
+    w, h = s.controller.wrist, s.controller.control_period
+    model = make_arm_model()
+    context = model.CreateDefaultContext()
+    model.SetPositions(context, s.arm.q0)
+    inertia = model.CalcMassMatrix(context).diagonal()[3:6]
+    M_i, D_i, K_i = admittance_gains(w.omega_i, w.zeta_i, w.K_i / w.omega_i**2)
+    gain = feedthrough_gain(inertia, M_i, D_i, K_i, w.omega_pd**2, 2 * w.omega_pd, h)
+    joint = int(np.argmax(gain))
+    _require(gain[joint] < 1.0, "controller.wrist.K_i", w.K_i,
+             f"above about {gain[joint] * w.K_i:.0f} N m/rad with omega_i = {w.omega_i} rad/s: "
+             f"K_i / omega_i^2 = {M_i:.3g} kg m^2 is the admittance's inertia, and against "
+             f"joint {joint + 4}'s own {inertia[joint]:.3g} kg m^2 it feeds the wall's torque "
+             f"back with gain {gain[joint]:.2f} (it must be < 1; or lower omega_i)")
 
 
 def _check_faults(f: Faults) -> None:

@@ -106,11 +106,12 @@ def test_contact_latched_by_force():
 
 
 def _integral_system(integral_limit=10.0):
-    # F_0 = 0, F_final = 90, w = 0.5: r_f = 180 N/s; K_PF = 0.5, K_IF = 20 1/s; the
-    # integral runs while the measured force is at least the 0.5 N contact threshold.
+    # F_0 = 0, F_final = 0.9 N, w = 1 ms: F_d = 0.9 from the first update after contact on;
+    # K_PF = 0.5, K_IF = 20 1/s; the integral runs once the ramp is over and while the
+    # measured force is at least the 0.5 N contact threshold.
     return ForceLoop(
-        f_final=90.0,
-        ramp_duration_s=0.5,
+        f_final=0.9,
+        ramp_duration_s=H,
         K_PF=0.5,
         K_IF=20.0,
         integral_limit=integral_limit,
@@ -127,8 +128,8 @@ def test_integral_holds_without_contact_force():
         _update_at(system, context, k * H, force=0.4, s_f=1.0)  # below 0.5 N: a gap
     assert _out(system, context, "force_error_integral") == 0.0
     _update_at(system, context, 4 * H, force=2.0, s_f=1.0)
-    # e_4 = 0.18 * 4 - 2 = -1.28: I = 1e-3 * -1.28
-    assert _out(system, context, "force_error_integral") == pytest.approx(-1.28e-3)
+    # e_4 = 0.9 - 2 = -1.1: I = 1e-3 * -1.1
+    assert _out(system, context, "force_error_integral") == pytest.approx(-1.1e-3)
 
 
 def test_integral_hand_sum():
@@ -139,12 +140,11 @@ def test_integral_hand_sum():
     assert _out(system, context, "force_error_integral") == 0.0
     for k in range(1, 6):
         _update_at(system, context, k * H, force=2.0, s_f=1.0)
-    # e_k = F_d(t_k) - F_res = 0.18 k - 2 for k = 1..5:
-    # I = 1e-3 * (0.18 * (1 + 2 + 3 + 4 + 5) - 5 * 2) = 1e-3 * (2.7 - 10) = -7.3e-3 N s
-    assert _out(system, context, "force_error_integral") == pytest.approx(-7.3e-3)
-    # t = 5 ms: F_d = 0.9; F_cmd = 0.9 + 0.5 * (0.9 - 2) + 20 * (-7.3e-3)
-    #   = 0.9 - 0.55 - 0.146 = 0.204
-    assert _out(system, context, "f_cmd") == pytest.approx(0.204)
+    # e_k = F_final - F_res = 0.9 - 2 = -1.1 for k = 1..5: I = 5 * 1e-3 * -1.1 = -5.5e-3 N s
+    assert _out(system, context, "force_error_integral") == pytest.approx(-5.5e-3)
+    # t = 5 ms: F_d = 0.9; F_cmd = 0.9 + 0.5 * (0.9 - 2) + 20 * (-5.5e-3)
+    #   = 0.9 - 0.55 - 0.11 = 0.24
+    assert _out(system, context, "f_cmd") == pytest.approx(0.24)
 
 
 def test_integral_in_simulator_runs_at_the_control_period():
@@ -154,19 +154,18 @@ def test_integral_in_simulator_runs_at_the_control_period():
     _fix(system, context, force=2.0, s_f=1.0)
     simulator.AdvanceTo(0.0055)  # updates at 0 (contact), 1, ..., 5 ms
     assert _out(system, context, "t_impact") == 0.0
-    assert _out(system, context, "force_error_integral") == pytest.approx(-7.3e-3)
-    # t = 5.5 ms: F_d = 180 * 0.0055 = 0.99; F_cmd = 0.99 + 0.5 * (0.99 - 2) - 0.146 = 0.339
-    assert _out(system, context, "f_d") == pytest.approx(0.99)
-    assert _out(system, context, "f_cmd") == pytest.approx(0.339)
+    assert _out(system, context, "force_error_integral") == pytest.approx(-5.5e-3)
+    # t = 5.5 ms: F_d = 0.9; F_cmd = 0.9 + 0.5 * (0.9 - 2) - 0.11 = 0.24
+    assert _out(system, context, "f_d") == pytest.approx(0.9)
+    assert _out(system, context, "f_cmd") == pytest.approx(0.24)
 
 
 def test_integral_clamped_without_windup():
     system = _integral_system(integral_limit=0.004)
     context = system.CreateDefaultContext()
     _update_at(system, context, 0.0, force=2.0, s_f=1.0)
-    # k = 1: e = -1.82 -> I = -0.00182;  k = 2: e = -1.64 -> I = -0.00346
-    # k = 3: e = -1.46 -> -0.00492, clamped to -0.004;  k = 4: e = -1.28 -> stays -0.004
-    expected = [-0.00182, -0.00346, -0.004, -0.004]
+    # e = -1.1 each step: I = -0.0011, -0.0022, -0.0033, then -0.0044 clamped to -0.004
+    expected = [-0.0011, -0.0022, -0.0033, -0.004]
     for k, value in enumerate(expected, start=1):
         _update_at(system, context, k * H, force=2.0, s_f=1.0)
         assert _out(system, context, "force_error_integral") == pytest.approx(value)
@@ -187,13 +186,13 @@ def test_nan_force_is_no_measurement():
     assert _out(system, context, "t_impact") == 0.0
     for k in range(1, 6):
         _update_at(system, context, k * H, force=2.0, s_f=1.0)
-    assert _out(system, context, "force_error_integral") == pytest.approx(-7.3e-3)
+    assert _out(system, context, "force_error_integral") == pytest.approx(-5.5e-3)
     for bad in (math.nan, math.inf):
         _update_at(system, context, 6 * H, force=bad, s_f=1.0)
-        # integral held at -7.3e-3; F_d(6 ms) = 1.08;
-        # F_cmd = F_d + K_IF I (no proportional term) = 1.08 + 20 * (-7.3e-3) = 0.934
-        assert _out(system, context, "force_error_integral") == pytest.approx(-7.3e-3)
-        assert _out(system, context, "f_cmd") == pytest.approx(0.934)
+        # integral held at -5.5e-3; F_d = 0.9;
+        # F_cmd = F_d + K_IF I (no proportional term) = 0.9 + 20 * (-5.5e-3) = 0.79
+        assert _out(system, context, "force_error_integral") == pytest.approx(-5.5e-3)
+        assert _out(system, context, "f_cmd") == pytest.approx(0.79)
     # paper's law (K_IF = 0): the command is exactly F_d
     system = ForceLoop(f_final=90.0, ramp_duration_s=0.5, K_PF=0.5)
     context = system.CreateDefaultContext()
@@ -252,8 +251,9 @@ def _in_contact(system):
 
 
 def test_contact_loss_goes_back_to_seeking_at_f_0():
-    # F_0 = 10, threshold 5 N, loss after 20 ms below it (contact_loss_s = 0.02).
-    system = ForceLoop(f_final=90.0, ramp_duration_s=0.5, K_PF=0.5, f_0=10.0, K_IF=20.0,
+    # F_0 = 10, threshold 5 N, loss after 20 ms below it (contact_loss_s = 0.02); a 5 ms
+    # ramp, so the integral runs from 1.105 s on.
+    system = ForceLoop(f_final=90.0, ramp_duration_s=0.005, K_PF=0.5, f_0=10.0, K_IF=20.0,
                        contact_loss_s=0.02, control_period_s=H)
     context = _in_contact(system)
     assert _out(system, context, "t_impact") == pytest.approx(1.1)
@@ -267,10 +267,10 @@ def test_contact_loss_goes_back_to_seeking_at_f_0():
     assert _out(system, context, "force_error_integral") == 0.0
     # seeking again: F_d = F_0 = 10, F_cmd = 10 + 0.5 * (10 - 0) = 15, not 90 + ...
     assert _at(system, context, t0 + 0.03, force=0.0) == pytest.approx((15.0, 10.0))
-    # touching again at 1.3 restarts the ramp from F_0: mid-ramp 1.55 gives 50 N
+    # touching again at 1.3 restarts the ramp from F_0: mid-ramp 1.3025 gives 50 N
     _update_at(system, context, 1.3, force=6.0, s_f=1.0)
     assert _out(system, context, "t_impact") == pytest.approx(1.3)
-    assert _at(system, context, 1.55, force=50.0) == pytest.approx((50.0, 50.0))
+    assert _at(system, context, 1.3025, force=50.0) == pytest.approx((50.0, 50.0))
 
 
 def test_wall_gone_means_no_push():

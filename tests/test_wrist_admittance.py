@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from grinding.plant.arm import make_arm_model
-from grinding.systems.wrist_admittance import WristAdmittance, admittance_gains
+from grinding.systems.wrist_admittance import (WristAdmittance, admittance_gains,
+                                               feedthrough_gain)
 
 G = 9.81  # Drake's default gravity, m/s^2
 H_S = 1e-3  # control period used below, s
@@ -425,3 +426,20 @@ def test_friction_at_the_disc_face_is_held_not_yielded_to():
     np.testing.assert_allclose(_out(system, context, "q_ref"), 0.0, atol=1e-12)
     assert (_out(system, context, "tau")[2] - _out(system, quiet, "tau")[2]
             == pytest.approx(-0.64, abs=1e-9))
+
+
+def test_feedthrough_gain_is_the_first_steps_torque_per_unit_moment():
+    # A pure 1 N m moment about y at q = 0 is all joint 5's, about the disc centre too
+    # (tau_cop_5 = 1, nothing held): the first update's torque on joint 5 changes by
+    # I_55 (1 - D b_v - K b_p) / M + I_55 (K_p b_p + K_d b_v). To first order in h:
+    # I_55 (1 + K_d h + K_p h^2 / 2) / M = 0.2676 * (1 + 0.04 + 0.0002) / 0.1 = 2.784.
+    system = _make()
+    pushed, quiet = _context(system, wrench=[0, 1.0, 0, 0, 0, 0]), _context(system)
+    _step(system, pushed)
+    _step(system, quiet)
+    gain = feedthrough_gain([1.0, I_55_AT_0, 1.0], 0.1, 2.0, 20.0, 400.0, 40.0, H_S)[1]
+    assert _out(system, pushed, "tau")[1] - _out(system, quiet, "tau")[1] == \
+        pytest.approx(gain, rel=1e-9)
+    assert gain == pytest.approx(I_55_AT_0 * (1 + 40.0 * H_S + 400.0 * H_S**2 / 2) / 0.1,
+                                 rel=2e-2)
+    assert I_55_AT_0 == pytest.approx(0.2676, abs=1e-4)

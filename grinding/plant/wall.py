@@ -87,7 +87,8 @@ def add_wall(plant: MultibodyPlant, wall: Wall, contact: Contact) -> list[Geomet
             hydroelastic_modulus=contact.pressure_stiffness * piece.stiffness_factor
             * piece.depth_scale, properties=props)
         AddContactMaterial(friction=friction, properties=props)
-        props.AddProperty("material", "relaxation_time", contact.relaxation_time)
+        props.AddProperty("material", "hunt_crossley_dissipation",
+                          contact.hunt_crossley_dissipation)
         name = f"wall_{i}"
         ids.append(plant.RegisterCollisionGeometry(plant.world_body(), piece.X_WG, piece.shape,
                                                    name, props))

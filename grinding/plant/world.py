@@ -28,7 +28,10 @@ from grinding.plant.radars import Radars
 from grinding.plant.wall import add_wall
 from grinding.scenario import Scenario
 
-PLANT_CONFIG = dict(discrete_contact_approximation="sap",
+# "similar": SAP's solver with Hunt-Crossley dissipation. The "sap" approximation's linear
+# model chattered when the disc slid on a 10x stiffer wall (0 <-> 220 N under a steady
+# 90 N push, no controller); "similar" and "lagged" slid at 89.6 +- 0.1 N.
+PLANT_CONFIG = dict(discrete_contact_approximation="similar",
                     contact_model="hydroelastic_with_fallback")
 
 

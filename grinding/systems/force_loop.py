@@ -88,12 +88,12 @@ class ForceLoop(LeafSystem):
 
     K_IF = 0 (the default) is the paper's proportional law. The integral term is our
     addition (DESIGN.md 4b: friction while sliding leaks into the normal axis and the
-    proportional law leaves a steady error). I accumulates only after t_impact and while
-    the measured force is at least ``force_threshold`` (the tool is on the wall: no
-    windup across the last gap or a hole): at each such update,
-    I <- clip(I + h (F_d(t_k) - F_res(t_k)),
-    -integral_limit, +integral_limit) with h = ``control_period_s`` (a backward
-    rectangle rule, so I = 0 at t_impact); the clamp is the anti-windup.
+    proportional law leaves a steady error). I accumulates only once the ramp is over
+    (t >= t_impact + w: the ramp's tracking lag, ~2 N with K_PF = 0.8, stored in I came back
+    as a 2.4 N overshoot at its end) and while the measured force is at least
+    ``force_threshold`` (the tool is on the wall: no windup across a hole): at each such
+    update, I <- clip(I + h (F_final - F_res(t_k)), -integral_limit, +integral_limit) with
+    h = ``control_period_s`` (a backward rectangle rule); the clamp is the anti-windup.
     Before contact F_cmd = 0: in free space F_res = 0 and F_cmd = (1 + K_PF) F_d would
     drive the tool into the wall (DESIGN.md 4b), which is why the ramp starts only at
     contact.
@@ -236,10 +236,10 @@ class ForceLoop(LeafSystem):
                 t_impact, t_lost = t, math.nan
         elif touching:
             t_lost = math.nan
-            error = self.force_reference(t, t_impact) - force
-            integral = min(
-                max(integral + self._h * error, -self._integral_limit), self._integral_limit
-            )
+            if t - t_impact >= self._w:  # not the ramp's lag: it would overshoot at its end
+                error = self._f_final - force
+                integral = min(max(integral + self._h * error, -self._integral_limit),
+                               self._integral_limit)
         elif math.isnan(t_lost):
             t_lost = t  # the force fell away: a hole, a step, a sensor glitch
         elif t - t_lost >= self._loss_s:

@@ -69,6 +69,30 @@ def admittance_gains(omega_i, zeta_i, M_i):
     return M.copy(), D, K
 
 
+def _zoh(M, D, K, h):
+    """(A_d, B_d): the exact zero-order-hold discretization of eqs. (16)-(17) per joint,
+    state (q_ref (3), qdot_ref (3)), input tau_ext (3); M, D, K of shape (3,)."""
+    A = np.block([[np.zeros((_N, _N)), np.eye(_N)], [-np.diag(K / M), -np.diag(D / M)]])
+    B = np.vstack([np.zeros((_N, _N)), np.diag(1.0 / M)])
+    discrete = DiscreteTimeApproximation(
+        LinearSystem(A, B, np.zeros((0, 2 * _N)), np.zeros((0, _N))), h)
+    return np.array(discrete.A()), np.array(discrete.B())
+
+
+def feedthrough_gain(inertia, M_i, D_i, K_i, K_p, K_d, control_period_s):
+    """Per joint 4-6, d tau / d tau_ext within one period (eqs. 16-20): how much of the
+    environment's torque the wrist puts straight back on its joint,
+    I (1 - D_i b_v - K_i b_p) / M_i + I (K_p b_p + K_d b_v), with (b_p, b_v) the
+    zero-order-hold input column of eqs. (16)-(17) (~ (h^2 / 2 M_i, h / M_i)) and I the
+    joint's own inertia (kg m^2, the diagonal of H[3:6, 3:6]). Against a stiff wall the
+    torque comes straight back: above 1 the wrist oscillates at half the control rate."""
+    M, D, K, K_p, K_d, inertia = (np.broadcast_to(np.asarray(x, dtype=float), (_N,))
+                                  for x in (M_i, D_i, K_i, K_p, K_d, inertia))
+    B_d = _zoh(M, D, K, float(control_period_s))[1]
+    b_p, b_v = np.diag(B_d[:_N]), np.diag(B_d[_N:])
+    return inertia * ((1.0 - D * b_v - K * b_p) / M + K_p * b_p + K_d * b_v)
+
+
 class WristAdmittance(LeafSystem):
     r"""Admittance control of the wrist joints 4-6, eqs. (15)-(20) of Mohy El Dine et al.
 
@@ -109,7 +133,14 @@ class WristAdmittance(LeafSystem):
        the frame S at So (in W) with respect to v_4..v_6. tau_reac is thus the torque the
        environment exerts on each wrist joint (virtual work; positive = it pushes the joint
        towards positive angles).
-    2. Eq. (15): ``tau_ext = K_reac tau_reac``.
+    2. Eq. (15), split into what each joint yields to and what it holds. Joints 5-6 yield
+       to tau_cop, the contact's moment about the disc centre in the disc plane (pressure
+       off centre: yielding lays the disc flat) and hold the rest, tau_reac - tau_cop (the
+       friction's moment at the 0.32 m lever, the axle torque's share on a bent wrist).
+       Joint 4, the disc axle at q = 0, holds the axle torque's mean and yields to its
+       fluctuations. What is held is low-passed (``held_moment_time_constant_s`` for
+       joints 5-6, ``axle_torque_time_constant_s`` for joint 4; exact first-order steps)
+       and fed forward in step 5: ``tau_ext = K_reac (tau_cop_5,6; tau_reac_4 - held_4)``.
     3. Eqs. (16)-(17) (corrected, DESIGN.md section 2), per joint:
        ``M_i qddot_ref + D_i qdot_ref + K_i q_ref = tau_ext``. **Discretization: exact
        zero-order hold** (tau_ext held over the period; ``DiscreteTimeApproximation`` of the
@@ -127,12 +158,21 @@ class WristAdmittance(LeafSystem):
        q_cmd + q_ref: the wrist yields in the direction it is pushed, by tau_ext / K_i in
        steady state.
     5. Eq. (20): ``tau = I_wrist qddot_wrist_ref + (C(q, v) v - tau_g(q))[3:6]``, with
-       ``I_wrist = H(q)[3:6, 3:6]``. The bias term is **our addition**: it compensates the
+       ``I_wrist = H(q)[3:6, 3:6]``, minus the held torques of step 2. The bias term is **our addition**: it compensates the
        wrist's gravity and velocity-product torques from the model (``CalcBiasTerm``,
        ``CalcGravityGeneralizedForces``), so the 5 kg tool does not sag. Inertial coupling
        to the arm's accelerations (H[3:6, 0:3] qddot_arm) and joint friction/damping are not
        compensated; the PD terms absorb them.
     6. ``tau`` is clipped to the wrist actuators' effort limits (from ``plant``).
+
+    **Stiff walls.** Pressed on a wall, a joint torque comes straight back in the reading.
+    Two paths then close a loop at the control rate: the held feed-forward (gain 1 if it
+    were not low-passed) and the admittance's own feedthrough, the torque answering tau_ext
+    in the same period with gain I_wrist (1 + K_d h + K_p h^2 / 2) / M_i
+    (``feedthrough_gain``). On a wall ten times the nominal stiffness, M_i = 0.14 kg m^2
+    (gain 2.3 on joints 5-6) alternated the force 0/250 N every millisecond. The gain must
+    stay below 1, M_i above about I_wrist (1 + K_d h + K_p h^2 / 2) (``grinding.scenario``
+    checks it).
 
     **Missing data.** If any input entry is non-finite (NaN, inf), or the computed torque is,
     the update holds everything: the previous tau, admittance state and tau_reac. tau is
@@ -153,7 +193,7 @@ class WristAdmittance(LeafSystem):
     """
 
     def __init__(self, plant, M_i, D_i, K_i, K_p, K_d, K_reac=1.0, control_period_s=1e-3,
-                 axle_torque_time_constant_s=0.2):
+                 axle_torque_time_constant_s=0.2, held_moment_time_constant_s=0.01):
         super().__init__()
         self._wrist_q, self._wrist_v, joints, self._sensor_frame = check_wrist_model(plant)
         self._p_S_tcp = plant.GetFrameByName(TCP_FRAME).CalcPose(
@@ -174,11 +214,14 @@ class WristAdmittance(LeafSystem):
                 f"control_period_s must be a finite period > 0 s, got {control_period_s!r}"
             )
         self._h = h
-        T = float(axle_torque_time_constant_s)
-        if not T > 0.0:
-            raise ValueError("axle_torque_time_constant_s must be a time > 0 s (inf: joint 4 "
-                             f"yields to all of it), got {axle_torque_time_constant_s!r}")
-        self._axle_lag = -math.expm1(-h / T)  # exact first-order low-pass step (0 for inf)
+        lags = []
+        for name, T in (("held_moment_time_constant_s", held_moment_time_constant_s),
+                        ("axle_torque_time_constant_s", axle_torque_time_constant_s)):
+            if not float(T) > 0.0:
+                raise ValueError(f"{name} must be a time > 0 s (inf: nothing held), got {T!r}")
+            lags.append(-math.expm1(-h / float(T)))  # exact first-order low-pass step
+        # Joint 4 low-passes the axle torque, joints 5-6 the moments they hold.
+        self._held_lag = np.where(_PITCH_YAW > 0, lags[0], lags[1])
 
         # Effort limits of the wrist actuators (inf where a joint has none).
         self._effort_limit = np.full(_N, np.inf)
@@ -188,15 +231,7 @@ class WristAdmittance(LeafSystem):
                 if actuator.joint().index() == joint.index():
                     self._effort_limit[i] = actuator.effort_limit()
 
-        # Exact zero-order-hold discretization of eqs. (16)-(17); state (q_ref(3), qdot_ref(3)).
-        A = np.block([[np.zeros((_N, _N)), np.eye(_N)],
-                      [-np.diag(self._K / self._M), -np.diag(self._D / self._M)]])
-        B = np.vstack([np.zeros((_N, _N)), np.diag(1.0 / self._M)])
-        discrete = DiscreteTimeApproximation(
-            LinearSystem(A, B, np.zeros((0, 2 * _N)), np.zeros((0, _N))), h
-        )
-        self._A_d = np.array(discrete.A())
-        self._B_d = np.array(discrete.B())
+        self._A_d, self._B_d = _zoh(self._M, self._D, self._K, h)
 
         nx = plant.num_positions() + plant.num_velocities()
         self._nq = plant.num_positions()
@@ -209,7 +244,7 @@ class WristAdmittance(LeafSystem):
         self._admittance_index = self.DeclareDiscreteState(2 * _N)  # (q_ref, qdot_ref)
         self._tau_index = self.DeclareDiscreteState(_N)
         self._tau_reac_index = self.DeclareDiscreteState(_N)
-        self._axle_mean_index = self.DeclareDiscreteState(_N)  # low-passed tau_axle
+        self._held_index = self.DeclareDiscreteState(_N)  # low-passed held torques
         self.DeclarePeriodicDiscreteUpdateEvent(
             period_sec=h, offset_sec=0.0, update=self._update
         )
@@ -270,11 +305,14 @@ class WristAdmittance(LeafSystem):
         m_tcp_S = wrench[:3] - np.cross(self._p_S_tcp, wrench[3:])
         tau_cop = J[:3, w].T @ (R_WS[:, 1:] @ m_tcp_S[1:])
         tau_axle = J[:, w].T @ np.concatenate([R_WS[:, 0] * wrench[0], np.zeros(3)])
-        axle_mean = context.get_discrete_state(self._axle_mean_index).get_value()
-        axle_mean = axle_mean + self._axle_lag * (tau_axle - axle_mean)
-        held = np.where(_PITCH_YAW > 0, tau_reac - tau_cop, axle_mean)
+        # What is held is fed forward low-passed: against a stiff wall the joint torque comes
+        # straight back in the reading, and a feed-forward at full bandwidth would close a
+        # loop of gain 1 at 500 Hz (the force alternated 0/250 N every 1 ms on a 10x wall).
+        held = context.get_discrete_state(self._held_index).get_value()
+        held = held + self._held_lag * (
+            np.where(_PITCH_YAW > 0, tau_reac - tau_cop, tau_axle) - held)
         # 2. eq. (15)
-        tau_ext = self._K_reac * (tau_reac - held)
+        tau_ext = self._K_reac * np.where(_PITCH_YAW > 0, tau_cop, tau_reac - held)
         # 3. eqs. (16)-(17), exact ZOH step.
         x_adm = context.get_discrete_state(self._admittance_index).get_value()
         x_next = self._A_d @ x_adm + self._B_d @ tau_ext
@@ -296,10 +334,10 @@ class WristAdmittance(LeafSystem):
         discrete_state.get_mutable_vector(self._admittance_index).SetFromVector(x_next)
         discrete_state.get_mutable_vector(self._tau_index).SetFromVector(tau)
         discrete_state.get_mutable_vector(self._tau_reac_index).SetFromVector(tau_reac)
-        discrete_state.get_mutable_vector(self._axle_mean_index).SetFromVector(axle_mean)
+        discrete_state.get_mutable_vector(self._held_index).SetFromVector(held)
 
 
 _PITCH_YAW = np.array([0.0, 1.0, 1.0])
 """Selects joints 5-6: the ones that hold, not absorb, the disc axle's torque."""
 
-__all__ = ["WristAdmittance", "admittance_gains"]
+__all__ = ["WristAdmittance", "admittance_gains", "feedthrough_gain"]
