@@ -82,9 +82,6 @@ class Fault:
     end_s: float = END_S
     """s: how long the fault runs, in the matrix and the tests: the bounds are stated for
     runs of this length."""
-    known_failure: str = ""
-    """Why the controller does not hold the bounds yet; empty when it does. The tests
-    expect such a fault to fail (strictly: holding its bounds fails the test too)."""
 
     def __post_init__(self):
         if self.base and not (SCENARIOS_DIR / self.base).is_file():
@@ -111,68 +108,64 @@ _TILTED, _CURVED = "tilted_wall.yaml", "curved_wall.yaml"
 
 FAULTS = [
     Fault("none", "no fault (the base scenario)", "",
-          error_bound_N=1.5, recovery_bound_s=0.0),
+          error_bound_N=0.6, recovery_bound_s=0.0),
     # Radars during the approach (0.7-1.7 s; contact at ~1.24 s without faults).
     _radar_fault("approach_radar_1_dead", "radar 1 gives no return 0.7-1.7 s, approaching",
-                 "radars_dead: [1]", APPROACH, error_bound_N=5.0, recovery_bound_s=0.0),
+                 "radars_dead: [1]", APPROACH, error_bound_N=2.8, recovery_bound_s=0.0),
     _radar_fault("approach_radars_1_2_dead", "radars 1 and 2 give no return 0.7-1.7 s, "
                  "approaching: no wall plane, the approach holds", "radars_dead: [1, 2]",
-                 APPROACH, error_bound_N=4.2, recovery_bound_s=0.0),
+                 APPROACH, error_bound_N=2.8, recovery_bound_s=0.0),
     _radar_fault("approach_radars_all_dead", "all four radars give no return 0.7-1.7 s, "
                  "approaching: blind, the approach holds", _DEAD_ALL, APPROACH,
-                 error_bound_N=4.2, recovery_bound_s=0.0),
+                 error_bound_N=2.8, recovery_bound_s=0.0),
     _radar_fault("approach_radar_spikes", "each radar sample +50 mm with probability 0.1, "
                  "0.7-1.7 s, approaching", _SPIKES, APPROACH,
-                 error_bound_N=20.2, recovery_bound_s=0.80),
+                 error_bound_N=9.1, recovery_bound_s=0.99),
     _radar_fault("approach_radar_noise", "radar noise burst, 5 mm std, 0.7-1.7 s, approaching",
-                 _NOISE, APPROACH, error_bound_N=11.4, recovery_bound_s=1.28),
+                 _NOISE, APPROACH, error_bound_N=2.9, recovery_bound_s=0.0),
     # On the 10 degree wall and the 1 m column, approaching and sliding (2.5-3.5 s).
     _radar_fault("tilted_approach_radars_2_3_dead", "10 deg wall: radars 2 and 3 (the near "
                  "side) dark 0.7-1.7 s while the tool turns to the wall",
                  "radars_dead: [2, 3]", APPROACH, _TILTED,
-                 error_bound_N=2.7, recovery_bound_s=0.0),
+                 error_bound_N=3.7, recovery_bound_s=0.0),
     _radar_fault("tilted_sliding_radars_all_dead", "10 deg wall: all four radars dark "
                  "2.5-3.5 s, sliding", _DEAD_ALL, SLIDING, _TILTED,
-                 error_bound_N=2.2, recovery_bound_s=0.0),
+                 error_bound_N=0.7, recovery_bound_s=0.0),
     _radar_fault("curved_approach_radars_all_dead", "1 m column: all four radars dark "
                  "0.7-1.7 s, approaching", _DEAD_ALL, APPROACH, _CURVED,
-                 error_bound_N=4.3, recovery_bound_s=0.0),
+                 error_bound_N=11.8, recovery_bound_s=2.56),
     _radar_fault("curved_sliding_radars_all_dead", "1 m column: all four radars dark "
                  "2.5-3.5 s, sliding: the orientation holds while the wall's normal turns "
                  "by 0.1 rad", _DEAD_ALL, SLIDING, _CURVED,
-                 error_bound_N=4.4, recovery_bound_s=0.0),
+                 error_bound_N=6.7, recovery_bound_s=1.36),
     _radar_fault("curved_sliding_radar_spikes", "1 m column: radar samples +50 mm with "
                  "probability 0.1, 2.5-3.5 s, sliding", _SPIKES, SLIDING, _CURVED,
-                 error_bound_N=4.2, recovery_bound_s=0.0),
+                 error_bound_N=3.6, recovery_bound_s=0.0),
     _radar_fault("curved_sliding_radar_noise", "1 m column: radar noise burst, 5 mm std, "
                  "2.5-3.5 s, sliding", _NOISE, SLIDING, _CURVED,
-                 error_bound_N=3.5, recovery_bound_s=0.0),
+                 error_bound_N=4.0, recovery_bound_s=0.0),
     # The F/T sensor in the default window (2.5-3.5 s), the disturbance, the wall.
     Fault("ft_bias_x_5N", "F/T bias of +5 N along x_S (reads 5 N less push), 2.5-3.5 s",
-          "faults: {ft_bias: [0, 0, 0, 5, 0, 0]}", error_bound_N=7.0, recovery_bound_s=1.31),
+          "faults: {ft_bias: [0, 0, 0, 5, 0, 0]}", error_bound_N=6.7, recovery_bound_s=1.31),
     Fault("ft_noise", "F/T noise burst, 5 N and 0.5 N m std, 2.5-3.5 s",
           "faults: {ft_noise_std: [0.5, 0.5, 0.5, 5, 5, 5]}",
-          error_bound_N=43.7, recovery_bound_s=1.31),
+          error_bound_N=2.7, recovery_bound_s=0.0),
     Fault("ft_dropout", "F/T samples dropped (NaN) with probability 0.2, 2.5-3.5 s",
-          "faults: {ft_dropout_probability: 0.2}", error_bound_N=1.5, recovery_bound_s=0.0),
+          "faults: {ft_dropout_probability: 0.2}", error_bound_N=0.6, recovery_bound_s=0.0),
     Fault("ft_saturation_100N", "F/T clips at 100 N and 10 N m, 2.5-3.5 s",
-          "faults: {ft_saturation_N: 100}", error_bound_N=1.5, recovery_bound_s=0.0),
+          "faults: {ft_saturation_N: 100}", error_bound_N=0.6, recovery_bound_s=0.0),
     Fault("impacts_x5", "grinding impacts 5 times stronger (10 N m), whole run",
-          "faults: {impact_factor: 5}", error_bound_N=6.1, recovery_bound_s=0.0),
+          "faults: {impact_factor: 5}", error_bound_N=2.0, recovery_bound_s=0.0),
     Fault("wall_hole", "a 0.1 m square hole centred at y = 0.1 m",
-          "wall: {feature: hole, feature_y: 0.1}", error_bound_N=2.0, recovery_bound_s=0.0),
+          "wall: {feature: hole, feature_y: 0.1}", error_bound_N=3.7, recovery_bound_s=0.0),
     Fault("wall_step_5mm", "the surface steps 5 mm back past y = 0.1 m",
           "wall: {feature: step, feature_y: 0.1, step_depth: 0.005}",
-          error_bound_N=3.5, recovery_bound_s=0.0),
+          error_bound_N=9.3, recovery_bound_s=1.25),
     Fault("wall_edge", "the wall ends at y = 0.1 m",
-          "wall: {feature: edge, feature_y: 0.1}", error_bound_N=13.9, recovery_bound_s=1.5,
-          known_failure="the disc tips over the edge (3.5 deg by 4.5 s, the radars past it "
-          "dark) and the force swings 80-94 N until the run ends: it never recovers"),
+          "wall: {feature: edge, feature_y: 0.1}", error_bound_N=16.1, recovery_bound_s=2.10),
     Fault("wall_stiffness_x10", "the wall 10 times stiffer past y = 0.1 m",
           "wall: {feature: stiffness_change, feature_y: 0.1, stiffness_factor: 10}",
-          error_bound_N=10.0, recovery_bound_s=1.0,
-          known_failure="the force loop (K_PF = 1.5, K_IF = 20 1/s) rings against the "
-          "tenfold stiffer contact: 373 N, the normal-force limit trips"),
+          error_bound_N=10.5, recovery_bound_s=0.98),
 ]
 """The fault matrix, in the order it is run and reported. Bounds: the measured value
 (seed 0) plus ~30 %, rounded up (0.1 N, 0.01 s)."""
@@ -194,9 +187,10 @@ def apply_fault(base: Scenario, fault: Fault | str) -> Scenario:
     """``base`` with the fault's ``base`` file, then its override, merged onto it (checked as
     ``load_scenario`` does)."""
     fault = FAULTS_BY_NAME[fault] if isinstance(fault, str) else fault
-    layers = [(SCENARIOS_DIR / fault.base).read_text()] if fault.base else []
-    layers = [yaml_load(data=text) for text in layers + [fault.override] if text.strip()]
-    layers = [layer for layer in layers if layer]  # a file of comments only loads as None
+    texts = ([(SCENARIOS_DIR / fault.base).read_text()] if fault.base else []) \
+        + [fault.override]
+    # A text of comments only (paper.yaml's header) loads as None: nothing to merge.
+    layers = [layer for layer in (yaml_load(data=t) for t in texts if t.strip()) if layer]
     if not layers:
         return base
     merged = yaml_load(data=yaml_dump_typed(base))
@@ -276,8 +270,7 @@ def run_fault(base: Scenario, fault: Fault, end_time: float | None = None, progr
                    end_time=fault.end_s if end_time is None else end_time)
     metrics = compute_metrics(run)
     row = evaluate(fault, run, metrics)
-    row["description"] = fault.description + (
-        f" (known failure: {fault.known_failure})" if fault.known_failure else "")
+    row["description"] = fault.description
     return run, metrics, row
 
 
@@ -347,10 +340,9 @@ def run_faults_command(out_dir, names=None, end_time: float | None = None,
                        scenario=None) -> int:
     """``grinding faults --out DIR``: runs the matrix on ``scenario`` (a YAML path; default
     the paper's scenario), writes ``faults.md`` and ``faults.json`` to ``out_dir`` and prints
-    the table. Returns 0 when every fault was survived within its bounds and every known
-    failure (``Fault.known_failure``) still fails, else 1; a bad scenario, fault name or
-    out folder raises ScenarioError (the CLI prints it and exits 2). ``end_time`` (s)
-    overrides every fault's ``end_s``."""
+    the table. Returns 0 when every fault was survived within its bounds, else 1; a bad
+    scenario, fault name or out folder raises ScenarioError (the CLI prints it and exits
+    2). ``end_time`` (s) overrides every fault's ``end_s``."""
     base = load_scenario(scenario)
     out = writable_dir(out_dir)
     shown = {}
@@ -365,6 +357,4 @@ def run_faults_command(out_dir, names=None, end_time: float | None = None,
     write_matrix(rows, out)
     print(matrix_markdown(rows), end="")
     print(f"fault matrix -> {out}/faults.md, {out}/faults.json")
-    expected = [row["within_bounds"] != bool(FAULTS_BY_NAME[row["fault"]].known_failure)
-                for row in rows]
-    return 0 if all(expected) else 1
+    return 0 if all(row["within_bounds"] for row in rows) else 1

@@ -237,9 +237,7 @@ def _f_normal(run):
     return run.logs["contact_truth"][:, SIGNALS.index("f_normal")]
 
 
-@pytest.mark.parametrize("fault", [pytest.param(
-    fault, id=fault.name, marks=[pytest.mark.xfail(strict=True, reason=fault.known_failure)]
-    if fault.known_failure else []) for fault in FAULTS])
+@pytest.mark.parametrize("fault", FAULTS, ids=lambda fault: fault.name)
 def test_fault_within_its_bounds(fault):
     run, metrics, row = closed_loop(fault.name)
     assert run.failure is None, run.failure
@@ -280,6 +278,21 @@ def test_blind_approach_holds_then_makes_contact(name):
 def test_three_returns_or_more_never_pause_the_approach(name):
     run, metrics, row = closed_loop(name)
     assert not (run.logs["pause"][:, 0] > 0.5).any()
+
+
+@pytest.mark.parametrize("name, tilt_deg", [
+    # The disc axis's largest angle to the wall normal while the radars spike or are noisy
+    # (fault-free: 0.08 deg approaching, 0.06 deg sliding on the column), measured + 30 %.
+    ("approach_radar_spikes", 0.30), ("approach_radar_noise", 0.62),
+    ("curved_sliding_radar_spikes", 0.18), ("curved_sliding_radar_noise", 0.34)])
+def test_spikes_and_noise_degrade_the_orientation_gracefully(name, tilt_deg):
+    # A +50 mm spike on one radar tilts the fitted plane by atan(0.05 / 0.34) = 8.4 deg for
+    # one 10 ms sample; the command's 0.2 rad/s limit lets it turn the axis 2 mrad.
+    run, metrics, row = closed_loop(name)
+    f = run.scenario.faults
+    in_window = (run.t >= f.start_s) & (run.t < f.start_s + f.duration_s)
+    tilt = run.logs["contact_truth"][in_window, SIGNALS.index("tilt")]
+    assert np.degrees(np.max(tilt)) < tilt_deg
 
 
 @pytest.mark.parametrize("name", ["tilted_sliding_radars_all_dead",

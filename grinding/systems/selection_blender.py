@@ -90,9 +90,10 @@ class SelectionBlender(LeafSystem):
     law's K_Dn term), so the tool stops where it is, ~v / K_Dn (0.7 mm at 0.1 m/s and
     150 1/s) further on. Without the hold S_f would fall to 0 with the returns (the
     smooth law at D_wall = +inf) and the position loop would drive the tool along the
-    plan into the wall at full speed (594 N measured with all four radars dark from
-    0.7 s on the paper's scenario). When the plane is seen again S_f returns to the smooth
-    law at the distance the tool stopped at and the plan resumes from where it paused.
+    plan into the wall at the full 0.1 m/s (all four radars dark from 0.7 s on the
+    paper's scenario: a 108 N impact at 0.90 s). When the plane is seen again S_f
+    returns to the smooth law at the distance the tool stopped at and the plan resumes
+    from where it paused.
     Once in contact the hold never applies: S_f is latched at 1 and the F/T sensor keeps
     the tool on the wall; OrientationCommand holds the orientation while blind.
 
