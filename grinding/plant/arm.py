@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import ModelInstanceIndex
@@ -44,3 +46,21 @@ def make_arm_model(time_step: float = 0.0) -> MultibodyPlant:
     add_arm(plant)
     plant.Finalize()
     return plant
+
+
+def joint_limits(plant: MultibodyPlant) -> dict:
+    """The arm's limits in ``plant``, joints 1-6 in order (arrays of 6): ``lower`` and
+    ``upper`` positions (rad), ``velocity`` (rad/s) and ``effort`` (N m, of the actuator
+    on each joint; ValueError if a joint has none)."""
+    joints = [plant.GetJointByName(name) for name in JOINTS]
+    effort = {}
+    for index in plant.GetJointActuatorIndices():
+        actuator = plant.get_joint_actuator(index)
+        effort[actuator.joint().name()] = actuator.effort_limit()
+    missing = [name for name in JOINTS if name not in effort]
+    if missing:
+        raise ValueError(f"plant must have an actuator on each of {missing}")
+    return dict(lower=np.array([j.position_lower_limits()[0] for j in joints]),
+                upper=np.array([j.position_upper_limits()[0] for j in joints]),
+                velocity=np.array([j.velocity_upper_limits()[0] for j in joints]),
+                effort=np.array([effort[name] for name in JOINTS]))

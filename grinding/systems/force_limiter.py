@@ -1,0 +1,148 @@
+"""Safety layer on the force axis: a ceiling on F_cmd and a reflex that backs the tool off."""
+
+import math
+
+import numpy as np
+from pydrake.systems.framework import LeafSystem
+
+
+def _number(value, name, allowed, ok):
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be {allowed}, got {value!r}") from None
+    if not (math.isfinite(value) and ok(value)):
+        raise ValueError(f"{name} must be {allowed}, got {value!r}")
+    return value
+
+
+class ForceLimiter(LeafSystem):
+    r"""Keeps the normal force under ``f_limit`` from what the controller measures: a
+    ceiling on the force command and a reflex when the measured force passes
+    ``f_trip = f_limit - margin`` (issue 6's safety layer; not in the paper).
+
+    .. pydrake_system::
+
+        name: ForceLimiter
+        input_ports:
+        - f_cmd
+        - normal_force_measured
+        output_ports:
+        - f_cmd
+        - active
+        - backoff
+
+    Forces are scalars along the force-controlled direction (the tool axis x_T, the
+    controller's estimate of the wall normal), positive when the tool pushes into the wall.
+
+    - ``f_cmd`` in (1, N): F_cmd from the ForceLoop (eq. 7).
+    - ``normal_force_measured`` (1, N): F_res from the wrist F/T sensor; NaN = no sample.
+    - ``f_cmd`` out (1, N): the command for the hybrid law (eq. 1).
+    - ``active`` (2): [1 while the output is below the input (the command was limited),
+      1 while the reflex is engaged (F_res > f_trip, or z > 0 still recovering)].
+    - ``backoff`` (1, N): the reflex's integral z (the discrete state).
+
+    **Law.** With e = F_res - f_trip and e+ = max(e, 0)::
+
+        ceiling = f_trip - K_r e+ - z
+        f_cmd_out = max(min(f_cmd_in, ceiling), -max_pull)
+
+    *The ceiling.* Pressed on a wall, the quasi-static contact force equals the applied
+    command (the hybrid law applies s_f F_cmd n at the tcp), so F_cmd <= f_trip keeps the
+    settled contact below the limit whatever the force loop asks for, also when the F/T
+    sensor under-reads (a bias: the force loop's integral would push harder).
+
+    *The reflex* is a PI loop regulating the measured force down to f_trip: the
+    proportional part K_r e+ acts in the same sample; the integral z backs the tool off
+    further while the force stays above f_trip (on a step or a wall pushing in, the
+    command goes negative: the tool pulls away, at most with ``max_pull``). At each
+    periodic update (period h)::
+
+        z <- clip(z + h K_ri e, z - h recovery_rate, f_trip + max_pull),  then z >= 0
+
+    so z grows at K_ri e while F_res > f_trip and, once the force is back below, falls
+    back to 0 at most at ``recovery_rate`` (N/s): the command returns as a ramp, not a
+    jump. A missing sample (NaN) drops the proportional part and holds z.
+
+    **Stability on a stiff wall.** There the measured force follows the command within a
+    sample or two (F_res[k+1] ~ F_cmd[k]), so the loop gain of any law of the form
+    F_cmd = a - K F_res is K, and the loop diverges for K > 1 (the reason K_PF is kept
+    below 1). While the reflex acts, the command's gain on F_res is
+    K_r + K_ri h z / (z - 1): at high frequency (z = -1, Nyquist) that is
+    K_r + K_ri h / 2, which the constructor requires to be < 1. The ceiling alone adds no
+    gain (a constant), and ``min`` selects one of the two loops, never their sum.
+
+    Arguments: ``f_limit`` > 0 (N), ``margin`` in [0, f_limit) (N), ``K_r`` >= 0,
+    ``K_ri`` >= 0 (1/s), with K_r + K_ri h / 2 < 1; ``recovery_rate`` > 0 (N/s);
+    ``max_pull`` >= 0 (N); ``control_period_s`` = h > 0 (s).
+    """
+
+    def __init__(self, f_limit, margin, K_r=0.5, K_ri=50.0, recovery_rate=180.0,
+                 max_pull=90.0, control_period_s=1e-3):
+        super().__init__()
+        positive = "a finite number > 0"
+        f_limit = _number(f_limit, "f_limit", f"{positive} (N)", lambda x: x > 0)
+        margin = _number(margin, "margin", f"in [0, f_limit = {f_limit}) N",
+                         lambda x: 0 <= x < f_limit)
+        self._f_trip = f_limit - margin
+        self._K_r = _number(K_r, "K_r", "a finite number >= 0", lambda x: x >= 0)
+        self._K_ri = _number(K_ri, "K_ri", "a finite number >= 0 (1/s)", lambda x: x >= 0)
+        self._h = _number(control_period_s, "control_period_s", f"{positive} (s)",
+                          lambda x: x > 0)
+        gain = self._K_r + self._K_ri * self._h / 2
+        if not gain < 1:
+            raise ValueError(f"K_r + K_ri * control_period_s / 2 = {gain}: must be < 1, the "
+                             "reflex's loop gain against a stiff wall at high frequency")
+        self._rate = _number(recovery_rate, "recovery_rate", f"{positive} (N/s)",
+                             lambda x: x > 0)
+        self._max_pull = _number(max_pull, "max_pull", "a finite number >= 0 (N)",
+                                 lambda x: x >= 0)
+
+        self._f_cmd_in = self.DeclareVectorInputPort(name="f_cmd", size=1)
+        self._force = self.DeclareVectorInputPort(name="normal_force_measured", size=1)
+        self._z = self.DeclareDiscreteState(1)
+        self.DeclarePeriodicDiscreteUpdateEvent(
+            period_sec=self._h, offset_sec=0.0, update=self._update)
+        inputs = {self.xd_ticket(), self._f_cmd_in.ticket(), self._force.ticket()}
+        self.DeclareVectorOutputPort(name="f_cmd", size=1, calc=self._calc_f_cmd,
+                                     prerequisites_of_calc=inputs)
+        self.DeclareVectorOutputPort(name="active", size=2, calc=self._calc_active,
+                                     prerequisites_of_calc=inputs)
+        self.DeclareStateOutputPort(name="backoff", state_index=self._z)
+
+    @property
+    def f_trip(self):
+        """N: the measured force above which the reflex acts, f_limit - margin."""
+        return self._f_trip
+
+    def _excess(self, context):
+        """e = F_res - f_trip (N), or None without a measurement."""
+        force = self._force.Eval(context)[0]
+        return force - self._f_trip if math.isfinite(force) else None
+
+    def _update(self, context, discrete_state):
+        z = context.get_discrete_state(self._z).get_value()[0]
+        e = self._excess(context)
+        if e is not None:
+            z = min(max(z + self._h * self._K_ri * e, z - self._h * self._rate),
+                    self._f_trip + self._max_pull)
+        discrete_state.get_mutable_vector(self._z).SetAtIndex(0, max(z, 0.0))
+
+    def _command(self, context):
+        """(f_cmd in, f_cmd out, reflex engaged)."""
+        z = context.get_discrete_state(self._z).get_value()[0]
+        e = self._excess(context)
+        e_plus = max(e, 0.0) if e is not None else 0.0
+        f_in = self._f_cmd_in.Eval(context)[0]
+        ceiling = self._f_trip - self._K_r * e_plus - z
+        return f_in, max(min(f_in, ceiling), -self._max_pull), e_plus > 0 or z > 0
+
+    def _calc_f_cmd(self, context, output):
+        output.SetAtIndex(0, self._command(context)[1])
+
+    def _calc_active(self, context, output):
+        f_in, f_out, reflex = self._command(context)
+        output.SetFromVector(np.array([float(f_out < f_in), float(reflex)]))
+
+
+__all__ = ["ForceLimiter"]

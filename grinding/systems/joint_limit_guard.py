@@ -1,0 +1,178 @@
+"""Safety layer on the joints: effort, position and velocity limits between the
+controller's torques and the arm's actuation."""
+
+import math
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import LeafSystem, ValueProducer
+
+from grinding.plant.arm import JOINTS, joint_limits
+from grinding.systems.arm_model import declare_model_context_cache, joint_state_indices
+
+_N = len(JOINTS)
+
+
+def _positive(value, name, unit, upper=math.inf):
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        value = math.nan
+    if not (math.isfinite(value) and 0 < value < upper):
+        bound = f"in (0, {upper})" if math.isfinite(upper) else "a finite number > 0"
+        raise ValueError(f"{name} must be {bound} ({unit}), got {value!r}")
+    return value
+
+
+class JointLimitGuard(LeafSystem):
+    r"""Passes the controller's joint torques to the actuators unless a joint nears a
+    position limit, nears its velocity limit or is asked for more than its effort limit
+    (issue 6's safety layer; not in the paper).
+
+    .. pydrake_system::
+
+        name: JointLimitGuard
+        input_ports:
+        - tau
+        - measured_state
+        output_ports:
+        - tau
+        - active
+
+    - ``tau`` in (6, N m): the controller's torques, joints 1-6 (the hybrid law's and
+      the wrist admittance's).
+    - ``measured_state`` (12): the encoders, [q (rad); v (rad/s)], joints 1-6.
+    - ``tau`` out (6, N m): to the plant's ``actuation``.
+    - ``active`` (3): 1 while [a torque is clipped to its effort limit (or replaced, being
+      non-finite), a joint is inside its position margin, a joint's speed is guarded].
+
+    The output is direct feedthrough of both inputs and the system has no state: it acts
+    on the encoder sample the actuators are about to use, without adding a sample of
+    delay to the controller. Far from every limit it is the identity.
+
+    **Per joint** i (limits from the controller's model ``plant``, or the narrower
+    ``position_limits``), with m_i = 1 / (H(q)^-1)_ii the joint's effective inertia
+    (kg m^2; the inertia it shows to its own torque with the other joints free, from
+    the model at the measured q):
+
+    1. A non-finite torque is replaced by 0.
+    2. *Position.* Inside the margin d of a limit (penetration p = q - (q_upper - d) > 0,
+       or (q_lower + d) - q > 0), the controller's torque towards the limit fades
+       linearly to zero across the margin, times (1 - p / d)+, and a spring-damper pushes
+       back: -(k_i p + c_i max(v_toward, 0)) with k_i = effort_i / d (the spring alone
+       reaches the effort limit at the limit) and c_i = 2 sqrt(k_i m_i) (critically
+       damped). So no torque drives the joint further once it is at the limit, a push at
+       full effort is balanced half way into the margin, and the fade, not a switch,
+       avoids chattering at the margin's edge. (A spring sized by the inertia instead,
+       m_i omega^2, would hold the light wrist, m_4 = 0.019 kg m^2, with a few N m
+       against its 120 N m actuator: a driven wrist joint would reach its stop.)
+    3. *Velocity.* Above ``velocity_fraction`` f x v_max, damping
+       -sign(v) (m_i / T_v)(|v| - f v_max) opposes the motion (the excess decays with time
+       constant T_v = ``velocity_time_constant_s``). And at every speed the torque is kept
+       in [m_i (-v_max - v) / h, m_i (v_max - v) / h], so that one control period h cannot
+       carry the joint past +-v_max (beyond it, this brakes): the wrist joints are so light
+       (m_4 = 0.039 kg m^2) that one period at full effort (120 N m) adds 3.1 rad/s, and a
+       damper alone, acting after the fact, cannot hold their 4 rad/s. For joints 1-3 the
+       bound is far above the effort limits until the speed is within ~1% of v_max.
+    4. The sum is clipped to the actuator's effort limit.
+
+    Gravity and the coupling to the other joints are not predicted (step 3's bound
+    uses the joint's own inertia); the damping above the fraction absorbs them.
+
+    Arguments: ``plant``, the controller's finalized model of the arm
+    (``make_arm_model()``, a scratch context in a cache entry); ``position_margin`` d
+    (rad, > 0, less than half of each joint's range); ``velocity_fraction`` in (0, 1); ``velocity_time_constant_s`` T_v (s, > 0);
+    ``control_period_s`` h (s, > 0); ``position_limits`` (6 x 2, rad, within the
+    model's; None = the model's).
+    """
+
+    def __init__(self, plant, position_margin=0.1, velocity_fraction=0.8,
+                 velocity_time_constant_s=0.01, control_period_s=1e-3,
+                 position_limits=None):
+        super().__init__()
+        q_index, v_index = joint_state_indices(plant)
+        self._plant = plant
+        self._vv = np.ix_(v_index, v_index)  # the arm's block of the model's H
+        arm = joint_limits(plant)
+        lower, upper = arm["lower"], arm["upper"]
+        if position_limits is not None:
+            limits = np.asarray(position_limits, dtype=float)
+            if (limits.shape != (_N, 2) or not np.all(limits[:, 0] < limits[:, 1])
+                    or np.any(limits[:, 0] < lower) or np.any(limits[:, 1] > upper)):
+                raise ValueError(
+                    f"position_limits must be {_N} pairs [lower, upper] (rad), lower < upper, "
+                    f"within the model's {np.c_[lower, upper].tolist()}; got {position_limits!r}")
+            lower, upper = limits[:, 0], limits[:, 1]
+        self._lower, self._upper = lower, upper
+        self._v_max, self._effort = arm["velocity"], arm["effort"]
+        half_range = float(np.min(upper - lower)) / 2
+        self._d = _positive(position_margin, "position_margin", "rad", upper=half_range)
+        self._k = self._effort / self._d  # N m/rad
+        self._fraction = _positive(velocity_fraction, "velocity_fraction", "1", upper=1.0)
+        self._T_v = _positive(velocity_time_constant_s, "velocity_time_constant_s", "s")
+        self._h = _positive(control_period_s, "control_period_s", "s")
+
+        self._tau_in = self.DeclareVectorInputPort(name="tau", size=_N)
+        self._state = self.DeclareVectorInputPort(name="measured_state", size=2 * _N)
+        self._model_context = declare_model_context_cache(
+            self, plant, self._state, q_index, v_index)
+        self._result = self.DeclareCacheEntry(
+            description="guarded torques and active flags",
+            value_producer=ValueProducer(
+                allocate=lambda: AbstractValue.Make(np.zeros(_N + 3)), calc=self._guard),
+            prerequisites_of_calc={self._tau_in.ticket(), self._state.ticket()})
+        self.DeclareVectorOutputPort(
+            name="tau", size=_N, calc=lambda c, out: out.SetFromVector(self._value(c)[:_N]),
+            prerequisites_of_calc={self._result.ticket()})
+        self.DeclareVectorOutputPort(
+            name="active", size=3, calc=lambda c, out: out.SetFromVector(self._value(c)[_N:]),
+            prerequisites_of_calc={self._result.ticket()})
+
+    @property
+    def position_limits(self):
+        """(6 x 2, rad): the [lower, upper] limits the guard keeps; a copy."""
+        return np.c_[self._lower, self._upper]
+
+    def _value(self, context):
+        return self._result.Eval(context)
+
+    def _guard(self, context, abstract_value):
+        tau = self._tau_in.Eval(context)
+        x = self._state.Eval(context)
+        q, v = x[:_N], x[_N:]
+        H = self._plant.CalcMassMatrix(self._model_context.Eval(context))
+        m = 1.0 / np.linalg.inv(H[self._vv]).diagonal()
+        # p > 0: inside the margin of the upper (s = +1) or the lower (s = -1) limit.
+        p_up, p_low = q - (self._upper - self._d), (self._lower + self._d) - q
+        excess = np.abs(v) - self._fraction * self._v_max
+        low, high = m * (-self._v_max - v) / self._h, m * (self._v_max - v) / self._h
+        if ((p_up <= 0).all() and (p_low <= 0).all() and (excess <= 0).all()
+                and ((low <= tau) & (tau <= high) & (np.abs(tau) <= self._effort)).all()):
+            # Far from every limit (and tau finite: NaN fails every comparison).
+            abstract_value.set_value(np.concatenate([tau, np.zeros(3)]))
+            return
+        finite = np.isfinite(tau)
+        tau = np.where(finite, tau, 0.0)
+
+        # Position: fade the push into the limit, spring-damper back out.
+        s = np.where(p_up > p_low, 1.0, -1.0)
+        p = np.maximum(np.maximum(p_up, p_low), 0.0)
+        near = p > 0
+        tau = tau - s * np.maximum(s * tau, 0.0) * np.minimum(p / self._d, 1.0)
+        tau -= s * (self._k * p + 2 * np.sqrt(self._k * m)
+                    * np.where(near, np.maximum(s * v, 0.0), 0.0))
+
+        # Velocity: damping above the fraction, and no period that overshoots v_max.
+        fast = excess > 0
+        tau -= np.sign(v) * m / self._T_v * np.maximum(excess, 0.0)
+        capped = (tau < low) | (tau > high)
+        tau = np.clip(tau, low, high)
+
+        clipped = np.abs(tau) > self._effort
+        tau = np.clip(tau, -self._effort, self._effort)
+        abstract_value.set_value(np.r_[
+            tau, float(np.any(clipped | ~finite)), float(np.any(near)),
+            float(np.any(fast | capped))])
+
+
+__all__ = ["JointLimitGuard"]
