@@ -17,6 +17,8 @@ from pathlib import Path
 
 from pydrake.common.yaml import yaml_load, yaml_load_typed
 
+from grinding.plant.arm import joint_limits, make_arm_model
+
 
 class ScenarioError(ValueError):
     """A scenario that cannot be run; the message names the field and what is allowed."""
@@ -279,6 +281,30 @@ class Faults:
 
 
 @dc.dataclass
+class Safety:
+    """The safety layer (issue 6): the ForceLimiter on the force axis and the
+    JointLimitGuard before the actuators. It computes only from the F/T sensor and the
+    encoders; metrics.json says when each of its actions acted."""
+
+    force_limit_factor: float = 1.5
+    """The normal force limit, times task.force (F_final)."""
+    force_margin: float = 10.0
+    """N: the reflex acts above the limit minus this, and F_cmd never exceeds it."""
+    reflex_gain: float = 0.5
+    """K_r: the reflex's proportional gain on the measured excess force."""
+    reflex_integral_gain: float = 50.0
+    """1/s: the reflex's integral gain. K_r + this x control_period / 2 is the reflex's
+    loop gain against a stiff wall at high frequency and must stay below 1 (ForceLimiter)."""
+    position_margin: float = 0.1
+    """rad: inside this distance from a joint's position limit the guard pushes back."""
+    velocity_fraction: float = 0.8
+    """Above this fraction of a joint's velocity limit the guard damps its motion."""
+    joint_position_limits: list[list[float]] = dc.field(default_factory=list)
+    """[lower, upper] per joint (6 pairs, rad), a software range within the arm's (as a
+    work cell restricts a robot); empty = the arm's own limits (urdf/grinding_arm.urdf)."""
+
+
+@dc.dataclass
 class Scenario:
     """One run. ``load_scenario`` reads it from YAML; the defaults are the paper's scenario."""
 
@@ -291,6 +317,7 @@ class Scenario:
     controller: Controller = dc.field(default_factory=Controller)
     disturbance: Disturbance = dc.field(default_factory=Disturbance)
     faults: Faults = dc.field(default_factory=Faults)
+    safety: Safety = dc.field(default_factory=Safety)
     seed: int = 0
     """Seeds every random draw of a run (sensor noise, disturbance): same seed, same run."""
 
@@ -494,6 +521,7 @@ def check_ranges(s: Scenario) -> None:
              "6 finite joint positions, rad")
 
     _check_faults(s.faults)
+    _check_safety(s)
 
 
 def _check_faults(f: Faults) -> None:
@@ -522,3 +550,36 @@ def _check_faults(f: Faults) -> None:
              f.ft_saturation_N, "non-negative, N (0 = no saturation)")
     _require(finite(f.impact_factor) and 0 <= f.impact_factor <= 100, "faults.impact_factor",
              f.impact_factor, "in [0, 100]")
+
+
+def _check_safety(s: Scenario) -> None:
+    finite = math.isfinite
+    f = s.safety
+    _require(finite(f.force_limit_factor) and 1 <= f.force_limit_factor <= 10,
+             "safety.force_limit_factor", f.force_limit_factor, "in [1, 10] (x task.force)")
+    limit = f.force_limit_factor * s.task.force
+    _require(finite(f.force_margin) and 0 <= f.force_margin < limit, "safety.force_margin",
+             f.force_margin, f"in [0, {limit:g}) N (the force limit)")
+    for name in ("reflex_gain", "reflex_integral_gain"):
+        _require(finite(getattr(f, name)) and getattr(f, name) >= 0, f"safety.{name}",
+                 getattr(f, name), "non-negative")
+    gain = f.reflex_gain + f.reflex_integral_gain * s.controller.control_period / 2
+    _require(gain < 1, "safety.reflex_gain", f.reflex_gain,
+             "below 1 - safety.reflex_integral_gain x controller.control_period / 2 = "
+             f"{1 - gain + f.reflex_gain:g} (the reflex's loop gain on a stiff wall < 1)")
+    _require(finite(f.velocity_fraction) and 0 < f.velocity_fraction < 1,
+             "safety.velocity_fraction", f.velocity_fraction, "in (0, 1)")
+    arm = joint_limits(make_arm_model())
+    arm_limits = [[float(a), float(b)] for a, b in zip(arm["lower"], arm["upper"])]
+    limits = f.joint_position_limits or arm_limits
+    _require(len(limits) == 6 and all(
+        len(pair) == 2 and all(map(finite, pair)) and lo <= pair[0] < pair[1] <= hi
+        for pair, (lo, hi) in zip(limits, arm_limits)),
+             "safety.joint_position_limits", f.joint_position_limits,
+             f"empty or 6 pairs [lower, upper], rad, lower < upper, within the arm's {arm_limits}")
+    half_range = min(b - a for a, b in limits) / 2
+    _require(finite(f.position_margin) and 0 < f.position_margin < half_range,
+             "safety.position_margin", f.position_margin,
+             f"in (0, {half_range:g}) rad (half the narrowest joint range)")
+    _require(all(a <= q <= b for q, (a, b) in zip(s.arm.q0, limits)), "arm.q0", s.arm.q0,
+             f"inside safety.joint_position_limits {limits}")

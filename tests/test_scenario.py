@@ -86,3 +86,27 @@ def test_cli_exits_2_for_an_out_folder_that_cannot_be_written(tmp_path, capsys):
     assert main(["run", "--out", str(blocker / "out")]) == 2
     err = capsys.readouterr().err
     assert "--out" in err and "cannot write" in err
+
+
+NARROW = "[[-0.05, 0.05], [-1.57, 2.36], [-2.62, 2.62], [-3.14, 3.14], [-2, 2], [-2, 2]]"
+
+
+@pytest.mark.parametrize("text, names", [
+    ("safety: {force_limit_factor: 0.8}", ["safety.force_limit_factor", "0.8", "[1, 10]"]),
+    ("safety: {force_margin: 140.0}", ["safety.force_margin", "140.0", "135"]),
+    ("safety: {reflex_gain: -0.1}", ["safety.reflex_gain", "non-negative"]),
+    ("safety: {reflex_gain: 0.99}", ["safety.reflex_gain", "0.99", "0.975"]),
+    ("safety: {velocity_fraction: 1.0}", ["safety.velocity_fraction", "(0, 1)"]),
+    ("safety: {position_margin: 2.0}", ["safety.position_margin", "2.0", "half"]),
+    ("safety: {joint_position_limits: [[-3.0, 3.0]]}",
+     ["safety.joint_position_limits", "6 pairs", "-2.97"]),
+    (f"safety: {{joint_position_limits: {NARROW}}}",  # margin 0.1 > half of 0.1 rad
+     ["safety.position_margin", "0.1", "0.05"]),
+    (f"safety: {{joint_position_limits: {NARROW}, position_margin: 0.02}}\n"
+     "arm: {q0: [0.1, 0.42, -0.15, 0, -0.27, 0]}", ["arm.q0", "safety.joint_position_limits"]),
+])
+def test_bad_safety_options_name_the_field(text, names):
+    with pytest.raises(ScenarioError) as error:
+        load_scenario(text=text)
+    for name in names:
+        assert name in str(error.value)
