@@ -17,9 +17,11 @@ from pydrake.systems.primitives import (ConstantVectorSource, LogVectorOutput, M
 from grinding.plant.arm import TCP_FRAME, make_arm_model
 from grinding.plant.world import build_world, world_plant
 from grinding.scenario import Scenario
+from grinding.systems.force_limiter import ForceLimiter
 from grinding.systems.force_loop import ForceLoop
 from grinding.systems.grinding_disturbance import GrindingDisturbance
 from grinding.systems.hybrid_force_position_law import HybridForcePositionLaw
+from grinding.systems.joint_limit_guard import JointLimitGuard
 from grinding.systems.orientation_command import OrientationCommand
 from grinding.systems.position_loop import PositionLoop
 from grinding.systems.radar_orientation import RadarOrientation
@@ -68,6 +70,8 @@ MONITORED = {
     "q_cmd": ("orientation_command", "q_cmd"),
     "q_ref": ("wrist_admittance", "q_ref"),
     "tau_reac": ("wrist_admittance", "tau_reac"),
+    "force_limiter_active": ("force_limiter", "active"),
+    "joint_guard_active": ("joint_limit_guard", "active"),
 }
 """Controller signals exported (for logging) as outputs of the same name."""
 
@@ -109,9 +113,10 @@ def build_controller(scenario: Scenario) -> Diagram:
         model, M_i=M_i, D_i=D_i, K_i=K_i, K_p=wrist.omega_pd**2, K_d=2 * wrist.omega_pd,
         K_reac=wrist.K_reac, control_period_s=period))
     torques = add("joint_torques", Multiplexer([3, 3]))
+    limiter, guard = add_safety(builder, scenario, model)
 
     state = builder.ExportInput(kinematics.GetInputPort("measured_state"), "measured_state")
-    for system in (law, orientation, admittance):
+    for system in (law, orientation, admittance, guard):
         builder.ConnectInput(state, system.GetInputPort("measured_state"))
     wrench = builder.ExportInput(normal_force.get_input_port(), "wrench")
     builder.ConnectInput(wrench, admittance.GetInputPort("wrench"))
@@ -123,12 +128,13 @@ def build_controller(scenario: Scenario) -> Diagram:
     connect(kinematics.GetOutputPort("p_tcp"), position.GetInputPort("p_measured"))
     connect(kinematics.GetOutputPort("v_tcp"), position.GetInputPort("v_measured"))
     connect(radar.GetOutputPort("d_wall"), blender.GetInputPort("d_wall"))
-    for system in (blender, force):
+    for system in (blender, force, limiter):
         connect(normal_force.get_output_port(), system.GetInputPort("normal_force_measured"))
     connect(blender.GetOutputPort("s_f"), force.GetInputPort("s_f"))
     connect(blender.GetOutputPort("wall_seen"), force.GetInputPort("wall_seen"))
     connect(position.GetOutputPort("alpha_v"), law.GetInputPort("alpha_v"))
-    connect(force.GetOutputPort("f_cmd"), law.GetInputPort("f_cmd"))
+    connect(force.GetOutputPort("f_cmd"), limiter.GetInputPort("f_cmd"))
+    connect(limiter.GetOutputPort("f_cmd"), law.GetInputPort("f_cmd"))
     connect(blender.GetOutputPort("s_f"), law.GetInputPort("s_f"))
     connect(blender.GetOutputPort("s_v"), law.GetInputPort("s_v"))
     connect(radar.GetOutputPort("theta"), orientation.GetInputPort("theta"))
@@ -136,7 +142,8 @@ def build_controller(scenario: Scenario) -> Diagram:
     connect(orientation.GetOutputPort("q_cmd"), admittance.GetInputPort("q_cmd"))
     connect(law.GetOutputPort("tau"), torques.get_input_port(0))
     connect(admittance.GetOutputPort("tau"), torques.get_input_port(1))
-    builder.ExportOutput(torques.get_output_port(), "actuation")
+    connect(torques.get_output_port(), guard.GetInputPort("tau"))
+    builder.ExportOutput(guard.GetOutputPort("tau"), "actuation")
     for name, (system, port) in MONITORED.items():
         sub = builder.GetSubsystemByName(system)
         builder.ExportOutput(sub.get_output_port() if port is None else sub.GetOutputPort(port),
@@ -145,6 +152,23 @@ def build_controller(scenario: Scenario) -> Diagram:
     controller = builder.Build()
     controller.set_name("controller")
     return controller
+
+
+def add_safety(builder: DiagramBuilder, scenario: Scenario, model):
+    """The safety layer (issue 6): the ForceLimiter between the force loop and the hybrid
+    law, the JointLimitGuard between the joint torques and ``actuation``."""
+    safety, task = scenario.safety, scenario.task
+    period = scenario.controller.control_period
+    limiter = builder.AddNamedSystem("force_limiter", ForceLimiter(
+        f_limit=safety.force_limit_factor * task.force, margin=safety.force_margin,
+        K_r=safety.reflex_gain, K_ri=safety.reflex_integral_gain,
+        recovery_rate=task.force / task.force_ramp_s, max_pull=task.force,
+        control_period_s=period))
+    guard = builder.AddNamedSystem("joint_limit_guard", JointLimitGuard(
+        model, position_margin=safety.position_margin,
+        velocity_fraction=safety.velocity_fraction, control_period_s=period,
+        position_limits=safety.joint_position_limits or None))
+    return limiter, guard
 
 
 def make_disturbance(scenario: Scenario, tool_mass: float) -> GrindingDisturbance:
