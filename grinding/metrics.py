@@ -14,13 +14,24 @@ import numpy as np
 
 from grinding.plant.contact_monitor import SIGNALS
 from grinding.diagram import make_trajectory
-from grinding.plant.arm import JOINTS, make_arm_model
+from grinding.plant.arm import joint_limits, make_arm_model
+from grinding.scenario import Safety
 from grinding.simulate import Run
 
 IMPACT_WINDOW_S = 0.5
 SETTLE_AFTER_RAMP_S = 0.5
-FORCE_LIMIT_FACTOR = 1.5
-"""After the impact window the normal force should stay below this times F_final."""
+FORCE_LIMIT_FACTOR = Safety.force_limit_factor
+"""The default of safety.force_limit_factor: after the impact window the normal force
+should stay below it times F_final."""
+SAFETY_ACTIONS = {
+    # name in metrics.json: (logged signal, flag index)
+    "force_command_limited": ("force_limiter_active", 0),
+    "force_reflex": ("force_limiter_active", 1),
+    "torque_clipped": ("joint_guard_active", 0),
+    "position_guard": ("joint_guard_active", 1),
+    "velocity_guard": ("joint_guard_active", 2),
+}
+"""The safety layer's actions (grinding.diagram.add_safety) and where their flags are."""
 
 
 def _col(run: Run, name: str) -> np.ndarray:
@@ -36,6 +47,10 @@ def _max(x) -> float:
     x = np.asarray(x, float)
     x = x[np.isfinite(x)]
     return float(np.max(x)) if x.size else float("nan")
+
+
+def _min(x) -> float:
+    return -_max(-np.asarray(x, float))
 
 
 def windows(run: Run) -> dict:
@@ -57,28 +72,37 @@ def windows(run: Run) -> dict:
 
 
 def limits(run: Run) -> dict:
-    """Which limits the run reached: the normal force after the impact window (1.5 F_final)
-    and the arm's joint torque, velocity and position limits (from the URDF)."""
+    """Which limits the run reached, from ground truth: the normal force after the impact
+    window (safety.force_limit_factor x F_final) and the joints' torque, velocity and
+    position limits (the arm's, urdf/grinding_arm.urdf, or the narrower
+    safety.joint_position_limits); and when and for how long each action of the safety
+    layer acted (``safety_actions``: first time, s, or None, and total time, s)."""
     w = windows(run)
-    model = make_arm_model()
-    joints = [model.GetJointByName(name) for name in JOINTS]
+    arm = joint_limits(make_arm_model())
+    position = run.scenario.safety.joint_position_limits
+    lower, upper = (np.array(position).T if position else (arm["lower"], arm["upper"]))
     q, v = run.logs["arm_state"][:, :6], run.logs["arm_state"][:, 6:]
     tau = run.logs["actuation"]
-    effort = np.array([model.get_joint_actuator(i).effort_limit()
-                       for i in model.GetJointActuatorIndices()])
-    lower = np.array([j.position_lower_limits()[0] for j in joints])
-    upper = np.array([j.position_upper_limits()[0] for j in joints])
-    speed = np.array([j.velocity_upper_limits()[0] for j in joints])
     after = run.t > w["t_contact"] + IMPACT_WINDOW_S
-    force_limit = FORCE_LIMIT_FACTOR * run.scenario.task.force
+    force_limit = run.scenario.safety.force_limit_factor * run.scenario.task.force
     f_after = _max(_col(run, "f_normal")[after])
+    period = run.scenario.controller.control_period
+    actions = {}
+    for name, (signal, index) in SAFETY_ACTIONS.items():
+        acted = run.logs[signal][:, index] > 0.5
+        actions[name] = {"first_s": float(run.t[acted][0]) if acted.any() else None,
+                         "duration_s": float(np.sum(acted) * period)}
     return {
         "normal_force_max_after_impact_N": f_after,
         "normal_force_limit_N": force_limit,
         "normal_force_limit_tripped": bool(f_after > force_limit),
-        "joint_torque_limit_tripped": bool(np.any(np.abs(tau) >= effort * (1 - 1e-9))),
-        "joint_velocity_limit_tripped": bool(np.any(np.abs(v) > speed)),
+        "joint_torque_limit_tripped": bool(np.any(np.abs(tau) >= arm["effort"] * (1 - 1e-9))),
+        "joint_velocity_limit_tripped": bool(np.any(np.abs(v) > arm["velocity"])),
         "joint_position_limit_tripped": bool(np.any((q < lower) | (q > upper))),
+        "joint_position_margin_min_rad": [
+            _min(np.minimum(q[:, j] - lower[j], upper[j] - q[:, j])) for j in range(6)],
+        "joint_speed_ratio_max": [_max(np.abs(v[:, j]) / arm["velocity"][j]) for j in range(6)],
+        "safety_actions": actions,
     }
 
 

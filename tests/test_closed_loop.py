@@ -90,3 +90,6 @@ def test_limits_reported(smooth):
                                        "joint_torque_limit_tripped",
                                        "joint_velocity_limit_tripped",
                                        "joint_position_limit_tripped"))
+    # far from every limit the safety layer is the identity: nothing acted
+    assert all(action == {"first_s": None, "duration_s": 0.0}
+               for action in limits["safety_actions"].values())
