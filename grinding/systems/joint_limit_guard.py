@@ -71,9 +71,9 @@ class JointLimitGuard(LeafSystem):
        constant T_v = ``velocity_time_constant_s``). And at every speed the torque is kept
        in [m_i (-v_max - v) / h, m_i (v_max - v) / h], so that one control period h cannot
        carry the joint past +-v_max (beyond it, this brakes): the wrist joints are so light
-       (m_4 = 0.039 kg m^2) that one period at full effort (120 N m) adds 3.1 rad/s, and a
-       damper alone, acting after the fact, cannot hold their 4 rad/s. For joints 1-3 the
-       bound is far above the effort limits until the speed is within ~1% of v_max.
+       (m_4 = 0.019 kg m^2) that one period at full effort (120 N m) adds 6.2 rad/s, and a
+       damper alone, acting after the fact, cannot hold their 4 rad/s. On joints 1-3 the
+       bound is below the effort limit only within 0.05-0.2 rad/s of v_max.
     4. The sum is clipped to the actuator's effort limit.
 
     Gravity and the coupling to the other joints are not predicted (step 3's bound
@@ -81,9 +81,9 @@ class JointLimitGuard(LeafSystem):
 
     Arguments: ``plant``, the controller's finalized model of the arm
     (``make_arm_model()``, a scratch context in a cache entry); ``position_margin`` d
-    (rad, > 0, less than half of each joint's range); ``velocity_fraction`` in (0, 1); ``velocity_time_constant_s`` T_v (s, > 0);
-    ``control_period_s`` h (s, > 0); ``position_limits`` (6 x 2, rad, within the
-    model's; None = the model's).
+    (rad, > 0, less than half of each joint's range); ``velocity_fraction`` in (0, 1);
+    ``velocity_time_constant_s`` T_v (s, > 0); ``control_period_s`` h (s, > 0);
+    ``position_limits`` (6 x 2, rad, within the model's; None = the model's).
     """
 
     def __init__(self, plant, position_margin=0.1, velocity_fraction=0.8,
