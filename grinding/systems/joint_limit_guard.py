@@ -76,8 +76,14 @@ class JointLimitGuard(LeafSystem):
        bound is below the effort limit only within 0.05-0.2 rad/s of v_max.
     4. The sum is clipped to the actuator's effort limit.
 
-    Gravity and the coupling to the other joints are not predicted (step 3's bound
-    uses the joint's own inertia); the damping above the fraction absorbs them.
+    Gravity, external torques and the coupling to the other joints are not predicted
+    (step 3's bound uses the joint's own inertia): a torque T from outside carries a joint
+    up to h T / m_i past v_max (the grinding impacts: at 5 x nominal joint 4 stays below
+    2.4 rad/s; at 20 x, 40 N m, it reached 5.9 rad/s). T_v = 10 ms keeps the damping
+    stable when all joints damp at once: per period the excess speeds are multiplied by
+    I - (h / T_v) H^-1 diag(m), and the eigenvalues of H^-1 diag(m) stay below 2.75 over
+    the joint range (2000 random configurations), so by factors in [0.72, 1); a
+    deadbeat T_v = h would give -1.75 and grow.
 
     Arguments: ``plant``, the controller's finalized model of the arm
     (``make_arm_model()``, a scratch context in a cache entry); ``position_margin`` d
