@@ -155,8 +155,9 @@ def build_controller(scenario: Scenario) -> Diagram:
 
 
 def add_safety(builder: DiagramBuilder, scenario: Scenario, model):
-    """The safety layer (issue 6): the ForceLimiter between the force loop and the hybrid
-    law, the JointLimitGuard between the joint torques and ``actuation``."""
+    """Adds the safety layer (issue 6) and returns (ForceLimiter, JointLimitGuard), for
+    the caller to wire between the force loop and the hybrid law, and between the joint
+    torques and ``actuation``. The reflex recovers at the force ramp's rate (eq. 14)."""
     safety, task = scenario.safety, scenario.task
     period = scenario.controller.control_period
     limiter = builder.AddNamedSystem("force_limiter", ForceLimiter(
