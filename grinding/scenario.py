@@ -288,8 +288,9 @@ class Safety:
 
     force_limit_factor: float = 1.5
     """The normal force limit, times task.force (F_final)."""
-    force_margin: float = 10.0
-    """N: the reflex acts above the limit minus this, and F_cmd never exceeds it."""
+    force_margin_factor: float = 0.1
+    """The margin, times task.force (9 N by default): the reflex acts above the limit minus
+    the margin, and F_cmd never exceeds it."""
     reflex_gain: float = 0.5
     """K_r: the reflex's proportional gain on the measured excess force."""
     reflex_integral_gain: float = 50.0
@@ -557,9 +558,10 @@ def _check_safety(s: Scenario) -> None:
     f = s.safety
     _require(finite(f.force_limit_factor) and 1 <= f.force_limit_factor <= 10,
              "safety.force_limit_factor", f.force_limit_factor, "in [1, 10] (x task.force)")
-    limit = f.force_limit_factor * s.task.force
-    _require(finite(f.force_margin) and 0 <= f.force_margin < limit, "safety.force_margin",
-             f.force_margin, f"in [0, {limit:g}) N (the force limit)")
+    _require(finite(f.force_margin_factor)
+             and 0 <= f.force_margin_factor < f.force_limit_factor,
+             "safety.force_margin_factor", f.force_margin_factor,
+             f"in [0, safety.force_limit_factor = {f.force_limit_factor:g})")
     for name in ("reflex_gain", "reflex_integral_gain"):
         _require(finite(getattr(f, name)) and getattr(f, name) >= 0, f"safety.{name}",
                  getattr(f, name), "non-negative")

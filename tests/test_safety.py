@@ -8,7 +8,8 @@ sensor from 2.5 s drives the true normal force to 144.6 N, above the 135 N limit
 import numpy as np
 import pytest
 
-from grinding.metrics import _col, compute_metrics
+from grinding.metrics import compute_metrics
+from grinding.plant.contact_monitor import SIGNALS
 from grinding.scenario import load_scenario
 from grinding.simulate import simulate
 
@@ -28,7 +29,7 @@ def _run(text, end_time):
 
 def test_ceiling_holds_the_limit_when_the_sensor_under_reads():
     # F_x of the sensor + 60 N: the measured normal force reads 60 N low from 2.5 s on,
-    # and the force loop pushes harder; F_cmd <= 135 - 10 N keeps the true force down.
+    # and the force loop pushes harder; F_cmd <= 135 - 9 N keeps the true force down.
     run, m = _run("faults: {ft_bias: [0, 0, 0, 60.0, 0, 0]}", 3.0)
     limits = m["limits"]
     assert limits["normal_force_limit_N"] == pytest.approx(135.0)
@@ -40,14 +41,15 @@ def test_ceiling_holds_the_limit_when_the_sensor_under_reads():
 
 
 def test_reflex_holds_a_limit_at_the_task_force():
-    # limit = 1.0 x 90 N, trip level 80 N: the force loop asks for 90 N, the limiter
+    # limit = 1.0 x 90 N, trip level 81 N: the force loop asks for 90 N, the limiter
     # holds the true force at the trip level and below the limit after the impact window.
     run, m = _run("safety: {force_limit_factor: 1.0}", 2.6)
     limits = m["limits"]
     assert limits["normal_force_max_after_impact_N"] < 90.0
     assert limits["safety_actions"]["force_reflex"]["duration_s"] >= 0.25
     last = run.t > run.t[-1] - 0.5
-    assert np.mean(_col(run, "f_normal")[last]) == pytest.approx(80.0, abs=2.0)
+    f_normal = run.logs["contact_truth"][:, SIGNALS.index("f_normal")]
+    assert np.mean(f_normal[last]) == pytest.approx(81.0, abs=2.0)
 
 
 def test_joint_guard_holds_a_narrowed_joint_limit():

@@ -93,7 +93,7 @@ NARROW = "[[-0.05, 0.05], [-1.57, 2.36], [-2.62, 2.62], [-3.14, 3.14], [-2, 2], 
 
 @pytest.mark.parametrize("text, names", [
     ("safety: {force_limit_factor: 0.8}", ["safety.force_limit_factor", "0.8", "[1, 10]"]),
-    ("safety: {force_margin: 140.0}", ["safety.force_margin", "140.0", "135"]),
+    ("safety: {force_margin_factor: 1.5}", ["safety.force_margin_factor", "1.5", "[0, "]),
     ("safety: {reflex_gain: -0.1}", ["safety.reflex_gain", "non-negative"]),
     ("safety: {reflex_gain: 0.99}", ["safety.reflex_gain", "0.99", "0.975"]),
     ("safety: {velocity_fraction: 1.0}", ["safety.velocity_fraction", "(0, 1)"]),
