@@ -54,6 +54,14 @@ def test_effort_clip_and_non_finite_torque(guard):
     assert active == [1.0, 0.0, 0.0]
 
 
+def test_without_an_encoder_reading_only_the_torques_are_checked(guard):
+    q = Q0.copy()
+    q[1] = np.nan
+    out, active = run(guard, [700.0, 10.0, np.inf, 0.0, 0.0, -5.0], q)
+    np.testing.assert_array_equal(out, [600.0, 10.0, 0.0, 0.0, 0.0, -5.0])
+    assert active == [1.0, 0.0, 0.0]
+
+
 def test_inside_the_upper_margin_the_push_fades_and_a_spring_pushes_back(model, guard):
     # joint 1 at 2.88 rad: 0.01 rad into the 0.1 rad margin below 2.97, moving at
     # 0.1 rad/s towards the limit. m_1 does not depend on q_1 (a rotation about z).

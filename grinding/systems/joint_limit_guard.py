@@ -55,7 +55,8 @@ class JointLimitGuard(LeafSystem):
     (kg m^2; the inertia it shows to its own torque with the other joints free, from
     the model at the measured q):
 
-    1. A non-finite torque is replaced by 0.
+    1. A non-finite torque is replaced by 0. Without a finite encoder reading only this
+       and step 4 apply.
     2. *Position.* Inside the margin d of a limit (penetration p = q - (q_upper - d) > 0,
        or (q_lower + d) - q > 0), the controller's torque towards the limit fades
        linearly to zero across the margin, times (1 - p / d)+, and a spring-damper pushes
@@ -145,6 +146,10 @@ class JointLimitGuard(LeafSystem):
     def _guard(self, context, abstract_value):
         tau = self._tau_in.Eval(context)
         x = self._state.Eval(context)
+        finite = np.isfinite(tau)
+        if not np.isfinite(x).all():  # no encoder reading: only the torques can be checked
+            abstract_value.set_value(self._clip(np.where(finite, tau, 0.0), ~finite, [0, 0]))
+            return
         q, v = x[:_N], x[_N:]
         H = self._plant.CalcMassMatrix(self._model_context.Eval(context))
         m = 1.0 / np.linalg.inv(H[self._vv]).diagonal()
@@ -157,7 +162,6 @@ class JointLimitGuard(LeafSystem):
             # Far from every limit (and tau finite: NaN fails every comparison).
             abstract_value.set_value(np.concatenate([tau, np.zeros(3)]))
             return
-        finite = np.isfinite(tau)
         tau = np.where(finite, tau, 0.0)
 
         # Position: fade the push into the limit, spring-damper back out.
@@ -174,11 +178,15 @@ class JointLimitGuard(LeafSystem):
         capped = (tau < low) | (tau > high)
         tau = np.clip(tau, low, high)
 
-        clipped = np.abs(tau) > self._effort
-        tau = np.clip(tau, -self._effort, self._effort)
-        abstract_value.set_value(np.r_[
-            tau, float(np.any(clipped | ~finite)), float(np.any(near)),
-            float(np.any(fast | capped))])
+        abstract_value.set_value(self._clip(
+            tau, ~finite, [float(near.any()), float((fast | capped).any())]))
+
+    def _clip(self, tau, replaced, flags):
+        """[tau clipped to the effort limits; the effort flag (also set where a non-finite
+        torque was ``replaced``); the position and velocity ``flags``]."""
+        clipped = replaced | (np.abs(tau) > self._effort)
+        return np.concatenate([np.clip(tau, -self._effort, self._effort),
+                               [float(clipped.any())], flags])
 
 
 __all__ = ["JointLimitGuard"]
