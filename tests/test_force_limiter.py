@@ -61,6 +61,8 @@ def test_reflex_reverses_at_most_max_pull(limiter):
     # z is clamped at f_trip + max_pull = 215 N, the output at -max_pull
     assert system.GetOutputPort("backoff").Eval(context)[0] == pytest.approx(215.0)
     assert _out(system, context, 90.0, 400.0)[0] == -90.0
+    # it never raises a command: the force loop's own retreat at an impact passes
+    assert _out(system, context, -964.0, 637.0) == (-964.0, [0.0, 1.0])
 
 
 def test_recovery_is_a_ramp_at_the_recovery_rate(limiter):

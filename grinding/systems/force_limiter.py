@@ -45,7 +45,7 @@ class ForceLimiter(LeafSystem):
     **Law.** With e = F_res - f_trip and e+ = max(e, 0)::
 
         ceiling = f_trip - K_r e+ - z
-        f_cmd_out = max(min(f_cmd_in, ceiling), -max_pull)
+        f_cmd_out = min(f_cmd_in, max(ceiling, -max_pull))
 
     *The ceiling.* Pressed on a wall, the quasi-static contact force equals the applied
     command (the hybrid law applies s_f F_cmd n at the tcp), so F_cmd <= f_trip keeps the
@@ -55,8 +55,9 @@ class ForceLimiter(LeafSystem):
     *The reflex* is a PI loop regulating the measured force down to f_trip: the
     proportional part K_r e+ acts in the same sample; the integral z backs the tool off
     further while the force stays above f_trip (on a step or a wall pushing in, the
-    command goes negative: the tool pulls away, at most with ``max_pull``). At each
-    periodic update (period h)::
+    command goes negative: the tool pulls away, the reflex with at most ``max_pull``;
+    the limiter never raises a command, so the force loop's own retreat after an impact,
+    K_PF (F_d - F_res), passes whole). At each periodic update (period h)::
 
         z <- clip(z + h K_ri e, z - h recovery_rate, f_trip + max_pull),  then z >= 0
 
@@ -135,7 +136,7 @@ class ForceLimiter(LeafSystem):
         e_plus = max(e, 0.0) if e is not None else 0.0
         f_in = self._f_cmd_in.Eval(context)[0]
         ceiling = self._f_trip - self._K_r * e_plus - z
-        return f_in, max(min(f_in, ceiling), -self._max_pull), e_plus > 0 or z > 0
+        return f_in, min(f_in, max(ceiling, -self._max_pull)), e_plus > 0 or z > 0
 
     def _calc_f_cmd(self, context, output):
         output.SetAtIndex(0, self._command(context)[1])
