@@ -2,7 +2,7 @@
 or a limit that makes the force limiter or the joint guard act; bounds from ground truth.
 
 Measured with the limiter off (safety.force_limit_factor 10): a 60 N under-reading F/T
-sensor from 2.5 s drives the true normal force to 144.6 N, above the 135 N limit.
+sensor from 2.5 s drives the true normal force to 142.1 N, above the 135 N limit.
 """
 
 import numpy as np

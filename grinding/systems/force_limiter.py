@@ -36,7 +36,8 @@ class ForceLimiter(LeafSystem):
     controller's estimate of the wall normal), positive when the tool pushes into the wall.
 
     - ``f_cmd`` in (1, N): F_cmd from the ForceLoop (eq. 7).
-    - ``normal_force_measured`` (1, N): F_res from the wrist F/T sensor; NaN = no sample.
+    - ``normal_force_measured`` (1, N): F_res from the wrist F/T sensor (in the diagram
+      after the WrenchFilter, as the force loop reads it); NaN = no sample.
     - ``f_cmd`` out (1, N): the command for the hybrid law (eq. 1).
     - ``active`` (2): [1 while the output is below the input (the command was limited),
       1 while the reflex is engaged (F_res > f_trip, or z > 0 still recovering)].
@@ -71,7 +72,8 @@ class ForceLimiter(LeafSystem):
     below 1). While the reflex acts, the command's gain on F_res is
     K_r + K_ri h z / (z - 1): at high frequency (z = -1, Nyquist) that is
     K_r + K_ri h / 2, which the constructor requires to be < 1. The ceiling alone adds no
-    gain (a constant), and ``min`` selects one of the two loops, never their sum.
+    gain (a constant), and ``min`` selects one of the two loops, never their sum. A
+    low-pass on F_res with gain <= 1 (the WrenchFilter) does not raise these gains.
 
     Arguments: ``f_limit`` > 0 (N), ``margin`` in [0, f_limit) (N), ``K_r`` >= 0,
     ``K_ri`` >= 0 (1/s), with K_r + K_ri h / 2 < 1; ``recovery_rate`` > 0 (N/s);

@@ -80,7 +80,7 @@ class JointLimitGuard(LeafSystem):
     Gravity, external torques and the coupling to the other joints are not predicted
     (step 3's bound uses the joint's own inertia): a torque T from outside carries a joint
     up to h T / m_i past v_max (the grinding impacts: at 5 x nominal joint 4 stays below
-    2.4 rad/s; at 20 x, 40 N m, it reached 5.9 rad/s). T_v = 10 ms keeps the damping
+    1.7 rad/s; at 20 x, 40 N m, it reached 5.6 rad/s). T_v = 10 ms keeps the damping
     stable when all joints damp at once: per period the excess speeds are multiplied by
     I - (h / T_v) H^-1 diag(m), and the eigenvalues of H^-1 diag(m) stay below 2.75 over
     the joint range (2000 random configurations), so by factors in [0.72, 1); a
