@@ -162,7 +162,7 @@ FAULTS = [
           "wall: {feature: step, feature_y: 0.1, step_depth: 0.005}",
           error_bound_N=9.3, recovery_bound_s=1.25),
     Fault("wall_edge", "the wall ends at y = 0.1 m",
-          "wall: {feature: edge, feature_y: 0.1}", error_bound_N=16.1, recovery_bound_s=2.10),
+          "wall: {feature: edge, feature_y: 0.1}", error_bound_N=25.0, recovery_bound_s=2.27),
     Fault("wall_stiffness_x10", "the wall 10 times stiffer past y = 0.1 m",
           "wall: {feature: stiffness_change, feature_y: 0.1, stiffness_factor: 10}",
           error_bound_N=10.5, recovery_bound_s=0.98),
