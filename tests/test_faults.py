@@ -282,7 +282,7 @@ def test_three_returns_or_more_never_pause_the_approach(name):
 
 @pytest.mark.parametrize("name, tilt_deg", [
     # The disc axis's largest angle to the wall normal while the radars spike or are noisy
-    # (fault-free: 0.08 deg approaching, 0.06 deg sliding on the column), measured + 30 %.
+    # (fault-free: 0.08 deg approaching, 0.03 deg sliding on the column), measured + 30 %.
     ("approach_radar_spikes", 0.30), ("approach_radar_noise", 0.62),
     ("curved_sliding_radar_spikes", 0.18), ("curved_sliding_radar_noise", 0.34)])
 def test_spikes_and_noise_degrade_the_orientation_gracefully(name, tilt_deg):
