@@ -168,7 +168,8 @@ def add_safety(builder: DiagramBuilder, scenario: Scenario, model):
     safety, task = scenario.safety, scenario.task
     period = scenario.controller.control_period
     limiter = builder.AddNamedSystem("force_limiter", ForceLimiter(
-        f_limit=safety.force_limit_factor * task.force, margin=safety.force_margin_factor * task.force,
+        f_limit=safety.force_limit_factor * task.force,
+        margin=safety.force_margin_factor * task.force,
         K_r=safety.reflex_gain, K_ri=safety.reflex_integral_gain,
         recovery_rate=task.force / task.force_ramp_s, max_pull=task.force,
         control_period_s=period))
@@ -187,9 +188,6 @@ def make_disturbance(scenario: Scenario, tool_mass: float) -> GrindingDisturbanc
         delta=d.impact * scenario.faults.impact_factor,
         impact_rate=d.impact_rate, seed=scenario.seed + 4,
         sample_period_s=scenario.controller.control_period)
-
-
-
 
 
 @dc.dataclass

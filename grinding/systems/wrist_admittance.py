@@ -158,9 +158,10 @@ class WristAdmittance(LeafSystem):
        q_cmd + q_ref: the wrist yields in the direction it is pushed, by tau_ext / K_i in
        steady state.
     5. Eq. (20): ``tau = I_wrist qddot_wrist_ref + (C(q, v) v - tau_g(q))[3:6]``, with
-       ``I_wrist = H(q)[3:6, 3:6]``, minus the held torques of step 2. The bias term is **our addition**: it compensates the
-       wrist's gravity and velocity-product torques from the model (``CalcBiasTerm``,
-       ``CalcGravityGeneralizedForces``), so the 5 kg tool does not sag. Inertial coupling
+       ``I_wrist = H(q)[3:6, 3:6]``, minus the held torques of step 2. The bias term is
+       **our addition**: it compensates the wrist's gravity and velocity-product torques
+       from the model (``CalcBiasTerm``, ``CalcGravityGeneralizedForces``), so the 5 kg
+       tool does not sag. Inertial coupling
        to the arm's accelerations (H[3:6, 0:3] qddot_arm) and joint friction/damping are not
        compensated; the PD terms absorb them.
     6. ``tau`` is clipped to the wrist actuators' effort limits (from ``plant``).
