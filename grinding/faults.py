@@ -152,8 +152,10 @@ FAULTS = [
           error_bound_N=2.7, recovery_bound_s=0.0),
     Fault("ft_dropout", "F/T samples dropped (NaN) with probability 0.2, 2.5-3.5 s",
           "faults: {ft_dropout_probability: 0.2}", error_bound_N=0.6, recovery_bound_s=0.0),
-    Fault("ft_saturation_100N", "F/T clips at 100 N and 10 N m, 2.5-3.5 s",
-          "faults: {ft_saturation_N: 100}", error_bound_N=0.6, recovery_bound_s=0.0),
+    # Clipped below F_final the reading never reaches 90 N: the force loop pushes on and only
+    # the safety layer's ceiling (f_trip = 126 N) holds the true force (36.5 N over F_d).
+    Fault("ft_saturation_80N", "F/T clips at 80 N and 8 N m (below F_final), 2.5-3.5 s",
+          "faults: {ft_saturation_N: 80}", error_bound_N=40.0, recovery_bound_s=1.5),
     Fault("impacts_x5", "grinding impacts 5 times stronger (10 N m), whole run",
           "faults: {impact_factor: 5}", error_bound_N=2.0, recovery_bound_s=0.0),
     Fault("wall_hole", "a 0.1 m square hole centred at y = 0.1 m",
