@@ -5,15 +5,7 @@ import math
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
-
-def _number(value, name, allowed, ok):
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be {allowed}, got {value!r}") from None
-    if not (math.isfinite(value) and ok(value)):
-        raise ValueError(f"{name} must be {allowed}, got {value!r}")
-    return value
+from grinding.systems.arguments import number
 
 
 class ForceLimiter(LeafSystem):
@@ -83,23 +75,18 @@ class ForceLimiter(LeafSystem):
     def __init__(self, f_limit, margin, K_r=0.5, K_ri=50.0, recovery_rate=180.0,
                  max_pull=90.0, control_period_s=1e-3):
         super().__init__()
-        positive = "a finite number > 0"
-        f_limit = _number(f_limit, "f_limit", f"{positive} (N)", lambda x: x > 0)
-        margin = _number(margin, "margin", f"in [0, f_limit = {f_limit}) N",
-                         lambda x: 0 <= x < f_limit)
+        f_limit = number(f_limit, "f_limit", above=0.0, unit="N")
+        margin = number(margin, "margin", minimum=0.0, below=f_limit, unit="N")
         self._f_trip = f_limit - margin
-        self._K_r = _number(K_r, "K_r", "a finite number >= 0", lambda x: x >= 0)
-        self._K_ri = _number(K_ri, "K_ri", "a finite number >= 0 (1/s)", lambda x: x >= 0)
-        self._h = _number(control_period_s, "control_period_s", f"{positive} (s)",
-                          lambda x: x > 0)
+        self._K_r = number(K_r, "K_r", minimum=0.0)
+        self._K_ri = number(K_ri, "K_ri", minimum=0.0, unit="1/s")
+        self._h = number(control_period_s, "control_period_s", above=0.0, unit="s")
         gain = self._K_r + self._K_ri * self._h / 2
         if not gain < 1:
             raise ValueError(f"K_r + K_ri * control_period_s / 2 = {gain}: must be < 1, the "
                              "reflex's loop gain against a stiff wall at high frequency")
-        self._rate = _number(recovery_rate, "recovery_rate", f"{positive} (N/s)",
-                             lambda x: x > 0)
-        self._max_pull = _number(max_pull, "max_pull", "a finite number >= 0 (N)",
-                                 lambda x: x >= 0)
+        self._rate = number(recovery_rate, "recovery_rate", above=0.0, unit="N/s")
+        self._max_pull = number(max_pull, "max_pull", minimum=0.0, unit="N")
 
         self._f_cmd_in = self.DeclareVectorInputPort(name="f_cmd", size=1)
         self._force = self.DeclareVectorInputPort(name="normal_force_measured", size=1)

@@ -5,27 +5,14 @@ import math
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
+from grinding.systems.arguments import number
+
 # Indices into the discrete state vector.
 _T_IMPACT = 0
 _INTEGRAL = 1
 _T_SEEK = 2
 _T_LOST = 3  # when the measured force last fell below the threshold in contact (NaN: not)
 _GONE = 4  # 1 while the radars see no wall in reach and nothing touches: hold, F_d = 0
-
-
-def _number(value, name, *, minimum=None, strict=False, allow_inf=False):
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number, got {value!r}") from None
-    if math.isnan(value) or (math.isinf(value) and not allow_inf):
-        raise ValueError(f"{name} must be a finite number, got {value!r}")
-    if minimum is not None:
-        if strict and not value > minimum:
-            raise ValueError(f"{name} must be > {minimum}, got {value}")
-        if not strict and not value >= minimum:
-            raise ValueError(f"{name} must be >= {minimum}, got {value}")
-    return value
 
 
 class ForceLoop(LeafSystem):
@@ -144,22 +131,18 @@ class ForceLoop(LeafSystem):
         contact_loss_s=0.02,
     ):
         super().__init__()
-        self._f_final = _number(f_final, "f_final", minimum=0.0)
-        self._w = _number(ramp_duration_s, "ramp_duration_s", minimum=0.0, strict=True)
-        self._K_PF = _number(K_PF, "K_PF", minimum=0.0)
-        self._f_0 = _number(f_0, "f_0", minimum=0.0)
-        self._K_IF = _number(K_IF, "K_IF", minimum=0.0)
-        self._integral_limit = _number(
-            integral_limit, "integral_limit", minimum=0.0, strict=True, allow_inf=True
+        self._f_final = number(f_final, "f_final", minimum=0.0, unit="N")
+        self._w = number(ramp_duration_s, "ramp_duration_s", above=0.0, unit="s")
+        self._K_PF = number(K_PF, "K_PF", minimum=0.0)
+        self._f_0 = number(f_0, "f_0", minimum=0.0, unit="N")
+        self._K_IF = number(K_IF, "K_IF", minimum=0.0, unit="1/s")
+        self._integral_limit = number(
+            integral_limit, "integral_limit", above=0.0, allow_inf=True, unit="N s"
         )
-        self._s_f_contact = _number(s_f_contact, "s_f_contact", minimum=0.0, strict=True)
-        if self._s_f_contact > 1.0:
-            raise ValueError(f"s_f_contact must be in (0, 1], got {self._s_f_contact}")
-        self._force_threshold = _number(
-            force_threshold, "force_threshold", minimum=0.0, strict=True
-        )
-        self._h = _number(control_period_s, "control_period_s", minimum=0.0, strict=True)
-        self._loss_s = _number(contact_loss_s, "contact_loss_s", minimum=0.0, strict=True)
+        self._s_f_contact = number(s_f_contact, "s_f_contact", above=0.0, maximum=1.0)
+        self._force_threshold = number(force_threshold, "force_threshold", above=0.0, unit="N")
+        self._h = number(control_period_s, "control_period_s", above=0.0, unit="s")
+        self._loss_s = number(contact_loss_s, "contact_loss_s", above=0.0, unit="s")
         self._r_f = (self._f_final - self._f_0) / self._w  # corrected rate of eq. (14)
 
         self._force_port = self.DeclareVectorInputPort(name="normal_force_measured", size=1)

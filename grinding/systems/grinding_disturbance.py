@@ -11,6 +11,8 @@ import numpy as np
 
 from pydrake.systems.framework import EventStatus, LeafSystem
 
+from grinding.systems.arguments import number
+
 # At most this many impact pulses superpose; a further arrival while all are running replaces
 # the oldest (with the default rate and duration two overlapping impacts already have a
 # probability of about 2% per impact, four essentially never happen).
@@ -23,18 +25,6 @@ _COUNT = 2  # total number of impact arrivals so far
 _STARTS = slice(3, 3 + _IMPACT_SLOTS)  # start times of the impact pulses, s (-inf: unused)
 _AMPS = slice(3 + _IMPACT_SLOTS, 3 + 2 * _IMPACT_SLOTS)  # signed pulse amplitudes, N m
 _STATE_SIZE = 3 + 2 * _IMPACT_SLOTS
-
-
-def _check(name, value, *, minimum=0.0, strict=False):
-    """``value`` as a float, or ValueError naming ``name``, the value and the allowed range."""
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        x = np.nan
-    if isinstance(value, bool) or not np.isfinite(x) or x < minimum or (strict and x == minimum):
-        allowed = f"a finite number {'>' if strict else '>='} {minimum:g}"
-        raise ValueError(f"{name} must be {allowed}; got {value!r}")
-    return x
 
 
 class GrindingDisturbance(LeafSystem):
@@ -169,25 +159,25 @@ class GrindingDisturbance(LeafSystem):
         min_speed_fraction=0.05,
     ):
         super().__init__()
-        self._U = _check("U", U)
-        self._omega_0 = _check("omega_0", omega_0, strict=True)
-        self._beta = _check("beta", beta)
-        self._mu = _check("mu", mu)
-        self._R1 = _check("R1", R1)
-        self._R2 = _check("R2", R2)
-        self._R3 = _check("R3", R3)
-        self._m = _check("m", m)
-        self._d = _check("d", d)
-        self._b = _check("b", b)
-        self._max_torque = _check("max_torque", max_torque, strict=True)
-        self._n = _check("n", n)
-        self._delta = _check("delta", delta)
-        self._impact_rate = _check("impact_rate", impact_rate)
-        self._impact_duration = _check("impact_duration", impact_duration, strict=True)
+        self._U = number(U, "U", minimum=0.0, unit="J/m^3")
+        self._omega_0 = number(omega_0, "omega_0", above=0.0, unit="rad/s")
+        self._beta = number(beta, "beta", minimum=0.0, unit="rad/(m N s)")
+        self._mu = number(mu, "mu", minimum=0.0)
+        self._R1 = number(R1, "R1", minimum=0.0, unit="m")
+        self._R2 = number(R2, "R2", minimum=0.0, unit="m")
+        self._R3 = number(R3, "R3", minimum=0.0, unit="m")
+        self._m = number(m, "m", minimum=0.0, unit="kg")
+        self._d = number(d, "d", minimum=0.0, unit="m")
+        self._b = number(b, "b", minimum=0.0, unit="m")
+        self._max_torque = number(max_torque, "max_torque", above=0.0, unit="N m")
+        self._n = number(n, "n", minimum=0.0, unit="N m")
+        self._delta = number(delta, "delta", minimum=0.0, unit="N m")
+        self._impact_rate = number(impact_rate, "impact_rate", minimum=0.0, unit="1/s")
+        self._impact_duration = number(impact_duration, "impact_duration", above=0.0, unit="s")
         if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0:
             raise ValueError(f"seed must be an int >= 0; got {seed!r}")
         self._seed = int(seed)
-        self._h = _check("sample_period_s", sample_period_s, strict=True)
+        self._h = number(sample_period_s, "sample_period_s", above=0.0, unit="s")
         frac = float(min_speed_fraction) if isinstance(min_speed_fraction, numbers.Real) else np.nan
         if isinstance(min_speed_fraction, bool) or not (0.0 < frac <= 1.0):
             raise ValueError(
@@ -222,8 +212,8 @@ class GrindingDisturbance(LeafSystem):
         """
         if "U" in kwargs:
             raise ValueError("from_cut_thickness computes U = K1 / t; do not pass U as well")
-        K1 = _check("K1", K1)
-        t = _check("t", t, strict=True)
+        K1 = number(K1, "K1", minimum=0.0, unit="J/m^2")
+        t = number(t, "t", above=0.0, unit="m")
         return cls(U=K1 / t, **kwargs)
 
     # --- Deterministic part -----------------------------------------------------------------

@@ -1,12 +1,11 @@
 """Operational-space hybrid force/position law for joints 1-3 (paper Fig. 2; eqs. 1-6)."""
 
-import math
-
 import numpy as np
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import LeafSystem
 
 from grinding.plant.arm import ARM_JOINTS, TCP_FRAME
+from grinding.systems.arguments import number
 from grinding.systems.arm_model import (
     declare_model_context_cache,
     joint_state_indices,
@@ -14,16 +13,6 @@ from grinding.systems.arm_model import (
 
 _N = 3  # operational-space dimension, joints 1-3 (paper, Sec. II-A: n = 3)
 _NUM_JOINTS = 6  # measured_state covers joint_1 .. joint_6
-
-
-def _number(value, name, *, minimum, strict, allowed):
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be {allowed}, got {value!r}") from None
-    if not math.isfinite(value) or not (value > minimum if strict else value >= minimum):
-        raise ValueError(f"{name} must be {allowed}, got {value!r}")
-    return value
 
 
 class HybridForcePositionLaw(LeafSystem):
@@ -125,17 +114,9 @@ class HybridForcePositionLaw(LeafSystem):
 
     def __init__(self, plant, K_Dn=0.0, control_period_s=1e-3, max_jacobian_condition=1e3):
         super().__init__()
-        self._K_Dn = _number(
-            K_Dn, "K_Dn", minimum=0.0, strict=False, allowed="a finite number >= 0 (1/s)"
-        )
-        self._period = _number(
-            control_period_s, "control_period_s", minimum=0.0, strict=True,
-            allowed="a finite number > 0 (s)",
-        )
-        self._max_cond = _number(
-            max_jacobian_condition, "max_jacobian_condition", minimum=1.0, strict=True,
-            allowed="a finite number > 1",
-        )
+        self._K_Dn = number(K_Dn, "K_Dn", minimum=0.0, unit="1/s")
+        self._period = number(control_period_s, "control_period_s", above=0.0, unit="s")
+        self._max_cond = number(max_jacobian_condition, "max_jacobian_condition", above=1.0)
         q_index, v_index = joint_state_indices(plant)
         if not plant.HasFrameNamed(TCP_FRAME):
             raise ValueError(f"plant must hold the frame {TCP_FRAME!r} (grinding.plant.arm)")

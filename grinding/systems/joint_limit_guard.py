@@ -1,27 +1,15 @@
 """Safety layer on the joints: effort, position and velocity limits between the
 controller's torques and the arm's actuation."""
 
-import math
-
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem, ValueProducer
 
 from grinding.plant.arm import JOINTS, joint_limits
+from grinding.systems.arguments import number
 from grinding.systems.arm_model import declare_model_context_cache, joint_state_indices
 
 _N = len(JOINTS)
-
-
-def _positive(value, name, unit, upper=math.inf):
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        value = math.nan
-    if not (math.isfinite(value) and 0 < value < upper):
-        bound = f"in (0, {upper})" if math.isfinite(upper) else "a finite number > 0"
-        raise ValueError(f"{name} must be {bound} ({unit}), got {value!r}")
-    return value
 
 
 class JointLimitGuard(LeafSystem):
@@ -113,11 +101,13 @@ class JointLimitGuard(LeafSystem):
         self._lower, self._upper = lower, upper
         self._v_max, self._effort = arm["velocity"], arm["effort"]
         half_range = float(np.min(upper - lower)) / 2
-        self._d = _positive(position_margin, "position_margin", "rad", upper=half_range)
+        self._d = number(position_margin, "position_margin", above=0.0, below=half_range,
+                         unit="rad")
         self._k = self._effort / self._d  # N m/rad
-        self._fraction = _positive(velocity_fraction, "velocity_fraction", "1", upper=1.0)
-        self._T_v = _positive(velocity_time_constant_s, "velocity_time_constant_s", "s")
-        self._h = _positive(control_period_s, "control_period_s", "s")
+        self._fraction = number(velocity_fraction, "velocity_fraction", above=0.0, below=1.0)
+        self._T_v = number(velocity_time_constant_s, "velocity_time_constant_s", above=0.0,
+                           unit="s")
+        self._h = number(control_period_s, "control_period_s", above=0.0, unit="s")
 
         self._tau_in = self.DeclareVectorInputPort(name="tau", size=_N)
         self._state = self.DeclareVectorInputPort(name="measured_state", size=2 * _N)

@@ -5,6 +5,7 @@ import math
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
+from grinding.systems.arguments import number
 from grinding.systems.arm_model import (check_wrist_model, declare_model_context_cache,
                                         joint_state_indices)
 
@@ -77,9 +78,9 @@ class OrientationCommand(LeafSystem):
         self._link_4 = joints[0].child_body().body_frame()
         self._q_lower = np.array([j.position_lower_limits()[0] for j in joints])
         self._q_upper = np.array([j.position_upper_limits()[0] for j in joints])
-        self._gain = self._positive(gain, "gain", "1/s")
-        self._max_rate = self._positive(max_rate, "max_rate", "rad/s", allow_inf=True)
-        self._h = self._positive(control_period_s, "control_period_s", "s")
+        self._gain = number(gain, "gain", above=0.0, unit="1/s")
+        self._max_rate = number(max_rate, "max_rate", above=0.0, allow_inf=True, unit="rad/s")
+        self._h = number(control_period_s, "control_period_s", above=0.0, unit="s")
         self._step_fraction = -math.expm1(-self._gain * self._h)
         self._nq = plant.num_positions()
 
@@ -101,17 +102,6 @@ class OrientationCommand(LeafSystem):
         self.DeclareVectorOutputPort(
             "axis_W", 3, lambda context, out: out.SetFromVector(self._x(context)[3:6]),
             prerequisites_of_calc={self.xd_ticket()})
-
-    @staticmethod
-    def _positive(value, name, unit, allow_inf=False):
-        try:
-            number = float(value)
-        except (TypeError, ValueError):
-            number = math.nan
-        if math.isnan(number) or not number > 0.0 or (math.isinf(number) and not allow_inf):
-            raise ValueError(f"{name} must be a {'' if allow_inf else 'finite '}number > 0 "
-                             f"({unit}), got {value!r}")
-        return number
 
     def _x(self, context):
         return context.get_discrete_state(self._state_index).get_value()

@@ -3,30 +3,9 @@
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
+from grinding.systems.arguments import vector
+
 _N = 3  # operational-space dimension handled by joints 1-3 (paper, Sec. II-A)
-
-
-def _diagonal_gain(value, name):
-    """Returns a gain given as a scalar or a length-3 vector as a (3,) float array.
-
-    Raises ValueError naming the argument unless every entry is finite and positive.
-    """
-    try:
-        gain = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(
-            f"{name} must be a positive scalar or a length-3 vector, got {value!r}"
-        ) from None
-    if gain.ndim == 0:
-        gain = np.full(_N, float(gain))
-    if gain.shape != (_N,):
-        raise ValueError(
-            f"{name} must be a positive scalar or a length-3 vector (the diagonal), "
-            f"got shape {gain.shape}"
-        )
-    if not np.all(np.isfinite(gain)) or not np.all(gain > 0.0):
-        raise ValueError(f"{name} must be finite and positive, got {gain.tolist()}")
-    return gain
 
 
 class PositionLoop(LeafSystem):
@@ -73,8 +52,8 @@ class PositionLoop(LeafSystem):
 
     def __init__(self, K_Pr, K_Dr):
         super().__init__()
-        self._K_Pr = _diagonal_gain(K_Pr, "K_Pr")
-        self._K_Dr = _diagonal_gain(K_Dr, "K_Dr")
+        self._K_Pr = vector(K_Pr, "K_Pr", _N, unit="1/s^2")
+        self._K_Dr = vector(K_Dr, "K_Dr", _N, unit="1/s")
 
         self._r_d_port = self.DeclareVectorInputPort(name="r_d", size=_N)
         self._dr_d_port = self.DeclareVectorInputPort(name="dr_d", size=_N)

@@ -5,17 +5,9 @@ import math
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
+from grinding.systems.arguments import number
+
 _MODES = ("smooth", "direct")
-
-
-def _finite(value, name):
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a finite number, got {value!r}") from None
-    if not math.isfinite(value):
-        raise ValueError(f"{name} must be a finite number, got {value!r}")
-    return value
 
 
 class SelectionBlender(LeafSystem):
@@ -119,31 +111,19 @@ class SelectionBlender(LeafSystem):
         release_gap=0.002,
     ):
         super().__init__()
-        d_initial = _finite(d_initial, "d_initial")
-        d_final = _finite(d_final, "d_final")
-        s_f_final = _finite(s_f_final, "s_f_final")
-        s_f0 = _finite(s_f0, "s_f0")
-        force_threshold = _finite(force_threshold, "force_threshold")
-        control_period_s = _finite(control_period_s, "control_period_s")
-        if d_initial < 0.0:
-            raise ValueError(f"d_initial must be >= 0 (m), got {d_initial}")
+        d_initial = number(d_initial, "d_initial", minimum=0.0, unit="m")
+        d_final = number(d_final, "d_final", unit="m")
         if not d_final > d_initial:
             raise ValueError(
                 f"d_final must be greater than d_initial, got d_final={d_final}, "
                 f"d_initial={d_initial}"
             )
-        if not 0.0 < s_f0 <= 1.0:
-            raise ValueError(f"s_f0 must be in (0, 1], got {s_f0}")
-        if not 0.0 < s_f_final < s_f0:
-            raise ValueError(
-                f"s_f_final must be in (0, s_f0) = (0, {s_f0}), got {s_f_final}"
-            )
+        s_f0 = number(s_f0, "s_f0", above=0.0, maximum=1.0)
+        s_f_final = number(s_f_final, "s_f_final", above=0.0, below=s_f0)
         if mode not in _MODES:
             raise ValueError(f"mode must be one of {_MODES}, got {mode!r}")
-        if force_threshold <= 0.0:
-            raise ValueError(f"force_threshold must be > 0 (N), got {force_threshold}")
-        if control_period_s <= 0.0:
-            raise ValueError(f"control_period_s must be > 0 (s), got {control_period_s}")
+        force_threshold = number(force_threshold, "force_threshold", above=0.0, unit="N")
+        control_period_s = number(control_period_s, "control_period_s", above=0.0, unit="s")
 
         self._d_initial = d_initial
         self._d_final = d_final
@@ -151,9 +131,7 @@ class SelectionBlender(LeafSystem):
         self._s_f0 = s_f0
         self._mode = mode
         self._force_threshold = force_threshold
-        self._release_gap = _finite(release_gap, "release_gap")
-        if self._release_gap <= 0.0:
-            raise ValueError(f"release_gap must be > 0 (m), got {release_gap}")
+        self._release_gap = number(release_gap, "release_gap", above=0.0, unit="m")
         self._k_a = math.log(s_f_final / s_f0) / (d_final - d_initial)  # corrected (12)
         self._log_s_f0 = math.log(s_f0)
 

@@ -13,6 +13,8 @@ from ruckig import (
     Trajectory,
 )
 
+from grinding.systems.arguments import number
+
 # Floor for the per-axis limits, relative to the Cartesian limit, for an axis that does
 # not move in a segment. ruckig 0.19.4 accepts zero limits (it checks >= 0), but the floor
 # avoids relying on that; a rest-to-rest axis with zero displacement stays exactly still
@@ -66,26 +68,6 @@ class _Segment:
             v + h * (a + h * j / 2.0),
             a + h * j,
         )
-
-
-def _positive(name, value):
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a positive finite number, got {value!r}") from None
-    if not (np.isfinite(x) and x > 0.0):
-        raise ValueError(f"{name} must be a positive finite number, got {value!r}")
-    return x
-
-
-def _non_negative(name, value):
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a non-negative finite number, got {value!r}") from None
-    if not (np.isfinite(x) and x >= 0.0):
-        raise ValueError(f"{name} must be a non-negative finite number, got {value!r}")
-    return x
 
 
 def _non_negative_array(name, value, shape):
@@ -187,16 +169,18 @@ class TrajectorySource(LeafSystem):
                 f"waypoints[{i}] and waypoints[{i + 1}] coincide; consecutive waypoints "
                 "must differ (use dwell_s to wait at a point)"
             )
-        limits = np.array(
-            [_positive("v_max", v_max), _positive("a_max", a_max), _positive("j_max", j_max)]
-        )
+        limits = np.array([
+            number(v_max, "v_max", above=0.0, unit="m/s"),
+            number(a_max, "a_max", above=0.0, unit="m/s^2"),
+            number(j_max, "j_max", above=0.0, unit="m/s^3"),
+        ])
         n_seg = points.shape[0] - 1
         dwell = (
             np.zeros(n_seg)
             if dwell_s is None
             else _non_negative_array("dwell_s", dwell_s, (n_seg,))
         )
-        delay = _non_negative("start_delay_s", start_delay_s)
+        delay = number(start_delay_s, "start_delay_s", minimum=0.0, unit="s")
 
         self._waypoints = points
         self._segments = [
@@ -217,7 +201,8 @@ class TrajectorySource(LeafSystem):
         # [lag (s): time lost to pauses; tau_hold (s): the held clock, NaN while running]
         self._clock_index = self.DeclareDiscreteState(np.array([0.0, np.nan]))
         self.DeclarePeriodicDiscreteUpdateEvent(
-            period_sec=_positive("control_period_s", control_period_s), offset_sec=0.0,
+            period_sec=number(control_period_s, "control_period_s", above=0.0, unit="s"),
+            offset_sec=0.0,
             update=self._update_clock)
         for index, name in enumerate(("r_d", "dr_d", "ddr_d")):
             self.DeclareVectorOutputPort(

@@ -9,36 +9,11 @@ from pydrake.systems.framework import LeafSystem
 from pydrake.systems.primitives import LinearSystem
 
 from grinding.plant.arm import TCP_FRAME
+from grinding.systems.arguments import number, vector
 from grinding.systems.arm_model import (check_wrist_model, declare_model_context_cache,
                                         joint_state_indices)
 
 _N = 3  # joints 4, 5, 6
-
-
-def _per_joint(value, name, *, allow_zero):
-    """A gain given as a scalar or a length-3 vector, as a (3,) float array.
-
-    Raises ValueError naming the argument unless every entry is finite and > 0 (or >= 0
-    when ``allow_zero``).
-    """
-    bound = ">= 0" if allow_zero else "> 0"
-    try:
-        gain = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(
-            f"{name} must be a scalar or a length-3 vector, each entry finite and {bound}; "
-            f"got {value!r}"
-        ) from None
-    if gain.ndim == 0:
-        gain = np.full(_N, float(gain))
-    if gain.shape != (_N,):
-        raise ValueError(
-            f"{name} must be a scalar or a length-3 vector (joints 4-6); got shape {gain.shape}"
-        )
-    ok = gain >= 0.0 if allow_zero else gain > 0.0
-    if not np.all(np.isfinite(gain)) or not np.all(ok):
-        raise ValueError(f"{name} must be finite and {bound} on every joint; got {gain.tolist()}")
-    return gain
 
 
 def admittance_gains(omega_i, zeta_i, M_i):
@@ -191,6 +166,8 @@ class WristAdmittance(LeafSystem):
         K_d: velocity gain of eq. (19) (1/s), >= 0; scalar or per joint.
         K_reac: eq. (15) gain (dimensionless), >= 0; scalar or per joint.
         control_period_s: the control period h (s), > 0.
+        axle_torque_time_constant_s, held_moment_time_constant_s: the low-pass time
+            constants of step 2 (s), > 0; inf holds nothing.
     """
 
     def __init__(self, plant, M_i, D_i, K_i, K_p, K_d, K_reac=1.0, control_period_s=1e-3,
@@ -200,27 +177,18 @@ class WristAdmittance(LeafSystem):
         self._p_S_tcp = plant.GetFrameByName(TCP_FRAME).CalcPose(
             plant.CreateDefaultContext(), self._sensor_frame).translation().copy()
         self._plant = plant
-        self._M = _per_joint(M_i, "M_i", allow_zero=False)
-        self._D = _per_joint(D_i, "D_i", allow_zero=True)
-        self._K = _per_joint(K_i, "K_i", allow_zero=False)
-        self._K_p = _per_joint(K_p, "K_p", allow_zero=True)
-        self._K_d = _per_joint(K_d, "K_d", allow_zero=True)
-        self._K_reac = _per_joint(K_reac, "K_reac", allow_zero=True)
-        try:
-            h = float(control_period_s)
-        except (TypeError, ValueError):
-            h = math.nan
-        if not (math.isfinite(h) and h > 0.0):
-            raise ValueError(
-                f"control_period_s must be a finite period > 0 s, got {control_period_s!r}"
-            )
-        self._h = h
+        self._M = vector(M_i, "M_i", _N, unit="kg m^2")
+        self._D = vector(D_i, "D_i", _N, allow_zero=True, unit="N m s/rad")
+        self._K = vector(K_i, "K_i", _N, unit="N m/rad")
+        self._K_p = vector(K_p, "K_p", _N, allow_zero=True, unit="1/s^2")
+        self._K_d = vector(K_d, "K_d", _N, allow_zero=True, unit="1/s")
+        self._K_reac = vector(K_reac, "K_reac", _N, allow_zero=True)
+        self._h = h = number(control_period_s, "control_period_s", above=0.0, unit="s")
         lags = []
         for name, T in (("held_moment_time_constant_s", held_moment_time_constant_s),
                         ("axle_torque_time_constant_s", axle_torque_time_constant_s)):
-            if not float(T) > 0.0:
-                raise ValueError(f"{name} must be a time > 0 s (inf: nothing held), got {T!r}")
-            lags.append(-math.expm1(-h / float(T)))  # exact first-order low-pass step
+            T = number(T, name, above=0.0, allow_inf=True, unit="s")
+            lags.append(-math.expm1(-h / T))  # exact first-order low-pass step
         # Joint 4 low-passes the axle torque, joints 5-6 the moments they hold.
         self._held_lag = np.where(_PITCH_YAW > 0, lags[0], lags[1])
 
