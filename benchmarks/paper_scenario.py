@@ -30,7 +30,7 @@ def main():
     for (file, _, name), (_, _, tottime, _, _) in stats.stats.items():
         key = ("grinding/systems" if "grinding/systems" in file else
                "grinding/plant (sensors, process)" if "grinding/plant" in file else
-               "drake (plant, SAP, hydroelastic) and numpy" if file.startswith("~") or
+               "drake (plant, SAP similar, hydroelastic) and numpy" if file.startswith("~") or
                "site-packages" in file else "other")
         groups[key] = groups.get(key, 0.0) + tottime
     whole = sum(groups.values())
