@@ -60,7 +60,9 @@ def windows(run: Run) -> dict:
     t_contact = t[np.argmax(in_contact)] if in_contact.any() else np.inf
     t_impact = run.logs["t_impact"][-1, 0] if len(t) else np.nan
     t_impact = t_impact if np.isfinite(t_impact) else t_contact
-    t_end = make_trajectory(run.scenario).duration()  # the path's end
+    # The path's end, later by the time the approach was held (the plan's clock paused).
+    paused = np.count_nonzero(run.logs["pause"] > 0.5) * run.scenario.controller.control_period
+    t_end = make_trajectory(run.scenario).duration() + paused
     steady_start = t_impact + run.scenario.task.force_ramp_s + SETTLE_AFTER_RAMP_S
     return dict(
         t_contact=t_contact, t_impact=t_impact,
