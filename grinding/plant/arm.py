@@ -48,19 +48,19 @@ def make_arm_model(time_step: float = 0.0) -> MultibodyPlant:
     return plant
 
 
-def joint_limits(plant: MultibodyPlant) -> dict:
-    """The arm's limits in ``plant``, joints 1-6 in order (arrays of 6): ``lower`` and
-    ``upper`` positions (rad), ``velocity`` (rad/s) and ``effort`` (N m, of the actuator
-    on each joint; ValueError if a joint has none)."""
-    joints = [plant.GetJointByName(name) for name in JOINTS]
+def joint_limits(plant: MultibodyPlant, names=JOINTS) -> dict:
+    """The limits of the joints ``names`` (default joints 1-6) in ``plant``, in that order
+    (arrays): ``lower`` and ``upper`` positions (rad), ``velocity`` (rad/s) and ``effort``
+    (N m, of the actuator on each joint; ValueError if one of them has none)."""
+    joints = [plant.GetJointByName(name) for name in names]
     effort = {}
     for index in plant.GetJointActuatorIndices():
         actuator = plant.get_joint_actuator(index)
         effort[actuator.joint().name()] = actuator.effort_limit()
-    missing = [name for name in JOINTS if name not in effort]
+    missing = [name for name in names if name not in effort]
     if missing:
         raise ValueError(f"plant must have an actuator on each of {missing}")
     return dict(lower=np.array([j.position_lower_limits()[0] for j in joints]),
                 upper=np.array([j.position_upper_limits()[0] for j in joints]),
                 velocity=np.array([j.velocity_upper_limits()[0] for j in joints]),
-                effort=np.array([effort[name] for name in JOINTS]))
+                effort=np.array([effort[name] for name in names]))

@@ -4,7 +4,7 @@ import numpy as np
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import LeafSystem
 
-from grinding.plant.arm import ARM_JOINTS, TCP_FRAME
+from grinding.plant.arm import ARM_JOINTS, TCP_FRAME, joint_limits
 from grinding.systems.arguments import number
 from grinding.systems.arm_model import (
     declare_model_context_cache,
@@ -126,14 +126,7 @@ class HybridForcePositionLaw(LeafSystem):
         self._va = v_index[:_N]  # joint_1 .. joint_3 in the model's v
         joints = [plant.GetJointByName(name) for name in ARM_JOINTS]
         self._damping = np.array([j.default_damping_vector()[0] for j in joints])
-        limits = {}
-        for index in plant.GetJointActuatorIndices():
-            actuator = plant.get_joint_actuator(index)
-            limits[actuator.joint().name()] = actuator.effort_limit()
-        missing = [name for name in ARM_JOINTS if name not in limits]
-        if missing:
-            raise ValueError(f"plant must have an actuator on each of {missing}")
-        self._effort_limit = np.array([limits[name] for name in ARM_JOINTS])
+        self._effort_limit = joint_limits(plant, ARM_JOINTS)["effort"]
 
         self._state_port = self.DeclareVectorInputPort(
             name="measured_state", size=2 * _NUM_JOINTS
