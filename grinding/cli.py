@@ -98,6 +98,8 @@ def run_one(scenario, out: Path, label: str, end_time=None, reference=True, mesh
     write_figures(run, out)
     if run.failure:
         print(f"{label}: {run.failure} (logs up to then are in {out})", file=sys.stderr)
+    elif metrics["failure"]:
+        print(f"{label}: {metrics['failure']} (logs in {out})", file=sys.stderr)
     return metrics, run
 
 

@@ -12,18 +12,21 @@ import dataclasses as dc
 
 import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import (ConstantVectorSource, LogVectorOutput, MatrixGain,
-                                        Multiplexer, VectorLogSink, ZeroOrderHold)
+from pydrake.systems.primitives import (ConstantVectorSource, Demultiplexer, LogVectorOutput,
+                                        MatrixGain, Multiplexer, VectorLogSink,
+                                        ZeroOrderHold)
 
 from grinding import raster
+from grinding.bridge.damped_hold import DriveSafeStop
 from grinding.bridge.transport import NULL_URL
 from grinding.bridge.wiring import add_bridge
 from grinding.plant.arm import RADAR_FRAMES, TCP_FRAME, make_arm_model
-from grinding.plant.world import build_world, world_plant
+from grinding.plant.world import build_world, disc_radius, world_plant
 from grinding.scenario import Scenario
 from grinding.systems.arm_model import ArmModel
 from grinding.systems.force_limiter import ForceLimiter
 from grinding.systems.force_loop import ForceLoop
+from grinding.systems.ft_tare import FtTare
 from grinding.systems.grinding_disturbance import GrindingDisturbance
 from grinding.systems.hybrid_force_position_law import HybridForcePositionLaw
 from grinding.systems.joint_limit_guard import JointLimitGuard
@@ -31,6 +34,7 @@ from grinding.systems.orientation_command import OrientationCommand
 from grinding.systems.position_loop import PositionLoop
 from grinding.systems.radar_orientation import RadarOrientation
 from grinding.systems.selection_blender import SelectionBlender
+from grinding.systems.supervisor import COMMAND_SIZES, Supervisor, safe_switch
 from grinding.systems.tool_kinematics import ToolKinematics
 from grinding.systems.trajectory_source import TrajectorySource
 from grinding.systems.wrist_admittance import WristAdmittance, admittance_gains
@@ -86,9 +90,12 @@ MONITORED = {
     "q_ref": ("wrist_admittance", "q_ref"),
     "tau_reac": ("wrist_admittance", "tau_reac"),
     "force_limiter_active": ("force_limiter", "active"),
+    "command": ("command_switch", None),
+    "safe_stop": ("supervisor", "status"),
+    "ft_tare": ("ft_tare", "tare"),
 }
 """Controller signals logged, by name."""
-AT_UPDATE = ("f_measured", "s_f", "pause", "f_cmd", "force_limiter_active")
+AT_UPDATE = ("f_measured", "s_f", "pause", "f_cmd", "force_limiter_active", "command")
 """Of MONITORED, the outputs fed through by a block whose state changes at the update:
 logged as the blocks read them at the update (``build_diagram`` samples them there), since
 evaluated afterwards they would mix the new state with the old reading and cost a second
@@ -157,8 +164,7 @@ def build_controller(scenario: Scenario, open_signals=()) -> Diagram:
     wrench_filter = add("wrench_filter", WrenchFilter(c.wrench_filter_hz, period))
     # F_res: the wall's push on the tool is along -x of the sensor frame (= tool axis).
     normal_force = add("normal_force_from_ft", MatrixGain(np.array([[0, 0, 0, -1.0, 0, 0]])))
-    # On a convex wall the radars, c off the axis, see it c^2 kappa / 2 further (README).
-    d_initial = setback + np.max(np.abs(radar_yz))**2 * c.wall_curvature_max / 2
+    d_initial = blender_d_final(c, setback, radar_yz) - c.d_final_gap
     blender = add("selection_blender", SelectionBlender(
         d_initial=d_initial, d_final=d_initial + c.d_final_gap,
         s_f_final=c.s_f_final, mode=c.transition, force_threshold=c.contact_force_threshold,
@@ -180,19 +186,38 @@ def build_controller(scenario: Scenario, open_signals=()) -> Diagram:
         K_reac=wrist.K_reac, control_period_s=period))
     torques = add("joint_torques", Multiplexer([3, 3]))
     limiter, guard = add_safety(builder, scenario, model)
+    # The supervisor (issue 15) switches, on a trip, the encoders, the tared wrench and
+    # the command: S the switches, fed by the controller's own signals ("healthy").
+    tare = add("ft_tare", FtTare(model, d_far=blender_d_final(c, setback, radar_yz),
+                                 tare_s=c.ft_tare_s, control_period_s=period))
+    supervisor, S = add_supervisor(builder, scenario)
 
     builder.ExportInput(arm_model.GetInputPort("measured_state"), "measured_state")
+    builder.ConnectInput("measured_state", supervisor.GetInputPort("measured_state"))
     connect = builder.Connect
-    for system in (kinematics, law, orientation, admittance, guard):
+    for system in (kinematics, law, orientation, admittance, guard, tare, supervisor):
         connect(arm_model.GetOutputPort("arm_state"), system.GetInputPort("arm_state"))
-    builder.ExportInput(wrench_filter.GetInputPort("wrench"), "wrench")
+    builder.ExportInput(tare.GetInputPort("wrench"), "wrench")
+    builder.ConnectInput("wrench", supervisor.GetInputPort("wrench"))
+    connect(tare.GetOutputPort("wrench_tared"), S["wrench"].GetInputPort("healthy"))
+    connect(S["wrench"].get_output_port(), wrench_filter.GetInputPort("wrench"))
     connect, check = open_wiring(builder, open_signals)
     for port in (normal_force.get_input_port(), admittance.GetInputPort("wrench")):
         connect(wrench_filter.GetOutputPort("wrench_filtered"), port)
     builder.ExportInput(radar.GetInputPort("ranges"), "ranges")
+    builder.ConnectInput("ranges", supervisor.GetInputPort("ranges"))
+    connect(radar.GetOutputPort("d_wall"), tare.GetInputPort("d_wall"))
+    connect(force.GetOutputPort("t_impact"), supervisor.GetInputPort("t_impact"))
 
-    for name in ("r_d", "dr_d", "ddr_d"):
-        connect(trajectory.GetOutputPort(name), position.GetInputPort(name))
+    # The command: r_d, dr_d, ddr_d, F_cmd, S_f, S_v (COMMAND) through the switch.
+    for i, (system, name) in enumerate(((trajectory, "r_d"), (trajectory, "dr_d"),
+                                        (trajectory, "ddr_d"), (limiter, "f_cmd"),
+                                        (blender, "s_f"), (blender, "s_v"))):
+        connect(system.GetOutputPort(name), S["command_in"].get_input_port(i))
+    for i, (system, name) in enumerate(((position, "r_d"), (position, "dr_d"),
+                                        (position, "ddr_d"), (law, "f_cmd"), (law, "s_f"),
+                                        (law, "s_v"))):
+        builder.Connect(S["command_out"].get_output_port(i), system.GetInputPort(name))
     connect(kinematics.GetOutputPort("p_tcp"), position.GetInputPort("p_measured"))
     connect(kinematics.GetOutputPort("v_tcp"), position.GetInputPort("v_measured"))
     connect(radar.GetOutputPort("d_wall"), blender.GetInputPort("d_wall"))
@@ -204,9 +229,6 @@ def build_controller(scenario: Scenario, open_signals=()) -> Diagram:
     connect(blender.GetOutputPort("wall_seen"), force.GetInputPort("wall_seen"))
     connect(position.GetOutputPort("alpha_v"), law.GetInputPort("alpha_v"))
     connect(force.GetOutputPort("f_cmd"), limiter.GetInputPort("f_cmd"))
-    connect(limiter.GetOutputPort("f_cmd"), law.GetInputPort("f_cmd"))
-    connect(blender.GetOutputPort("s_f"), law.GetInputPort("s_f"))
-    connect(blender.GetOutputPort("s_v"), law.GetInputPort("s_v"))
     connect(radar.GetOutputPort("theta"), orientation.GetInputPort("theta"))
     connect(radar.GetOutputPort("valid"), orientation.GetInputPort("valid"))
     connect(orientation.GetOutputPort("q_cmd"), admittance.GetInputPort("q_cmd"))
@@ -215,6 +237,7 @@ def build_controller(scenario: Scenario, open_signals=()) -> Diagram:
     connect(torques.get_output_port(), guard.GetInputPort("tau"))
     builder.ExportOutput(guard.GetOutputPort("tau"), "actuation")
     builder.ExportOutput(guard.GetOutputPort("active"), "joint_guard_active")
+    builder.ExportOutput(supervisor.GetOutputPort("drive_stop"), "drive_stop")
 
     for group, names in telemetry_groups().items():
         ports = [monitored_port(builder.GetSubsystemByName, name) for name in names]
@@ -227,6 +250,45 @@ def build_controller(scenario: Scenario, open_signals=()) -> Diagram:
     controller = builder.Build()
     controller.set_name("controller")
     return controller
+
+
+def blender_d_final(c, setback, radar_yz) -> float:
+    """m: the radar range D_final of eq. (12) for the controller's settings ``c``: D_initial
+    (the range at contact, ``setback`` behind the disc face, and on a convex wall the
+    radars, c off the axis, see it c^2 kappa / 2 further: README) plus the gap."""
+    return setback + np.max(np.abs(radar_yz))**2 * c.wall_curvature_max / 2 + c.d_final_gap
+
+
+def add_supervisor(builder: DiagramBuilder, scenario: Scenario):
+    """Adds the Supervisor (issue 15) and the switches it selects with: ``S["wrench"]``
+    (6, to the WrenchFilter, zeros on an F/T trip), ``S["command_in"]`` (a Multiplexer of
+    COMMAND), ``S["command_out"]`` (a Demultiplexer of it, through the switch); the caller
+    wires their healthy sides, and the supervisor's inputs but ``command``. Radars dark in
+    contact trip after ``radars_dark_diameters`` disc diameters at the path's top speed."""
+    v, task = scenario.safety.supervisor, scenario.task
+    supervisor = builder.AddNamedSystem("supervisor", Supervisor(
+        control_period_s=scenario.controller.control_period,
+        ft_timeout_s=v.ft_timeout_s, ft_frozen_samples=v.ft_frozen_samples,
+        encoder_frozen_samples=v.encoder_frozen_samples,
+        radars_dark_s=v.radars_dark_diameters * 2 * disc_radius() / task.v_max,
+        release_rate=v.release_rate, backoff=v.backoff, v_max=task.v_max, a_max=task.a_max,
+        j_max=task.j_max))
+    S = {name: builder.AddNamedSystem(f"{name}_switch", safe_switch(size))
+         for name, size in (("wrench", 6), ("command", sum(COMMAND_SIZES)))}
+    S["command_in"] = builder.AddNamedSystem("command_stack", Multiplexer(list(COMMAND_SIZES)))
+    S["command_out"] = builder.AddNamedSystem("command_parts",
+                                              Demultiplexer(list(COMMAND_SIZES)))
+    zeros = builder.AddNamedSystem("no_wrench", ConstantVectorSource(np.zeros(6)))
+    connect = builder.Connect
+    connect(zeros.get_output_port(), S["wrench"].GetInputPort("safe"))
+    connect(S["command_in"].get_output_port(), S["command"].GetInputPort("healthy"))
+    connect(S["command_in"].get_output_port(), supervisor.GetInputPort("command"))
+    connect(supervisor.GetOutputPort("command"), S["command"].GetInputPort("safe"))
+    connect(S["command"].get_output_port(), S["command_out"].get_input_port())
+    for name in ("wrench", "command"):
+        connect(supervisor.GetOutputPort(f"{name}_select"),
+                S[name].get_port_selector_input_port())
+    return supervisor, S
 
 
 def add_safety(builder: DiagramBuilder, scenario: Scenario, model):
@@ -303,9 +365,25 @@ def connect_controller(builder: DiagramBuilder, scenario: Scenario, world, contr
         connect = connect or builder.Connect
         for name in ("measured_state", "wrench", "ranges"):
             connect(world.GetOutputPort(name), controller.GetInputPort(name))
-        connect(controller.GetOutputPort("actuation"), world.GetInputPort("actuation"))
-        return controller.GetOutputPort("actuation"), {}
+        actuation = add_drive_stop(builder, scenario, world, controller)
+        connect(actuation, world.GetInputPort("actuation"))
+        return actuation, {}
     return add_bridge(builder, scenario, world, controller, lcm)
+
+
+def add_drive_stop(builder: DiagramBuilder, scenario: Scenario, world, controller):
+    """The robot's drives between ``controller`` and ``world``: the controller's
+    ``actuation`` or, when its ``drive_stop`` asks (the supervisor, on an encoder trip), the
+    drives' own safe stop on their own encoders (``DriveSafeStop``; evaluated only then).
+    Returns the port that drives the world's ``actuation``."""
+    switch = builder.AddNamedSystem("drives", safe_switch(6))
+    stop = builder.AddNamedSystem("drive_safe_stop", DriveSafeStop(
+        make_arm_model(), scenario.bridge.hold_time_constant_s))
+    builder.Connect(world.GetOutputPort("arm_state"), stop.GetInputPort("measured_state"))
+    builder.Connect(controller.GetOutputPort("actuation"), switch.GetInputPort("healthy"))
+    builder.Connect(stop.GetOutputPort("actuation"), switch.GetInputPort("safe"))
+    builder.Connect(controller.GetOutputPort("drive_stop"), switch.get_port_selector_input_port())
+    return switch.get_output_port()
 
 
 def build_diagram(scenario: Scenario, meshcat=None, lcm: str | None = None,

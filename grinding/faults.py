@@ -45,6 +45,35 @@ measured at seed 0 with ~30 % margin (``Fault.snapshot_error_N``,
 ``Fault.snapshot_recovery_s``). It flags a change of behaviour; it says nothing about
 whether a fault is handled well enough.
 
+Every one of those faults is one the controller must ride through, so each must also meet
+``no_safe_stop``: the supervisor (``grinding.systems.supervisor``, issue 15) does not trip.
+
+**Sustained faults** (``Fault.safe_stop``, the cause the supervisor must name) are the
+opposite by nature: the F/T sensor non-finite or frozen, the encoders frozen, the radars dark
+in contact, from ``SUSTAINED_ONSET_S`` to the end. Their requirement is reaching the safe
+state, ``SAFE_STOP_REQUIREMENTS``, each from the scenario's ``safety.supervisor``:
+
+- ``completed`` as above: the safe state is not a crash, the run goes on to its end in it;
+- ``safe_stop``: the supervisor trips, with the fault's cause, no later than the onset plus
+  the cause's detection time (``ft_timeout_s``; ``ft_frozen_samples`` or
+  ``encoder_frozen_samples`` control periods; radars: ``radars_dark_diameters`` disc
+  diameters at ``task.v_max``) plus two control periods (the sensor's faulty sample reaches
+  the controller at the next one, and the supervisor sees the step before);
+- ``force_released``: the true normal force below ``controller.contact_force_threshold``
+  (what the controller takes for no contact) no later than the trip plus
+  f_trip / ``release_rate`` (the ramp from the highest command the ForceLimiter lets
+  through, f_trip = (force_limit_factor - force_margin_factor) x F_final) plus
+  ``RELEASE_LAG_S``, and from then to the end;
+- ``force_limit``, ``finite_actuation``, ``joint_limits`` as above;
+- ``backed_off``: once the back-off has ended (the supervisor's command hands the normal
+  axis back to position control, plus the back-off's duration), the disc face's distance
+  from the wall, along the wall's normal, within ``HELD_TOLERANCE_M`` of ``backoff``, to the
+  end; on an encoder trip (the controller cannot move an arm it cannot see: the drives stop
+  it, ``grinding.diagram.add_drive_stop``) the tool within ``HELD_TOLERANCE_M`` of where it
+  was at the trip instead, from ``RELEASE_LAG_S`` after it;
+- ``held``: over the same window the tool's true speed below ``HELD_SPEED_MPS``. A run
+  lasts at least ``HOLD_S`` into that window, or neither is shown (and both fail).
+
 ``write_matrix`` writes ``faults.md`` (the tables) and ``faults.json`` (the rows);
 ``run_faults_command`` is what ``grinding faults --out DIR`` runs.
 """
@@ -59,9 +88,11 @@ from pydrake.common.yaml import yaml_dump, yaml_dump_typed, yaml_load
 
 from grinding.metrics import IMPACT_WINDOW_S, compute_metrics, write_json
 from grinding.plant.contact_monitor import SIGNALS
-from grinding.plant.wall import X_W_surface
+from grinding.plant.wall import X_W_surface, inward_normal_W
 from grinding.plant.world import disc_radius
+from grinding.plant.arm import TCP_FRAME, make_arm_model
 from grinding.scenario import Faults, Scenario, ScenarioError, load_scenario, writable_dir
+from grinding.systems.supervisor import CAUSES, backoff_duration, quintic_stop
 
 RECOVERY_BAND_N = 5.0
 """N: the force error band a run must return to, and stay in (issue 15)."""
@@ -83,8 +114,34 @@ REQUIREMENTS = {
     "position_along_wall": f"position error along the wall <= {1e3 * POSITION_ERROR_MAX_M:g} "
                            "mm from the first contact on",
     "joint_limits": "no joint position, velocity or effort limit reached",
+    "no_safe_stop": "the supervisor does not trip (the fault is one to ride through)",
 }
 """Requirement key: what it asks (the module docstring says where each comes from)."""
+RELEASE_LAG_S = 0.1
+"""s: what the true force may lag the released command: five times the 20 ms time constant
+of the pressed disc relaxing against the normal damping, Lambda K_Dn / k = 26 kg x 150 1/s
+/ 2.0e5 N/m (the contact's stiffness: contact.pressure_stiffness x pi x 0.09^2)."""
+HELD_TOLERANCE_M = 1e-3
+"""m: how far a held tool may be from where the safe state puts it: the 1 mm a held tool
+may coast (``bridge.hold_time_constant_s``: 0.1 m/s x 10 ms)."""
+HELD_SPEED_MPS = 1e-3
+"""m/s: the most a held tool may move: 1 % of the task's feed (0.1 m/s)."""
+SAFE_STOP_REQUIREMENTS = {
+    "completed": REQUIREMENTS["completed"] + " (in the safe state)",
+    "safe_stop": "the supervisor trips with the fault's cause no later than the onset plus "
+                 "its detection time (safety.supervisor) plus two control periods",
+    "force_released": "true normal force below controller.contact_force_threshold no later "
+                      f"than the trip plus f_trip / release_rate plus {RELEASE_LAG_S:g} s, "
+                      "to the end",
+    "force_limit": REQUIREMENTS["force_limit"],
+    "finite_actuation": REQUIREMENTS["finite_actuation"],
+    "backed_off": f"from the back-off's end, the disc face within {1e3 * HELD_TOLERANCE_M:g} mm "
+                  "of safety.supervisor.backoff from the wall along its normal (encoder "
+                  "trips: of where the tool was at the trip)",
+    "held": f"from the back-off's end, the tool slower than {1e3 * HELD_SPEED_MPS:g} mm/s",
+    "joint_limits": REQUIREMENTS["joint_limits"],
+}
+"""The requirements of a sustained fault (``Fault.safe_stop``): reaching the safe state."""
 
 SCENARIOS_DIR = Path(__file__).resolve().parent / "scenarios"
 """The scenario files a fault's ``base`` names (shipped with the package)."""
@@ -122,6 +179,15 @@ class Fault:
     failing: dict = dc.field(default_factory=dict, hash=False)
     """Requirement key -> the investigated cause, for each requirement this fault is known
     to fail (tests/test_faults.py expects those to fail, and only those)."""
+    safe_stop: str = ""
+    """A sustained fault: the cause (``grinding.systems.supervisor.CAUSES``) the supervisor
+    must trip on; it is judged against ``SAFE_STOP_REQUIREMENTS`` and has no snapshot.
+    Empty: a fault to ride through (``REQUIREMENTS``)."""
+
+    @property
+    def requirements(self) -> dict:
+        """The requirements this fault is judged against."""
+        return SAFE_STOP_REQUIREMENTS if self.safe_stop else REQUIREMENTS
 
     def __post_init__(self):
         if self.base and not (SCENARIOS_DIR / self.base).is_file():
@@ -132,10 +198,13 @@ class Fault:
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise ScenarioError(f"fault {self.name}: {field} = {value!r}: must be a "
                                     "finite number >= 0")
-        unknown = sorted(set(self.failing) - set(REQUIREMENTS))
+        if self.safe_stop and self.safe_stop not in CAUSES:
+            raise ScenarioError(f"fault {self.name}: safe_stop = {self.safe_stop!r}: not a "
+                                f"cause (known: {', '.join(CAUSES)})")
+        unknown = sorted(set(self.failing) - set(self.requirements))
         if unknown:
             raise ScenarioError(f"fault {self.name}: failing = {unknown}: not requirements "
-                                f"(known: {', '.join(REQUIREMENTS)})")
+                                f"(known: {', '.join(self.requirements)})")
 
 
 def _sensor_fault(name, description, faults, window=SLIDING, base="", **kwargs):
@@ -145,6 +214,50 @@ def _sensor_fault(name, description, faults, window=SLIDING, base="", **kwargs):
     return Fault(name, description,
                  f"faults: {{{faults}, start_s: {start}, duration_s: {duration}}}", base=base,
                  end_s=start + duration + RECOVERY_DEADLINE_S + HOLD_S, **kwargs)
+
+
+SUSTAINED_ONSET_S = 2.5
+"""s: when a sustained fault starts: the tool 90 N on the wall, sliding (``SLIDING``)."""
+
+
+def detection_s(scenario: Scenario, cause: str) -> float:
+    """s: how long the supervisor takes to see ``cause`` in ``scenario`` (see the module
+    docstring's ``safe_stop``), without the two control periods."""
+    v, h = scenario.safety.supervisor, scenario.controller.control_period
+    return {"ft_nonfinite": v.ft_timeout_s, "ft_frozen": v.ft_frozen_samples * h,
+            "encoders_nonfinite": v.encoder_frozen_samples * h,
+            "encoders_frozen": v.encoder_frozen_samples * h,
+            "radars_dark": v.radars_dark_diameters * 2 * disc_radius() / scenario.task.v_max
+            }[cause]
+
+
+def safe_state_s(scenario: Scenario) -> float:
+    """s: at most how long from the trip until the safe state holds: the release (the
+    ForceLimiter's highest command, or the longest stop from the task's top speed and
+    acceleration, within its limits) and the back-off."""
+    t = scenario.task
+    release = f_trip(scenario) / scenario.safety.supervisor.release_rate
+    stop = quintic_stop([t.v_max, 0, 0], [t.a_max, 0, 0], t.a_max, t.j_max, release)[0]
+    return stop + backoff_duration(scenario.safety.supervisor.backoff, t.v_max, t.a_max,
+                                   t.j_max)
+
+
+def f_trip(scenario: Scenario) -> float:
+    """N: the highest force command the ForceLimiter passes."""
+    f = scenario.safety
+    return (f.force_limit_factor - f.force_margin_factor) * scenario.task.force
+
+
+def _sustained_fault(name, description, faults, cause):
+    """A sensor fault from ``SUSTAINED_ONSET_S`` to the end, which the supervisor must turn
+    into the safe state; it runs until ``HOLD_S`` into the hold (the default scenario's
+    times)."""
+    s = Scenario()
+    return Fault(name, description,
+                 f"faults: {{{faults}, start_s: {SUSTAINED_ONSET_S}, duration_s: 1000.0}}",
+                 snapshot_error_N=0.0, snapshot_recovery_s=0.0, safe_stop=cause,
+                 end_s=round(SUSTAINED_ONSET_S + detection_s(s, cause) + safe_state_s(s)
+                             + HOLD_S + 0.1, 1))
 
 
 _DEAD_ALL = "radars_dead: [1, 2, 3, 4]"
@@ -196,8 +309,12 @@ FAULTS = [
                   snapshot_error_N=4.0, snapshot_recovery_s=0.0),
     # The F/T sensor while sliding, the disturbance, the wall.
     _sensor_fault("ft_bias_x_5N", "F/T bias of +5 N along x_S (reads 5 N less push), "
-                  "2.5-3.5 s", "ft_bias: [0, 0, 0, 5, 0, 0]",
+                  "appearing in contact, 2.5-3.5 s", "ft_bias: [0, 0, 0, 5, 0, 0]",
                   snapshot_error_N=6.7, snapshot_recovery_s=1.31),
+    Fault("ft_bias_x_5N_from_start", "F/T bias of +5 N along x_S from the start (tared "
+          "away in free space), whole run",
+          "sensors: {force_torque: {bias: [0, 0, 0, 5, 0, 0]}}",
+          snapshot_error_N=2.8, snapshot_recovery_s=0.0),
     _sensor_fault("ft_noise", "F/T noise burst, 5 N and 0.5 N m std, 2.5-3.5 s",
                   "ft_noise_std: [0.5, 0.5, 0.5, 5, 5, 5]",
                   snapshot_error_N=2.7, snapshot_recovery_s=0.0),
@@ -233,6 +350,15 @@ FAULTS = [
     Fault("wall_stiffness_x10", "the wall 10 times stiffer past y = 0.1 m",
           "wall: {feature: stiffness_change, feature_y: 0.1, stiffness_factor: 10}",
           snapshot_error_N=10.5, snapshot_recovery_s=0.98),
+    # Sustained: the safe state (SAFE_STOP_REQUIREMENTS).
+    _sustained_fault("ft_nonfinite_sustained", "F/T reads NaN from 2.5 s on, sliding",
+                     "ft_dropout_probability: 1.0", "ft_nonfinite"),
+    _sustained_fault("ft_frozen_sustained", "F/T repeats one reading from 2.5 s on, sliding",
+                     "ft_frozen: true", "ft_frozen"),
+    _sustained_fault("encoders_frozen_sustained", "the encoders repeat one reading from "
+                     "2.5 s on, sliding", "encoders_frozen: true", "encoders_frozen"),
+    _sustained_fault("radars_dark_in_contact", "all four radars dark from 2.5 s on, in "
+                     "contact", _DEAD_ALL, "radars_dark"),
 ]
 """The fault matrix, in the order it is run and reported."""
 
@@ -344,6 +470,9 @@ def evaluate(fault: Fault, run, metrics: dict) -> dict:
     joints = [name for name in ("position", "velocity", "torque")
               if limits[f"joint_{name}_limit_tripped"]]
     nonfinite = int(np.count_nonzero(~np.isfinite(run.logs["actuation"]).all(axis=1)))
+    stop = metrics["safe_stop"]
+    if fault.safe_stop:
+        return _safe_state_row(fault, run, metrics, completed, nonfinite, joints)
     met = {
         "completed": completed,
         "force_limit": not limits["normal_force_limit_tripped"],
@@ -351,6 +480,7 @@ def evaluate(fault: Fault, run, metrics: dict) -> dict:
         "force_recovery": completed and shown and back is not None and back <= deadline,
         "position_along_wall": bool(along_max <= POSITION_ERROR_MAX_M),
         "joint_limits": not joints,
+        "no_safe_stop": stop is None,
     }
     failed = [key for key, ok in met.items() if not ok]
 
@@ -385,6 +515,105 @@ def evaluate(fault: Fault, run, metrics: dict) -> dict:
         "within_snapshot": completed and error_from_onset <= fault.snapshot_error_N
         and recovery is not None and recovery <= fault.snapshot_recovery_s,
         "t_contact_s": t_contact,
+        "safe_stop": stop,
+        "sim_time_s": metrics["sim_time_s"],
+    }
+
+
+def true_tcp(run):
+    """(p (n x 3, m), v (n x 3, m/s)): the tcp's true position and velocity in W, from the
+    logged true joint state and the arm's model."""
+    model = make_arm_model()
+    context, tcp, W = model.CreateDefaultContext(), model.GetFrameByName(TCP_FRAME), \
+        model.world_frame()
+    p, v = np.empty((len(run.t), 3)), np.empty((len(run.t), 3))
+    for i, x in enumerate(run.logs["arm_state"]):
+        model.SetPositionsAndVelocities(context, x)
+        p[i] = tcp.CalcPoseInWorld(context).translation()
+        v[i] = tcp.CalcSpatialVelocityInWorld(context).translational()
+    return p, v
+
+
+def _safe_state_row(fault: Fault, run, metrics, completed, nonfinite, joints) -> dict:
+    """A sustained fault's row: the measured values against ``SAFE_STOP_REQUIREMENTS``."""
+    s, t = run.scenario, run.t
+    h, v = s.controller.control_period, s.safety.supervisor
+    stop, limits = metrics["safe_stop"], metrics["limits"]
+    onset = s.faults.start_s
+    trip_deadline = onset + detection_s(s, fault.safe_stop) + 2 * h
+    t_trip = stop["t_s"] if stop else math.inf
+    tripped = stop is not None and stop["cause"] == fault.safe_stop \
+        and t_trip <= trip_deadline + 1e-9
+    f_n = run.logs["contact_truth"][:, SIGNALS.index("f_normal")]
+    threshold = s.controller.contact_force_threshold
+    released_by = t_trip + f_trip(s) / v.release_rate + RELEASE_LAG_S
+    low = np.flatnonzero((t >= t_trip) & ~(f_n < threshold))
+    released = float(t[low[-1] + 1]) if low.size and low[-1] + 1 < len(t) else (
+        t_trip if not low.size else None)
+    encoders = fault.safe_stop.startswith("encoders")
+    p, speed = None, None
+    if encoders:  # the drives hold the arm where it stops
+        held_from = t_trip + RELEASE_LAG_S
+        target = "within 1 mm of the tool at the trip"
+    else:  # the supervisor's command gives the normal axis back to position control
+        command = run.logs["command"]
+        back = np.flatnonzero((t >= t_trip) & (command[:, 10] == 0.0) & (command[:, 11] == 1.0))
+        held_from = (t[back[0]] + backoff_duration(v.backoff, s.task.v_max, s.task.a_max,
+                                                   s.task.j_max)) if back.size else math.inf
+        target = f"{1e3 * v.backoff:g} mm from the wall"
+    window = t >= held_from
+    shown = completed and math.isfinite(held_from) and t[-1] >= held_from + HOLD_S - 1e-9
+    distance_mm, speed_mm_s = (math.nan, math.nan), math.nan
+    if shown:
+        p, v_tcp = true_tcp(run)
+        if encoders:
+            reference = p[np.searchsorted(t, t_trip)]
+            offset = np.linalg.norm(p[window] - reference, axis=1)
+            distance_mm = (1e3 * float(offset.min()), 1e3 * float(offset.max()))
+            backed = distance_mm[1] <= 1e3 * HELD_TOLERANCE_M
+        else:
+            n = inward_normal_W(s.wall)
+            gap = (np.asarray(s.wall.surface_point) - p[window]) @ n
+            distance_mm = (1e3 * float(gap.min()), 1e3 * float(gap.max()))
+            backed = bool(np.all(np.abs(gap - v.backoff) <= HELD_TOLERANCE_M))
+        speed_mm_s = 1e3 * float(np.linalg.norm(v_tcp[window], axis=1).max())
+    met = {
+        "completed": completed,
+        "safe_stop": tripped,
+        "force_released": released is not None and released <= released_by,
+        "force_limit": not limits["normal_force_limit_tripped"],
+        "finite_actuation": nonfinite == 0,
+        "backed_off": shown and backed,
+        "held": shown and speed_mm_s <= 1e3 * HELD_SPEED_MPS,
+        "joint_limits": not joints,
+    }
+    failed = [key for key, ok in met.items() if not ok]
+    return {
+        "fault": fault.name,
+        "meets_requirements": not failed,
+        "failed": failed,
+        "cause": "; ".join(f"{key}: {fault.failing[key]}" for key in failed
+                           if key in fault.failing),
+        "requirements": met,
+        "failure": run.failure,
+        "safe_stop": stop,
+        "expected_cause": fault.safe_stop,
+        "t_fault_s": onset,
+        "t_trip_s": stop["t_s"] if stop else None,
+        "trip_deadline_s": trip_deadline,
+        "force_below_threshold_from_s": released,
+        "force_release_deadline_s": released_by,
+        "held_from_s": held_from,
+        "held_target": target,
+        "held_distance_min_mm": distance_mm[0],
+        "held_distance_max_mm": distance_mm[1],
+        "held_speed_max_mm_s": speed_mm_s,
+        "normal_force_max_after_impact_N": limits["normal_force_max_after_impact_N"],
+        "normal_force_limit_N": limits["normal_force_limit_N"],
+        "actuation_nonfinite_samples": nonfinite,
+        "joint_limits_reached": joints,
+        "peak_normal_force_N": _finite_max(f_n),
+        "t_contact_s": metrics["t_contact_s"],
         "sim_time_s": metrics["sim_time_s"],
     }
 
@@ -430,6 +659,8 @@ def _cell(value, digits=1) -> str:
         return "-"
     if isinstance(value, bool):
         return "yes" if value else "**no**"
+    if isinstance(value, dict):  # a safe stop
+        return f"{value['cause']} at {value['t_s']:.3f} s"
     if isinstance(value, float):
         return f"{value:.{digits}f}"
     if isinstance(value, list):
@@ -447,6 +678,20 @@ REQUIREMENT_COLUMNS = (
     ("force_back_in_band_s", "\\|F - F_d\\| < 5 N from (s)", 2),
     ("force_recovery_deadline_s", "deadline (s)", 2),
     ("position_error_along_wall_max_mm", "error along wall (mm)", 1),
+    ("joint_limits_reached", "joint limits reached", 0),
+    ("safe_stop", "safe stop", 0),
+    ("cause", "cause of the failure", 0))
+SAFE_STATE_COLUMNS = (
+    ("fault", "fault", 0), ("meets_requirements", "meets requirements", 0),
+    ("failed", "failed", 0), ("safe_stop", "safe stop", 0),
+    ("trip_deadline_s", "trip deadline (s)", 3),
+    ("force_below_threshold_from_s", "F < 1 N from (s)", 3),
+    ("force_release_deadline_s", "deadline (s)", 3),
+    ("held_from_s", "held from (s)", 3), ("held_target", "held at", 0),
+    ("held_distance_min_mm", "min (mm)", 2), ("held_distance_max_mm", "max (mm)", 2),
+    ("held_speed_max_mm_s", "max speed held (mm/s)", 3),
+    ("normal_force_max_after_impact_N", "max F after impact (N)", 1),
+    ("actuation_nonfinite_samples", "non-finite actuation", 0),
     ("joint_limits_reached", "joint limits reached", 0),
     ("cause", "cause of the failure", 0))
 SNAPSHOT_COLUMNS = (
@@ -475,16 +720,25 @@ def write_matrix(rows: list, out_dir) -> None:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     met = sum(row["meets_requirements"] for row in rows)
-    requirements = "\n".join(f"- `{key}`: {text}" for key, text in REQUIREMENTS.items())
+    ride = [row for row in rows if "expected_cause" not in row]
+    sustained = [row for row in rows if "expected_cause" in row]
+
+    def listed(requirements):
+        return "\n".join(f"- `{key}`: {text}" for key, text in requirements.items())
     text = (f"# Fault matrix\n\n{met} of {len(rows)} faults meet the requirements "
-            f"(grinding/faults.py says where each comes from):\n\n{requirements}\n\n"
+            f"(grinding/faults.py says where each comes from).\n\n"
+            f"## Faults to ride through\n\n{listed(REQUIREMENTS)}\n\n"
             f"A sensor fault ends with its window; a wall feature's onset and end are when "
             f"the disc, in contact, first overlaps it; impacts and 'none' last the whole "
             f"run (the force error counts from the end of the impact window).\n\n"
-            + matrix_markdown(rows)
-            + "\n## Regression snapshot (not requirements)\n\nThe seed-0 value plus ~30 %: "
-            "flags a change of behaviour, says nothing about whether it is good enough.\n\n"
-            + matrix_markdown(rows, SNAPSHOT_COLUMNS))
+            + matrix_markdown(ride))
+    if sustained:
+        text += ("\n## Sustained faults: the safe state\n\n"
+                 f"{listed(SAFE_STOP_REQUIREMENTS)}\n\n" + matrix_markdown(
+                     sustained, SAFE_STATE_COLUMNS))
+    text += ("\n## Regression snapshot (not requirements)\n\nThe seed-0 value plus ~30 %: "
+             "flags a change of behaviour, says nothing about whether it is good enough.\n\n"
+             + matrix_markdown(ride, SNAPSHOT_COLUMNS))
     (out / "faults.md").write_text(text)
     write_json(rows, out / "faults.json")
 

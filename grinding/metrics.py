@@ -19,6 +19,7 @@ from grinding.diagram import make_trajectory
 from grinding.plant.arm import joint_limits, make_arm_model
 from grinding.scenario import Safety
 from grinding.simulate import Run
+from grinding.systems.supervisor import CAUSES
 
 IMPACT_WINDOW_S = 0.5
 SETTLE_AFTER_RAMP_S = 0.5
@@ -55,9 +56,21 @@ def _min(x) -> float:
     return -_max(-np.asarray(x, float))
 
 
+def safe_stop(run: Run):
+    """{"cause": one of ``grinding.systems.supervisor.CAUSES``, "t_s": when the supervisor
+    tripped (s)}, or None when it did not (issue 15)."""
+    status = run.logs.get("safe_stop")
+    if status is None or not len(status) or status[-1, 0] == 0:
+        return None
+    return {"cause": CAUSES[int(status[-1, 0]) - 1], "t_s": float(status[-1, 1])}
+
+
 def windows(run: Run) -> dict:
-    """Boolean masks over ``run.t``: free, contact, impact, steady."""
+    """Boolean masks over ``run.t``: free, contact, impact, steady; each ends where the
+    supervisor tripped (what follows is the safe state, not grinding)."""
     t = run.t
+    stop = safe_stop(run)
+    grinding = t < stop["t_s"] if stop else np.ones(len(t), bool)
     in_contact = _col(run, "in_contact") > 0.5
     t_contact = t[np.argmax(in_contact)] if in_contact.any() else np.inf
     t_impact = run.logs["t_impact"][-1, 0] if len(t) else np.nan
@@ -68,10 +81,10 @@ def windows(run: Run) -> dict:
     steady_start = t_impact + run.scenario.task.force_ramp_s + SETTLE_AFTER_RAMP_S
     return dict(
         t_contact=t_contact, t_impact=t_impact,
-        free=t < t_contact,
-        contact=(t >= t_contact) & in_contact,
-        impact=(t >= t_contact) & (t <= t_contact + IMPACT_WINDOW_S),
-        steady=(t >= steady_start) & (t <= t_end) & in_contact,
+        free=(t < t_contact) & grinding,
+        contact=(t >= t_contact) & in_contact & grinding,
+        impact=(t >= t_contact) & (t <= t_contact + IMPACT_WINDOW_S) & grinding,
+        steady=(t >= steady_start) & (t <= t_end) & in_contact & grinding,
     )
 
 
@@ -111,9 +124,12 @@ def limits(run: Run) -> dict:
 
 
 def compute_metrics(run: Run) -> dict:
-    """The metrics of ``run`` (units in the keys)."""
+    """The metrics of ``run`` (units in the keys). After a safe stop the run has not
+    completed its task: ``completed`` is false, ``failure`` says so and ``safe_stop`` what
+    tripped and when; the grinding metrics cover the time before the trip only."""
     s = run.scenario
     w = windows(run)
+    stop = safe_stop(run)
     f_n = _col(run, "f_normal")
     f_d = run.logs["f_d"][:, 0]
     e_p = run.logs["r_d"] - run.logs["p_tcp"]
@@ -130,8 +146,11 @@ def compute_metrics(run: Run) -> dict:
     sim_time = float(run.t[-1]) if len(run.t) else 0.0
     return {
         "transition": s.controller.transition,
-        "completed": run.failure is None,
-        "failure": run.failure,
+        "completed": run.failure is None and stop is None,
+        "failure": run.failure or (stop and f"safe stop at t = {stop['t_s']:.3f} s: "
+                                           f"{stop['cause']} (the run went on in the safe "
+                                           "state to its end)"),
+        "safe_stop": stop,
         "t_contact_s": float(w["t_contact"]),
         "t_impact_s": float(w["t_impact"]),
         "impact_force_overshoot_N": max(0.0, _max(f_n[w["impact"]] - f_d[w["impact"]])),

@@ -283,6 +283,11 @@ class Controller:
     starts when the F/T sensor shows contact (ForceLoop)."""
     contact_force_threshold: float = 1.0
     """N: measured normal force that establishes contact (t_impact of eq. 14)."""
+    ft_tare_s: float = 0.1
+    """s: the F/T tare (``grinding.systems.ft_tare``) averages this long from the start,
+    while the radars see the wall farther than d_final (free space): 100 samples at 1 kHz
+    leave sigma / 10 of the sensor's noise in the offset (6 mN for the ATI Mini45), and the
+    approach from 70 mm reaches 40 mm after ~0.45 s."""
     wrist: Wrist = dc.field(default_factory=Wrist)
 
 
@@ -348,12 +353,63 @@ class Faults:
     ft_saturation_N: float = 0.0
     """N: in the window the F/T force components clip to +-this and the torques to
     +-this x 0.1 m (N m); 0 = no saturation."""
+    ft_frozen: bool = False
+    """In the window the F/T sensor repeats, bit for bit, the reading of its first sample in
+    the window (a driver or bus that keeps sending its last packet)."""
+    encoders_frozen: bool = False
+    """In the window the encoders repeat, bit for bit, the joint state of their first sample
+    in the window."""
     impact_factor: float = 1.0
     """The grinding impacts' amplitude (``disturbance.impact``) times this, whole run."""
 
     def in_window(self, t: float) -> bool:
         """Whether a sample taken at time ``t`` (s) is inside the fault window."""
         return self.start_s <= t < self.start_s + self.duration_s
+
+
+@dc.dataclass
+class Supervisor:
+    """The supervisor (``grinding.systems.supervisor``, issue 15): the sustained sensor
+    faults it trips on, from what the controller reads, and the safe state it then holds
+    (latched: it never returns to grinding by itself). Each default's source is given."""
+
+    ft_timeout_s: float = 0.02
+    """s: an F/T spell of non-finite readings longer than this trips (a dropped sample or a
+    few are ridden through, as the force loop does). 20 samples of the 1 kHz sensor: blind,
+    with F_final pushing into nothing (a hole, a lost wall), the tool moves
+    F T^2 / (2 Lambda) = 90 N x (0.02 s)^2 / (2 x 26 kg) = 0.7 mm, within the 1 mm a held
+    tool may coast (``bridge.hold_time_constant_s``)."""
+    ft_frozen_samples: int = 40
+    """This many F/T readings in a row, each bit for bit the one before, while the encoders
+    show the arm moving, trip; 0 turns the check off. A healthy sensor's noise makes a
+    repeat improbable: the loader requires the count at which a healthy sensor of the
+    scenario's ``sensors.force_torque`` (noise and resolution, the true value at the centre
+    of a step) repeats with probability below 1e-9 per sample (one false trip in ~280 h at
+    1 kHz): 38 for the realistic ATI Mini45 (``realistic_sensors.yaml``: each component
+    repeats with probability 0.912, all six with 0.576), 2 for the noiseless one (a moving
+    arm's reading, continuous, never repeats)."""
+    encoder_frozen_samples: int = 10
+    """This many encoder readings in a row, each bit for bit the one before (or non-finite),
+    while the reading's own velocity or the plan says the joints move, trip. A healthy
+    encoder never repeats its whole [q; v] then (velocity noise, or a continuous v), so any
+    count above 1 shows a freeze; 10 samples (10 ms) bound the stale-state spell: at the
+    task's 0.1 m/s feed the arm moves 1 mm unobserved, which the dead reckoning then
+    replays from the last valid reading."""
+    radars_dark_diameters: float = 1.0
+    """How far the tool may travel in contact with all four radars dark, in disc diameters
+    (read from the model: 0.18 m): past one diameter the disc covers no wall any radar has
+    seen (the hole, edge or obstacle ahead the radars are there to see). At the path's top
+    speed ``task.v_max`` (0.1 m/s) that is 1.8 s of darkness in contact; the fault matrix's
+    1 s blind spells while sliding are ridden through on the F/T alone."""
+    release_rate: float = 180.0
+    """N/s: F_cmd ramps to 0 at this rate on a trip: the paper's force ramp, F_final / w of
+    eq. (14) (90 N / 0.5 s), which the contact follows without overshoot."""
+    backoff: float = 0.05
+    """m: the tool backs off the wall this far along the estimated normal (the disc axis at
+    the trip) and holds there: beyond ``controller.d_final_gap`` (40 mm), where the smooth
+    transition gives the normal axis back to position control, and short of the 70 mm the
+    approach started at (``arm.q0``). The back-off is a quintic (rest to rest, jerk-limited)
+    within the task's ``v_max``, ``a_max`` and ``j_max``."""
 
 
 @dc.dataclass
@@ -380,6 +436,7 @@ class Safety:
     """[lower, upper] per joint (6 pairs, rad), a software range within the arm's (as a
     work cell restricts a robot); empty = the arm's own limits
     (grinding/models/grinding_arm.urdf)."""
+    supervisor: Supervisor = dc.field(default_factory=Supervisor)
 
 
 @dc.dataclass
@@ -732,6 +789,9 @@ def check_ranges(s: Scenario) -> None:
              "in [0.001, 1] m")
     _require(c.contact_force_threshold > 0, "controller.contact_force_threshold",
              c.contact_force_threshold, "positive, N")
+    _require(finite(c.ft_tare_s) and c.control_period <= c.ft_tare_s <= 10,
+             "controller.ft_tare_s", c.ft_tare_s,
+             f"in [controller.control_period = {c.control_period:g}, 10] s")
     _require(finite(c.K_PF) and 0 <= c.K_PF < 1, "controller.K_PF", c.K_PF,
              "in [0, 1): on a stiff wall the measured force follows the command within the "
              "loop's delay and K_PF is the loop gain")
@@ -920,6 +980,35 @@ def _check_safety(s: Scenario) -> None:
              f"in (0, {half_range:g}) rad (half the narrowest joint range)")
     _require(all(a <= q <= b for q, (a, b) in zip(s.arm.q0, limits)), "arm.q0", s.arm.q0,
              f"inside safety.joint_position_limits {limits}")
+    _check_supervisor(s)
+
+
+def _check_supervisor(s: Scenario) -> None:
+    from grinding.systems.supervisor import frozen_samples_needed
+
+    finite, v = math.isfinite, s.safety.supervisor
+    ft = s.sensors.force_torque
+    low = max(2 * ft.sample_period, s.controller.control_period)
+    _require(finite(v.ft_timeout_s) and low <= v.ft_timeout_s <= 1.0,
+             "safety.supervisor.ft_timeout_s", v.ft_timeout_s,
+             f"in [{low:g}, 1] s (two F/T samples at least: one missing sample is a dropout)")
+    needed = frozen_samples_needed(ft.noise_std, ft.resolution)
+    _require(v.ft_frozen_samples == 0 or needed <= v.ft_frozen_samples <= 10000,
+             "safety.supervisor.ft_frozen_samples", v.ft_frozen_samples,
+             f"0 (off) or in [{needed}, 10000]: with sensors.force_torque's noise and "
+             "resolution a healthy sensor repeats fewer times in a row than that with "
+             "probability 1 - 1e-9" if needed < math.inf else
+             "0 (off): sensors.force_torque has a component rounded without noise, which "
+             "repeats its reading whenever the tool rests (nothing shows a freeze)")
+    _require(2 <= v.encoder_frozen_samples <= 10000, "safety.supervisor.encoder_frozen_samples",
+             v.encoder_frozen_samples, "in [2, 10000]")
+    _require(finite(v.radars_dark_diameters) and 0 < v.radars_dark_diameters <= 100,
+             "safety.supervisor.radars_dark_diameters", v.radars_dark_diameters,
+             "in (0, 100] disc diameters")
+    _require(finite(v.release_rate) and 0 < v.release_rate <= 1e5,
+             "safety.supervisor.release_rate", v.release_rate, "in (0, 1e5] N/s")
+    _require(finite(v.backoff) and 1e-3 <= v.backoff <= 0.5, "safety.supervisor.backoff",
+             v.backoff, "in [0.001, 0.5] m")
 
 
 def _check_bridge(s: Scenario) -> None:

@@ -3,8 +3,9 @@ position stiffness (issue 13)."""
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import ValueProducer
+from pydrake.systems.framework import LeafSystem, ValueProducer
 
+from grinding.plant.arm import JOINTS
 from grinding.systems.arguments import number
 from grinding.systems.arm_model import joint_state_indices
 
@@ -54,3 +55,22 @@ class DampedHold:
         tau = (-model.CalcGravityGeneralizedForces(plant_context)
                - model.CalcMassMatrix(plant_context) @ v / self._T)
         return tau[self._v_index]
+
+
+class DriveSafeStop(LeafSystem):
+    """The drives' own safe stop, a block: ``actuation`` (6, N m) = the ``DampedHold`` at
+    their own encoders' ``measured_state`` (12, [q (rad); v (rad/s)]; in the simulation the
+    arm's true state, as a drive reads its motor encoders). What the robot does when its
+    controller asks it to stop (the supervisor, when the controller's encoders fail:
+    ``grinding.diagram.add_drive_stop``). Stateless, direct feedthrough.
+
+    Arguments: ``model`` (the arm's finalized model), ``time_constant_s`` (s, > 0)."""
+
+    def __init__(self, model, time_constant_s):
+        super().__init__()
+        self._hold = DampedHold(self, model, time_constant_s)
+        self._state = self.DeclareVectorInputPort("measured_state", 2 * len(JOINTS))
+        self.DeclareVectorOutputPort(
+            "actuation", len(JOINTS), lambda context, out: out.SetFromVector(
+                self._hold.torque(context, self._state.Eval(context))),
+            prerequisites_of_calc={self._state.ticket()})

@@ -15,6 +15,10 @@ class JointEncoders(LeafSystem):
     velocities get Gaussian noise of ``velocity_noise_std``, redrawn every
     ``sample_period`` from a stream seeded by ``seed``.
 
+    ``faults`` (a ``grinding.scenario.Faults``, or None): with ``encoders_frozen``, the
+    reading of the first sample taken inside its window, repeated bit for bit while the
+    window lasts (a stalled encoder bus).
+
     .. pydrake_system::
 
         name: JointEncoders
@@ -25,17 +29,22 @@ class JointEncoders(LeafSystem):
     """
 
     def __init__(self, num_joints: int = 6, *, position_resolution: float = 0.0,
-                 velocity_noise_std: float = 0.0, sample_period: float = 1e-3, seed: int = 0):
+                 velocity_noise_std: float = 0.0, sample_period: float = 1e-3, seed: int = 0,
+                 faults=None):
         super().__init__()
         self._n = num_joints
         self._resolution = position_resolution
         self._noise_std = velocity_noise_std
         self._draws = BlockDraws(seed, lambda rng, n: (rng.standard_normal((n, num_joints)),))
+        self._faults = faults if faults is not None and faults.encoders_frozen else None
         self._state_in = self.DeclareVectorInputPort("arm_state", 2 * num_joints)
         self._noise = self.DeclareDiscreteState(num_joints + 1)  # [noise (n), counter]
+        self._frozen = self.DeclareDiscreteState(2 * num_joints + 1)  # [frozen, reading]
         if velocity_noise_std > 0:
             self.DeclarePeriodicDiscreteUpdateEvent(sample_period, 0.0, self._draw)
-        self.DeclareVectorOutputPort(
+        if self._faults is not None:
+            self.DeclarePeriodicDiscreteUpdateEvent(sample_period, 0.0, self._freeze)
+        self._output = self.DeclareVectorOutputPort(
             "measured_state", 2 * num_joints, self._measure,
             prerequisites_of_calc={self._state_in.ticket(), self.xd_ticket()})
 
@@ -44,7 +53,20 @@ class JointEncoders(LeafSystem):
         (normal,) = self._draws(k)
         state.set_value(self._noise, np.append(self._noise_std * normal, k + 1))
 
+    def _freeze(self, context, state):
+        frozen = context.get_discrete_state(self._frozen).get_value()[0] != 0.0
+        if not self._faults.in_window(context.get_time()):
+            if frozen:
+                state.set_value(self._frozen, np.zeros(2 * self._n + 1))
+        elif not frozen:  # the reading this sample gives, held from now on
+            state.set_value(self._frozen, np.r_[1.0, self._output.Eval(context)])
+
     def _measure(self, context, output: BasicVector):
+        if self._faults is not None:
+            frozen = context.get_discrete_state(self._frozen).get_value()
+            if frozen[0] != 0.0:
+                output.SetFromVector(frozen[1:])
+                return
         if not self._noise_std and not self._resolution:  # ideal encoders
             output.SetFromVector(self._state_in.Eval(context))
             return

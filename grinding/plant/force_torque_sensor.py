@@ -1,4 +1,5 @@
-"""The wrist force/torque sensor: the weld joint's reaction, compensated as a driver does."""
+"""The wrist force/torque sensor: the weld joint's reaction, the tool's inertia removed as
+a driver does, its weight left in as on a real sensor."""
 
 from __future__ import annotations
 
@@ -19,15 +20,17 @@ class ForceTorqueSensor(LeafSystem):
 
     The sensor is the weld joint ``ft_sensor`` between flange and tool; its frame S is the
     joint's child frame (the tool body frame, at the flange face). The plant reports the
-    flange's force on the tool, F_flange_So_S (``get_reaction_forces_output_port``). A real
-    sensor's driver removes the tool's own weight and inertia, known from its mass
-    properties and the tool's motion (an IMU or the encoders); here they come from the
-    plant's body accelerations (the tool's part, ``tool_state``). Newton-Euler for the tool
-    about So::
+    flange's force on the tool, F_flange_So_S (``get_reaction_forces_output_port``).
+    Newton-Euler for the tool about So::
 
-        F_ext = M_So (A_WT) + b(w) - F_gravity - F_flange
+        F_ext + F_gravity + F_flange = M_So (A_WT) + b(w)
 
-    with b the velocity-dependent terms. Output = F_ext in S plus bias and noise, with the
+    with b the velocity-dependent terms. The sensor's driver removes the tool's inertial
+    wrench M_So A_WT + b, known from its mass properties and its motion (here the plant's
+    body accelerations, the tool's part of ``tool_state``); the weight stays in the reading,
+    as on a real sensor: it reads F_ext + F_gravity, and the controller removes the weight,
+    predicted from its model and the encoders, and the offset it tares in free space
+    (``grinding.systems.ft_tare``). Output = that in S plus bias and noise, with the
     noise redrawn every ``sample_period`` from a stream seeded by ``seed``, then rounded to
     the nearest multiple of ``resolution`` per component (the converter's step, [N m; N];
     0 = not rounded): a step r leaves an error within +-r / 2.
@@ -37,7 +40,8 @@ class ForceTorqueSensor(LeafSystem):
     reading plus ``ft_bias`` plus Gaussian noise of ``ft_noise_std``, then clipped to
     +-``ft_saturation_N`` (forces, N) and +-0.1 m x ``ft_saturation_N`` (torques, N m) when
     that is > 0, and with probability ``ft_dropout_probability`` a dropped sample: all six
-    components NaN. Sample k's draws are sample k of the seeded stream
+    components NaN; with ``ft_frozen`` the reading of the first sample in the window,
+    repeated bit for bit while the window lasts. Sample k's draws are sample k of the seeded stream
     (``grinding.random_draws.BlockDraws``), separate ones for the noise and the faults, so a
     run repeats exactly, and without faults the readings are those of a sensor without them.
 
@@ -50,8 +54,10 @@ class ForceTorqueSensor(LeafSystem):
         output_ports:
         - wrench
 
-    ``wrench`` (6): [torque (N m); force (N)] on the tool, at So, expressed in S. A tool
-    pushing on a wall with 90 N along +x_S reads a force of -90 N along x_S.
+    ``wrench`` (6): [torque (N m); force (N)] on the tool, at So, expressed in S: the
+    environment's wrench plus the tool's weight. A tool pushing on a wall with 90 N along
+    +x_S reads a force of -90 N along x_S (and its weight, m g expressed in S, with its
+    moment p_SoScm x m g).
     """
 
     def __init__(self, plant: MultibodyPlant, *, bias=np.zeros(6), noise_std=np.zeros(6),
@@ -70,7 +76,6 @@ class ForceTorqueSensor(LeafSystem):
         self._I_To_T = M.CalcRotationalInertia().CopyToFullMatrix3()
         x, y, z = self._p_ToTcm_T
         self._p_cross = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])  # p x (.)
-        self._g_W = plant.gravity_field().gravity_vector()
         self._bias = np.asarray(bias, float)
         self._noise_std = np.asarray(noise_std, float)
         self._draws = BlockDraws(seed, lambda rng, n: (
@@ -85,18 +90,21 @@ class ForceTorqueSensor(LeafSystem):
         self._faults = None  # configuration only: the same for every simulation
         if faults is not None and (
                 np.any(np.asarray(faults.ft_bias) != 0) or np.any(faults.ft_noise_std)
-                or faults.ft_dropout_probability > 0 or faults.ft_saturation_N > 0):
+                or faults.ft_dropout_probability > 0 or faults.ft_saturation_N > 0
+                or faults.ft_frozen):
             self._faults = faults
             self._fault_bias = np.asarray(faults.ft_bias, float)
             self._fault_noise_std = np.asarray(faults.ft_noise_std, float)
             s = faults.ft_saturation_N
             self._saturation = np.array([0.1 * s] * 3 + [s] * 3)
         # Discrete state: [sample counter, noise (6), fault offset (6), dropped (0/1),
-        # saturated (0/1)]; the last three stay 0 without faults.
+        # saturated (0/1)]; the last three stay 0 without faults. [frozen (0/1), the frozen
+        # reading (6)]: the F/T's freeze.
         self._state = self.DeclareDiscreteState(15)
+        self._frozen = self.DeclareDiscreteState(7)
         if np.any(self._noise_std > 0) or self._faults is not None:
             self.DeclarePeriodicDiscreteUpdateEvent(sample_period, 0.0, self._draw_noise)
-        self.DeclareVectorOutputPort(
+        self._wrench = self.DeclareVectorOutputPort(
             "wrench", 6, self._calc_wrench,
             prerequisites_of_calc={self.xd_ticket(), self._reactions.ticket(),
                                    self._tool_state.ticket()})
@@ -107,24 +115,35 @@ class ForceTorqueSensor(LeafSystem):
         normal, fault_normal, uniform = self._draws(k)
         noise = self._noise_std * normal
         faults = np.zeros(8)
+        frozen = context.get_discrete_state(self._frozen).get_value()
         if self._faults is not None and self._faults.in_window(context.get_time()):
             faults[:6] = self._fault_bias + self._fault_noise_std * fault_normal
             faults[6] = float(uniform < self._faults.ft_dropout_probability)
             faults[7] = float(self._faults.ft_saturation_N > 0)
+            if self._faults.ft_frozen and frozen[0] == 0.0:
+                # The reading this sample gives, held from now on.
+                state.set_value(self._frozen, np.r_[1.0, self._wrench.Eval(context)])
+        elif frozen[0] != 0.0:
+            state.set_value(self._frozen, np.zeros(7))
         state.set_value(self._state, np.concatenate([[k + 1], noise, faults]))
 
     def _calc_wrench(self, context, output: BasicVector):
+        if self._faults is not None:
+            frozen = context.get_discrete_state(self._frozen).get_value()
+            if frozen[0] != 0.0:
+                output.SetFromVector(frozen[1:])
+                return
         R_WT, _, w_W, _, alpha_W, a_W = tool_state.unpack(self._tool_state.Eval(context))
         F_flange_T = self._reactions.Eval(context)[self._joint_index]  # on the tool, in S = T
-        w, alpha, a, g = expressed_in(R_WT, w_W, alpha_W, a_W, self._g_W)
+        w, alpha, a = expressed_in(R_WT, w_W, alpha_W, a_W)
         m, p, p_cross, I = self._mass, self._p_ToTcm_T, self._p_cross, self._I_To_T
-        # Rate of change of the tool's spatial momentum about To, in T, less its weight:
-        # m (a + alpha x p + w x (w x p)) - m g and I alpha + w x (I w) + p x m (a - g),
-        # with w x (w x p) = w (w . p) - p (w . w) and p x the constant matrix p_cross.
-        a_g = a - g
-        f_ext = m * (a_g - p_cross @ alpha + (w @ p) * w - (w @ w) * p) \
+        # The rate of change of the tool's spatial momentum about To, in T (its inertial
+        # wrench, which the driver removes): m (a + alpha x p + w x (w x p)) and
+        # I alpha + w x (I w) + p x m a, with w x (w x p) = w (w . p) - p (w . w) and p x
+        # the constant matrix p_cross; less the flange's force, it is F_ext + F_gravity.
+        f_ext = m * (a - p_cross @ alpha + (w @ p) * w - (w @ w) * p) \
             - F_flange_T.translational()
-        t_ext = I @ alpha + cross(w, I @ w) + m * (p_cross @ a_g) - F_flange_T.rotational()
+        t_ext = I @ alpha + cross(w, I @ w) + m * (p_cross @ a) - F_flange_T.rotational()
         x = context.get_discrete_state(self._state).get_value()
         wrench = np.concatenate([t_ext, f_ext]) + self._bias + x[1:7]
         if self._any_rounded:

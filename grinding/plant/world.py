@@ -121,7 +121,8 @@ def build_world(scenario: Scenario) -> Diagram:
 
     encoders = builder.AddNamedSystem("joint_encoders", JointEncoders(
         plant.num_positions(), position_resolution=sensors.encoders.position_resolution,
-        velocity_noise_std=sensors.encoders.velocity_noise_std, seed=s + 1))
+        velocity_noise_std=sensors.encoders.velocity_noise_std, seed=s + 1,
+        faults=scenario.faults))
     builder.Connect(plant.get_state_output_port(arm), encoders.GetInputPort("arm_state"))
 
     ft = sensors.force_torque

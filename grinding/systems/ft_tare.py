@@ -1,0 +1,137 @@
+"""The wrist F/T sensor tared in free space, the tool's weight removed from the model."""
+
+import math
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.multibody.tree import BodyIndex
+from pydrake.systems.framework import LeafSystem
+
+from grinding.plant.arm import FT_JOINT
+from grinding.systems.arguments import number
+from grinding.systems.arm_model import ArmState
+
+_NAN6 = np.full(6, np.nan)
+
+
+def tool_gravity(plant):
+    """(6x3 matrix G, g_W): the weight of everything the F/T sensor carries, as the wrench
+    [torque (N m); force (N)] about So in S that it puts on the reading: G @ (R_WS^T g_W)
+    (g_W the model's gravity, m/s^2 in W). Read from the controller's ``plant``: the total
+    mass m and centre of mass p_SoScm (in S) of the sensor joint's child body and every body
+    outboard of it (at the model's default configuration: bodies carried below the sensor
+    must be welded, or have their centre of mass on their joint's axis, like a disc)."""
+    joint = plant.GetJointByName(FT_JOINT)
+    child = joint.child_body().index()
+    parent = {plant.get_joint(j).child_body().index(): plant.get_joint(j).parent_body().index()
+              for j in plant.GetJointIndices()}
+
+    def carried(body):
+        while body in parent:
+            if body == child:
+                return True
+            body = parent[body]
+        return body == child
+
+    bodies = [b for b in map(BodyIndex, range(plant.num_bodies())) if carried(b)]
+    M = plant.CalcSpatialInertia(plant.CreateDefaultContext(), joint.frame_on_child(), bodies)
+    m, (x, y, z) = M.get_mass(), M.get_com()
+    p_cross = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+    return np.vstack([m * p_cross, m * np.eye(3)]), plant.gravity_field().gravity_vector()
+
+
+class FtTare(LeafSystem):
+    r"""The F/T reading less the tool's weight and the sensor's offset, which it tares in
+    free space at the start of the task, as a cell's controller does before the approach.
+
+    .. pydrake_system::
+
+        name: FtTare
+        input_ports:
+        - wrench
+        - arm_state
+        - d_wall
+        output_ports:
+        - wrench_tared
+        - tare
+
+    - ``wrench`` (6): the sensor's reading u, [torque (N m); force (N)] about So in S: the
+      environment's wrench, plus the tool's weight, plus the sensor's offset b (bias,
+      drift). NaN = a dropped sample.
+    - ``arm_state`` (abstract ``ArmState``, ``ArmModel``): R_WS, the sensor frame's
+      orientation from the encoders.
+    - ``d_wall`` (1, m): the radars' distance to the wall (eq. 9); +inf: no return.
+    - ``wrench_tared`` (6): F_Se_S = u - W(R_WS) - b_hat, the environment's wrench (what
+      the wrist admittance, the force loop and the safety layer read), direct feedthrough.
+    - ``tare`` (8): [b_hat (6, while taring the running sum); samples averaged; 1 once
+      done].
+
+    **Weight.** W(R_WS) = G (R_WS^T g_W) (``tool_gravity``): m g_S and p_SoScm x m g_S with
+    g_S = R_WS^T g_W, the mass and centre of mass read from the controller's model of the
+    arm, never copied.
+
+    **Tare.** At each periodic update (``control_period_s``) from t = 0 while t < ``tare_s``
+    and the radars see no wall nearer than ``d_far`` (the blending range d_final: the tool
+    in free space, nothing touches), the block adds u - W(R_WS) of every finite reading to a
+    sum; the tare is done at ``tare_s`` or, earlier, when the wall comes within ``d_far``,
+    and then b_hat = sum / n (0 if no sample was taken: untared). Until it is done the
+    output is 0 (the free space the tare assumes); after, u - W - b_hat. A bias present from
+    the start is tared away; one that appears later (drift, a knock) is not.
+
+    A non-finite reading or encoder state gives NaN (the readers hold, the supervisor
+    counts it).
+
+    Arguments: ``plant`` (the controller's finalized model of the arm, with the F/T joint
+    ``ft_sensor``), ``d_far`` (m, >= 0), ``tare_s`` (s, > 0), ``control_period_s`` (s, > 0).
+    """
+
+    def __init__(self, plant, d_far, tare_s=0.1, control_period_s=1e-3):
+        super().__init__()
+        self._G, self._g_W = tool_gravity(plant)
+        self._d_far = number(d_far, "d_far", minimum=0.0, unit="m")
+        self._tare_s = number(tare_s, "tare_s", above=0.0, unit="s")
+        number(control_period_s, "control_period_s", above=0.0, unit="s")
+        self._wrench = self.DeclareVectorInputPort("wrench", 6)
+        self._arm = self.DeclareAbstractInputPort(
+            "arm_state", AbstractValue.Make(ArmState(np.zeros(6), np.zeros(6))))
+        self._d_wall = self.DeclareVectorInputPort("d_wall", 1)
+        self._tare = self.DeclareDiscreteState(8)
+        self.DeclarePeriodicDiscreteUpdateEvent(control_period_s, 0.0, self._update)
+        self._out = self.DeclareVectorOutputPort(
+            "wrench_tared", 6, self._calc,
+            prerequisites_of_calc={self.xd_ticket(), self._wrench.ticket(), self._arm.ticket()})
+        self.DeclareStateOutputPort("tare", self._tare)
+
+    def weight(self, R_WS) -> np.ndarray:
+        """The tool's weight on the reading at the sensor orientation R_WS (N m; N)."""
+        return self._G @ (self._g_W @ R_WS)
+
+    def _update(self, context, discrete_state):
+        tare = context.get_discrete_state(self._tare).get_value()
+        if tare[7] != 0.0:
+            return  # done
+        far = self._d_wall.Eval(context)[0] > self._d_far  # False for NaN
+        if far and context.get_time() < self._tare_s:
+            u, arm = self._wrench.Eval(context), self._arm.Eval(context)
+            if arm.finite and math.isfinite(u.sum()):
+                tare = tare.copy()
+                tare[:6] += u - self.weight(arm.R_WS)
+                tare[6] += 1.0
+                discrete_state.set_value(self._tare, tare)
+            return
+        n = tare[6]
+        discrete_state.set_value(self._tare, np.r_[tare[:6] / max(n, 1.0), n, 1.0])
+
+    def _calc(self, context, output):
+        tare = context.get_discrete_state(self._tare).get_value()
+        if tare[7] == 0.0:
+            output.SetFromVector(np.zeros(6))  # taring: free space, nothing touches
+            return
+        arm = self._arm.Eval(context)
+        if not arm.finite:
+            output.SetFromVector(_NAN6)
+            return
+        output.SetFromVector(self._wrench.Eval(context) - self.weight(arm.R_WS) - tare[:6])
+
+
+__all__ = ["FtTare", "tool_gravity"]

@@ -1,0 +1,325 @@
+"""The supervisor: a sustained sensor fault ends in a defined, latched safe state (issue 15)."""
+
+import math
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import InputPortIndex, LeafSystem
+from pydrake.systems.primitives import PortSwitch
+
+from grinding.plant.arm import JOINTS
+from grinding.systems.arguments import number
+from grinding.systems.arm_model import ArmState
+
+CAUSES = ("ft_nonfinite", "ft_frozen", "encoders_nonfinite", "encoders_frozen", "radars_dark")
+"""What tripped the supervisor; its ``status`` gives the cause's number, 1 + its index."""
+FT_CAUSES = (1, 2)
+ENCODER_CAUSES = (3, 4)
+HEALTHY, SAFE = InputPortIndex(1), InputPortIndex(2)
+"""The inputs of a ``safe_switch``: the controller's own signal, and the supervisor's."""
+COMMAND = ("r_d", "dr_d", "ddr_d", "f_cmd", "s_f", "s_v")
+"""The command the supervisor takes over on a trip, stacked in this order (sizes 3, 3, 3,
+1, 1, 1): the position loop's reference and the hybrid law's force and selection."""
+COMMAND_SIZES = (3, 3, 3, 1, 1, 1)
+FALSE_REPEAT_PROBABILITY = 1e-9
+"""Per sample: how rarely a healthy sensor may repeat often enough to look frozen."""
+_N = len(JOINTS)
+
+
+def safe_switch(size: int) -> PortSwitch:
+    """A PortSwitch of ``size`` whose input ``healthy`` (HEALTHY) passes the controller's
+    signal and ``safe`` (SAFE) the supervisor's, as the supervisor's selector says."""
+    switch = PortSwitch(size)
+    assert switch.DeclareInputPort("healthy").get_index() == HEALTHY
+    assert switch.DeclareInputPort("safe").get_index() == SAFE
+    return switch
+
+
+def frozen_samples_needed(noise_std, resolution, p_false=FALSE_REPEAT_PROBABILITY):
+    """The fewest readings in a row, each bit for bit the one before, that a healthy sensor
+    with this Gaussian ``noise_std`` and rounding ``resolution`` per component gives with
+    probability below ``p_false`` per sample (inf: no count does). A component with noise
+    and a step repeats with probability sum_j P_j^2 (P_j: of landing j steps off, the true
+    value at a step's centre, the worst case); with noise and no step it never repeats; a
+    noiseless one without a step follows the moving arm continuously and never repeats; a
+    noiseless rounded one repeats always (it shows nothing). All components must repeat."""
+    p = 1.0
+    for sigma, step in zip(noise_std, resolution):
+        if step > 0 and sigma > 0:
+            x = step / (math.sqrt(2.0) * sigma)
+            cdf = [0.5 * math.erf((j - 0.5) * x) for j in range(-40, 42)]
+            p *= sum((b - a) ** 2 for a, b in zip(cdf, cdf[1:]))
+        elif step == 0:
+            p = 0.0
+    if p >= 1.0:
+        return math.inf
+    return 2 if p == 0.0 else max(2, math.ceil(math.log(p_false) / math.log(p)))
+
+
+def quintic_stop(v0, a0, a_max, j_max, T_min=0.0):
+    """(T (s), coefficients (6 x 3)): a quintic p(tau) = sum c_i tau^i from p = 0 with
+    velocity ``v0`` and acceleration ``a0`` (3, m/s and m/s^2) to rest, at
+    v0 T / 2 + a0 T^2 / 12 (the rest-to-rest S-curve of the speed when a0 = 0), over the
+    shortest T >= ``T_min`` at which |a| <= max(a_max, |a0|) and |jerk| <= j_max."""
+    v0, a0 = np.asarray(v0, float), np.asarray(a0, float)
+    a_limit = max(a_max, float(np.linalg.norm(a0)))
+    speed = float(np.linalg.norm(v0))
+    T = max(T_min, 1.875 * speed / a_limit, math.sqrt(5.78 * speed / j_max),
+            float(np.linalg.norm(a0)) / j_max, 1e-3)
+    tau = np.linspace(0.0, 1.0, 201)
+    for _ in range(200):
+        c = _quintic(v0, a0, v0 * T / 2 + a0 * T**2 / 12, T)
+        s = tau * T
+        a = np.outer(np.ones_like(s), 2 * c[2]) + np.outer(6 * s, c[3]) \
+            + np.outer(12 * s**2, c[4]) + np.outer(20 * s**3, c[5])
+        j = np.outer(np.ones_like(s), 6 * c[3]) + np.outer(24 * s, c[4]) \
+            + np.outer(60 * s**2, c[5])
+        if (np.linalg.norm(a, axis=1).max() <= a_limit * (1 + 1e-9)
+                and np.linalg.norm(j, axis=1).max() <= j_max * (1 + 1e-9)):
+            return T, c
+        T *= 1.05
+    raise RuntimeError("quintic_stop: no stop within 200 tries")  # not reached
+
+
+def _quintic(v0, a0, p1, T):
+    """Coefficients (6 x 3) of the quintic from (0, v0, a0) at 0 to (p1, 0, 0) at T."""
+    A = np.array([[T**3, T**4, T**5], [3 * T**2, 4 * T**3, 5 * T**4],
+                  [6 * T, 12 * T**2, 20 * T**3]])
+    rhs = np.array([p1 - v0 * T - a0 * T**2 / 2, -v0 - a0 * T, -a0])
+    return np.vstack([np.zeros(3), v0, a0 / 2, np.linalg.solve(A, rhs)])
+
+
+def backoff_duration(distance, v_max, a_max, j_max):
+    """s: the shortest rest-to-rest quintic over ``distance`` (m) within the speed,
+    acceleration and jerk limits: its peaks are 1.875 d / T, 5.7735 d / T^2, 60 d / T^3."""
+    return max(1.875 * distance / v_max, math.sqrt(5.7735 * distance / a_max),
+               (60.0 * distance / j_max) ** (1.0 / 3.0))
+
+
+def _at(c, tau):
+    """(p, v, a) of the quintic of coefficients ``c`` (6 x 3) at ``tau``."""
+    powers = tau ** np.arange(6)
+    return (powers @ c, (np.arange(1, 6) * powers[:5]) @ c[1:],
+            (np.array([2.0, 6.0, 12.0, 20.0]) * powers[:4]) @ c[2:])
+
+
+class Supervisor(LeafSystem):
+    r"""Watches the encoders, the F/T sensor and the radars as the controller reads them and,
+    when one of them fails for longer than the scenario allows, takes the arm to a safe
+    state and keeps it there. Latched: it never returns to grinding by itself.
+
+    .. pydrake_system::
+
+        name: Supervisor
+        input_ports:
+        - measured_state
+        - wrench
+        - ranges
+        - t_impact
+        - command
+        - arm_state
+        output_ports:
+        - wrench_select
+        - command_select
+        - drive_stop
+        - command
+        - status
+
+    **Inputs**, the controller's: ``measured_state`` (12, the encoders [q (rad); v (rad/s)]),
+    ``wrench`` (6, the F/T reading as it comes), ``ranges`` (4, m, the radars), ``t_impact``
+    (1, s, the force loop's contact time, NaN out of contact), ``command`` (12: the
+    controller's own r_d, dr_d, ddr_d (m, m/s, m/s^2 in W), F_cmd (N), S_f, S_v; ``COMMAND``)
+    and ``arm_state`` (``ArmModel``: the tool's pose).
+
+    **Trips** (sample by sample, at the control period h; the first latches):
+
+    - ``ft_nonfinite``: the F/T reading non-finite for longer than ``ft_timeout_s``;
+    - ``ft_frozen``: ``ft_frozen_samples`` readings in a row each bit for bit the one
+      before, counted while the encoders change (a resting arm's noiseless reading may
+      repeat: the count holds then); 0 = off;
+    - ``encoders_nonfinite`` / ``encoders_frozen``: ``encoder_frozen_samples`` readings in a
+      row non-finite, or bit for bit the one before while the reading's own velocity or the
+      plan's dr_d is not zero (a healthy reading then always changes);
+    - ``radars_dark``: no radar return at all, in contact (t_impact finite), for longer than
+      ``radars_dark_s`` (the caller's: the distance the tool may travel blind at the path's
+      top speed).
+
+    **Safe state, F/T and radars.** The controller keeps the arm (the encoders are sound);
+    its command switches to the supervisor's (``command_select``):
+
+    1. Release, from the trip for T_1 = max(|F_0| / ``release_rate``, T_stop): F_cmd ramps
+       from its value at the trip, F_0, to 0 at ``release_rate``; S_f stays as it was; the
+       reference stops from the plan's position, velocity and acceleration at the trip on a
+       quintic within the task's a_max and j_max (``quintic_stop``).
+    2. Back-off: S_f = 0 (the normal axis back under position control), F_cmd = 0, and the
+       reference moves from the stop point, its normal component at the tool's, by
+       ``backoff`` along -n, n the disc axis at the trip (the wrist holds it normal to the
+       wall: the controller's estimate of the wall normal), on a rest-to-rest quintic within
+       v_max, a_max and j_max (``backoff_duration``).
+    3. Hold: there, held by the position loop's critically damped PD.
+
+    On an F/T trip the tared wrench the wrist admittance and the force blocks read switches
+    to zero as well (``wrench_select``: no contact is measured any more; the wrist servoes
+    its orientation command instead of holding a stale torque).
+
+    **Safe state, encoders.** Without the encoders no controller can hold an arm (a model
+    driven by its own torques and the F/T, tried: the wrist's roll, the tool's weight above
+    its axis, diverges from it with a time constant of ~0.15 s, in contact faster). So, as a
+    real cell's controller, it hands the arm to the drives' own safe stop (``drive_stop``:
+    SAFE), which runs on the drives' own encoders: gravity compensation and joint damping,
+    the tool limp against the wall, held where it stops (``grinding.bridge.damped_hold``).
+
+    ``status`` (2): [cause (0 = none, else 1 + its index in CAUSES), t_trip (s, NaN)]. The
+    selectors (abstract ``InputPortIndex``, HEALTHY or SAFE) drive ``safe_switch`` es.
+
+    **Timing.** One periodic *unrestricted* update every h (the selectors are abstract
+    state), which runs, as the plant's own step, before the controller's discrete updates
+    of the same time: it sees the sensors of the step before (one sample late for the
+    detection) and writes the command those updates then read. Healthy, it compares the
+    readings with the last ones and stores them; its outputs are state, switched in C++.
+
+    Arguments: ``control_period_s`` h (s), ``ft_timeout_s`` (s), ``ft_frozen_samples``,
+    ``encoder_frozen_samples``, ``radars_dark_s`` (s), ``release_rate`` (N/s), ``backoff``
+    (m) and the task's ``v_max`` (m/s), ``a_max`` (m/s^2), ``j_max`` (m/s^3), each > 0 (the
+    frozen counts >= 2; ``ft_frozen_samples`` 0 = off).
+    """
+
+    def __init__(self, control_period_s, ft_timeout_s, ft_frozen_samples,
+                 encoder_frozen_samples, radars_dark_s, release_rate, backoff, v_max, a_max,
+                 j_max):
+        super().__init__()
+        self._h = h = number(control_period_s, "control_period_s", above=0.0, unit="s")
+        self._ft_samples = round(number(ft_timeout_s, "ft_timeout_s", above=0.0, unit="s")
+                                 / h)
+        self._ft_frozen = int(number(ft_frozen_samples, "ft_frozen_samples", minimum=0))
+        if self._ft_frozen == 1:
+            raise ValueError("ft_frozen_samples must be 0 (off) or >= 2, got 1")
+        self._enc_frozen = int(number(encoder_frozen_samples, "encoder_frozen_samples",
+                                      minimum=2))
+        self._dark_samples = round(number(radars_dark_s, "radars_dark_s", above=0.0,
+                                          unit="s") / h)
+        self._rate = number(release_rate, "release_rate", above=0.0, unit="N/s")
+        self._backoff = number(backoff, "backoff", above=0.0, unit="m")
+        self._limits = [number(v_max, "v_max", above=0.0, unit="m/s"),
+                        number(a_max, "a_max", above=0.0, unit="m/s^2"),
+                        number(j_max, "j_max", above=0.0, unit="m/s^3")]
+        self._T_b = backoff_duration(self._backoff, *self._limits)
+
+        self._x = self.DeclareVectorInputPort("measured_state", 2 * _N)
+        self._u = self.DeclareVectorInputPort("wrench", 6)
+        self._ranges = self.DeclareVectorInputPort("ranges", 4)
+        self._t_impact = self.DeclareVectorInputPort("t_impact", 1)
+        self._command_in = self.DeclareVectorInputPort("command", sum(COMMAND_SIZES))
+        self._arm = self.DeclareAbstractInputPort(
+            "arm_state", AbstractValue.Make(ArmState(np.zeros(_N), np.zeros(_N))))
+
+        self._selects = {name: self.DeclareAbstractState(AbstractValue.Make(HEALTHY))
+                         for name in ("wrench_select", "command_select", "drive_stop")}
+        self._status = self.DeclareDiscreteState([0.0, math.nan])
+        self._command = self.DeclareDiscreteState(sum(COMMAND_SIZES))
+        # The last readings, bit for bit: encoders (12), F/T (6).
+        self._last = self.DeclareDiscreteState(np.full(2 * _N + 6, np.nan))
+        # [F/T non-finite, F/T repeated, encoders bad, dark in contact]: samples in a row
+        self._counts = self.DeclareDiscreteState(4)
+        # [n (3), F_0, S_f, S_v, T_1, t_2 (NaN until the back-off starts), r_2 (3),
+        #  the stop's quintic coefficients (18)]
+        self._plan = self.DeclareDiscreteState(np.full(29, np.nan))
+        self.DeclarePeriodicUnrestrictedUpdateEvent(h, 0.0, self._update)
+
+        for name, index in self._selects.items():
+            self.DeclareStateOutputPort(name, index)
+        self.DeclareStateOutputPort("command", self._command)
+        self.DeclareStateOutputPort("status", self._status)
+
+    @property
+    def backoff_duration_s(self):
+        """s: how long the back-off takes (``backoff_duration``)."""
+        return self._T_b
+
+    def _update(self, context, state):
+        status = context.get_discrete_state(self._status).get_value()
+        if status[0] != 0.0:
+            if status[0] not in ENCODER_CAUSES:
+                self._safe(context, state, status[1])
+            return
+        last = context.get_discrete_state(self._last).get_value()
+        counts = context.get_discrete_state(self._counts).get_value()
+        x, u = self._x.Eval(context), self._u.Eval(context)
+        x_finite, u_finite = math.isfinite(x.sum()), math.isfinite(u.sum())
+        x_same = x_finite and x.tobytes() == last[:12].tobytes()
+        u_same = u_finite and u.tobytes() == last[12:].tobytes()
+        new = counts.copy()
+        new[0] = 0.0 if u_finite else counts[0] + 1
+        new[1] = counts[1] + (not x_same) if u_same else 0.0  # holds while the arm rests
+        new[2] = counts[2] + 1 if not x_finite or (x_same and self._moving(context, x)) \
+            else 0.0
+        if np.isfinite(self._ranges.Eval(context)).any():
+            new[3] = 0.0
+        else:  # dark: counts in contact, holds out of it
+            new[3] = counts[3] + math.isfinite(self._t_impact.Eval(context)[0])
+        if not np.array_equal(new, counts):
+            state.get_mutable_discrete_state(self._counts).SetFromVector(new)
+        if not (x_same and u_same):
+            state.get_mutable_discrete_state(self._last).SetFromVector(
+                np.r_[x if x_finite else last[:12], u if u_finite else last[12:]])
+        cause = (1 if new[0] > self._ft_samples
+                 else 2 if self._ft_frozen and new[1] >= self._ft_frozen
+                 else (3 if not x_finite else 4) if new[2] >= self._enc_frozen
+                 else 5 if new[3] > self._dark_samples else 0)
+        if cause:
+            self._trip(context, state, cause)
+
+    def _moving(self, context, x):
+        """Whether the joints should move: the reading's own velocity, or the plan's."""
+        return bool(np.any(x[_N:] != 0.0)) or bool(
+            np.any(self._command_in.Eval(context)[3:6] != 0.0))
+
+    def _trip(self, context, state, cause):
+        t = context.get_time()
+        state.get_mutable_discrete_state(self._status).SetFromVector([cause, t])
+        select = state.get_mutable_abstract_state
+        if cause in ENCODER_CAUSES:
+            select(self._selects["drive_stop"]).set_value(SAFE)
+            return
+        if cause in FT_CAUSES:
+            select(self._selects["wrench_select"]).set_value(SAFE)
+        select(self._selects["command_select"]).set_value(SAFE)
+        command = self._command_in.Eval(context)
+        f_0 = float(command[9])
+        T_1, coefficients = quintic_stop(command[3:6], command[6:9], self._limits[1],
+                                         self._limits[2], abs(f_0) / self._rate)
+        coefficients[0] = command[:3]
+        plan = np.r_[self._arm.Eval(context).R_WT[:, 0], f_0, command[10], command[11], T_1,
+                     math.nan, np.full(3, math.nan), coefficients.ravel()]
+        state.get_mutable_discrete_state(self._plan).SetFromVector(plan)
+        self._write_command(state, plan, t, 0.0)
+
+    def _safe(self, context, state, t_trip):
+        plan = context.get_discrete_state(self._plan).get_value()
+        t = context.get_time()
+        if t - t_trip >= plan[6] and math.isnan(plan[7]):  # the back-off starts here
+            n, r_1 = plan[:3], _at(plan[11:].reshape(6, 3), plan[6])[0]
+            p = self._arm.Eval(context).p_WT
+            plan = plan.copy()
+            plan[7], plan[8:11] = t, r_1 + n * float(n @ (p - r_1))
+            state.get_mutable_discrete_state(self._plan).SetFromVector(plan)
+        self._write_command(state, plan, t, t - t_trip)
+
+    def _write_command(self, state, plan, t, tau):
+        n, f_0, s_f, s_v, T_1, t_2 = plan[:3], plan[3], plan[4], plan[5], plan[6], plan[7]
+        if math.isnan(t_2):  # 1. release: F_cmd ramps to 0, the reference stops
+            r, v, a = _at(plan[11:].reshape(6, 3), min(tau, T_1))
+            f = math.copysign(max(abs(f_0) - self._rate * tau, 0.0), f_0)
+        else:  # 2. back off along -n, 3. hold
+            sigma = min((t - t_2) / self._T_b, 1.0)
+            s = sigma**3 * (10 - 15 * sigma + 6 * sigma**2)
+            ds = 30 * sigma**2 * (1 - sigma)**2 / self._T_b
+            dds = 60 * sigma * (1 - sigma) * (1 - 2 * sigma) / self._T_b**2
+            d = -self._backoff * n
+            r, v, a, f, s_f, s_v = plan[8:11] + s * d, ds * d, dds * d, 0.0, 0.0, 1.0
+        state.get_mutable_discrete_state(self._command).SetFromVector(
+            np.r_[r, v, a, f, s_f, s_v])
+
+
+__all__ = ["CAUSES", "COMMAND", "COMMAND_SIZES", "HEALTHY", "SAFE", "Supervisor",
+           "backoff_duration", "frozen_samples_needed", "quintic_stop", "safe_switch"]
