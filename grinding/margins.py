@@ -50,8 +50,12 @@ WRIST_TORQUE = "wrist_admittance.tau"
 """The wrist torques of joints 4-6 (eq. 20)."""
 LOOPS = (FORCE_COMMAND, WRIST_TORQUE)
 WRENCH = "world.wrench"
-HOLD = ("grinding/controller/orientation_command:axis_W",)
-"""Entries held (``grinding.linearize``): the desired disc axis, a unit vector."""
+HOLD = ("grinding/controller/orientation_command:axis_W", "grinding/controller/supervisor",
+        "grinding/controller/ft_tare")
+"""Entries held (``grinding.linearize``): the desired disc axis, a unit vector; the
+supervisor's and the F/T tare's state, which healthy do not act on the loop (the last
+readings the freeze checks compare, counters, a safe command not selected; the offset, fixed
+once tared)."""
 STEP = 1e-6
 """Relative difference step (entry v moves by STEP (1 + |v|), a tenth or a hundredth of
 it where the map is not linear at that scale, ``grinding.linearize``). On the paper's

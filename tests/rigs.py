@@ -112,3 +112,14 @@ def pressed_world(scenario, force, end_time):
     simulator = Simulator(diagram, context)
     simulator.AdvanceTo(end_time)
     return simulator, world, world_context
+
+
+def tool_weight_S(world, world_context):
+    """The tool's weight as the F/T reads it, [p_SoScm x m g_S; m g_S], from the plant's own
+    tool body (mass, centre of mass) and its pose."""
+    plant = world_plant(world)
+    tool = plant.GetBodyByName("tool")
+    R_WS = tool.EvalPoseInWorld(world.GetSubsystemContext(plant, world_context)).rotation()
+    m, p = tool.default_mass(), tool.default_com()
+    g_S = R_WS.inverse().matrix() @ plant.gravity_field().gravity_vector()
+    return np.r_[np.cross(p, m * g_S), m * g_S]

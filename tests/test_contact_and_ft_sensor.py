@@ -1,4 +1,5 @@
-"""The disc pressed into the wall: contact force and the compensated F/T reading."""
+"""The disc pressed into the wall: contact force and the F/T reading (the environment's
+wrench plus the tool's weight, its inertia removed)."""
 
 import dataclasses as dc
 
@@ -7,7 +8,7 @@ import pytest
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
-from rigs import add_held_arm, pressed_world
+from rigs import add_held_arm, pressed_world, tool_weight_S
 
 from grinding.plant.grinding_process import disc_patches
 from grinding.plant.world import disc_geometry_id, world_plant
@@ -28,7 +29,8 @@ def test_pressed_disc_settles_at_force_and_ft_agrees(force):
     f_W = patches[0][1].translational()
     # The wall pushes back on the tool along -x of W with the applied force.
     assert -f_W[0] == pytest.approx(force, rel=0.01)
-    wrench = world.GetOutputPort("wrench").Eval(world_context)
+    wrench = world.GetOutputPort("wrench").Eval(world_context) \
+        - tool_weight_S(world, world_context)
     # Sensor frame = tool frame, level: the contact force reads along -x_S.
     assert -wrench[3] == pytest.approx(-f_W[0], rel=0.01)
     np.testing.assert_allclose(wrench[4:], f_W[1:], atol=0.01 * force)
@@ -36,8 +38,8 @@ def test_pressed_disc_settles_at_force_and_ft_agrees(force):
 
 
 def test_disc_torque_reaches_the_tool_and_the_ft_sensor():
-    """A 3 N m grinding torque about the disc axle, the arm held in free space: the
-    compensated F/T reads 3 N m about x_S and nothing else (weight and inertia removed)."""
+    """A 3 N m grinding torque about the disc axle, the arm held in free space: the F/T
+    reads 3 N m about x_S and the tool's weight, nothing else (its inertia removed)."""
     scenario = Scenario(wall=Wall(surface_point=[3.0, 0.0, 1.2]))  # out of reach
     builder = DiagramBuilder()
     world = add_held_arm(builder, scenario, disc_torque=3.0)
@@ -46,8 +48,11 @@ def test_disc_torque_reaches_the_tool_and_the_ft_sensor():
     plant = world_plant(world)
     plant.SetPositions(plant.GetMyMutableContextFromRoot(context), scenario.arm.q0)
     Simulator(diagram, context).AdvanceTo(1.0)
-    wrench = world.GetOutputPort("wrench").Eval(world.GetMyContextFromRoot(context))
-    np.testing.assert_allclose(wrench, [3.0, 0, 0, 0, 0, 0], atol=0.03)
+    world_context = world.GetMyContextFromRoot(context)
+    wrench = world.GetOutputPort("wrench").Eval(world_context)
+    weight = tool_weight_S(world, world_context)
+    assert np.linalg.norm(weight[3:]) == pytest.approx(5.0 * 9.81, rel=1e-3)  # the 5 kg tool
+    np.testing.assert_allclose(wrench - weight, [3.0, 0, 0, 0, 0, 0], atol=0.03)
 
 
 def _held_wrench(force_torque, end=0.05):

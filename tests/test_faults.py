@@ -11,7 +11,7 @@ import pytest
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
-from rigs import add_held_arm
+from rigs import add_held_arm, tool_weight_S
 
 import grinding.faults
 from grinding.faults import (FAULTS, FAULTS_BY_NAME, HOLD_S, RECOVERY_DEADLINE_S,
@@ -22,6 +22,7 @@ from grinding.plant.arm import joint_limits, make_arm_model
 from grinding.plant.contact_monitor import SIGNALS
 from grinding.plant.world import world_plant
 from grinding.scenario import Faults, Scenario, ScenarioError, load_scenario
+from grinding.systems.supervisor import CAUSES
 
 # A window well inside the short sensor runs; samples within MARGIN of its ends are not
 # asserted on (the 10 ms radar hold, event times rounded).
@@ -30,7 +31,8 @@ START, DURATION, MARGIN = 0.1, 0.2, 0.011
 
 def held_readings(faults: Faults, *, seed=0, end=0.4, ft_noise=None):
     """The arm held at q0 in free space (the wall 0.12 m ahead of the radars, out of the
-    disc's reach): logged t (s), F/T wrench (6) and radar ranges (4) at 1 kHz."""
+    disc's reach): logged t (s), F/T wrench (6) less the tool's weight (which the sensor
+    reads) and radar ranges (4) at 1 kHz."""
     scenario = Scenario(faults=faults, seed=seed)
     if ft_noise is not None:
         sensors = scenario.sensors
@@ -46,7 +48,8 @@ def held_readings(faults: Faults, *, seed=0, end=0.4, ft_noise=None):
     plant.SetPositions(plant.GetMyMutableContextFromRoot(context), scenario.arm.q0)
     Simulator(diagram, context).AdvanceTo(end)
     t = wrench_log.FindLog(context).sample_times()
-    return (t, wrench_log.FindLog(context).data().T,
+    weight = tool_weight_S(world, world.GetMyContextFromRoot(context))  # held still
+    return (t, wrench_log.FindLog(context).data().T - weight,
             ranges_log.FindLog(context).data().T)
 
 
@@ -143,6 +146,45 @@ def test_ft_noise_burst_leaves_the_sensor_noise_as_it_was():
     np.testing.assert_allclose(np.std(extra[:, :3]), 0.5, rtol=0.15)
 
 
+def test_ft_frozen_repeats_its_first_reading_in_the_window():
+    # Noisy, so that a healthy reading changes every sample: inside the window every
+    # reading is bit for bit the first one in it; outside, those of the sensor without it.
+    noise = [0.01] * 3 + [0.1] * 3
+    t, plain, _ = held_readings(Faults(), ft_noise=noise)
+    _, frozen, _ = held_readings(faults(ft_frozen=True), ft_noise=noise)
+    inside, outside = window(t)
+    first = np.searchsorted(t, START)  # the sample at the window's start
+    np.testing.assert_array_equal(frozen[inside], np.tile(plain[first], (inside.sum(), 1)))
+    np.testing.assert_array_equal(frozen[outside], plain[outside])
+    assert np.all(np.diff(plain[inside], axis=0) != 0.0)  # the healthy reading moves
+
+
+def test_encoders_frozen_repeat_their_first_reading_in_the_window():
+    # A 3 N m disc torque rolls the held arm's joint 4 over the first second (the held arm
+    # at rest would be a fixed point: its true state repeats too). Inside the window the
+    # reading stays the true state of the window's first sample while the arm moves on;
+    # outside it is the true state.
+    builder = DiagramBuilder()
+    world = add_held_arm(builder, Scenario(faults=faults(encoders_frozen=True)),
+                         disc_torque=3.0)
+    logs = [LogVectorOutput(world.GetOutputPort(name), builder, 1e-3)
+            for name in ("measured_state", "arm_state")]
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    plant = world_plant(world)
+    plant.SetPositions(plant.GetMyMutableContextFromRoot(context), Scenario().arm.q0)
+    Simulator(diagram, context).AdvanceTo(0.4)
+    t = logs[0].FindLog(context).sample_times()
+    measured, true = (log.FindLog(context).data().T for log in logs)
+    inside, outside = window(t)
+    # The state the encoders sample at the window's start, after the plant's step there: a
+    # logger publishes before the updates of its time, so it logs it one sample later.
+    first = np.searchsorted(t, START) + 1
+    np.testing.assert_array_equal(measured[inside], np.tile(true[first], (inside.sum(), 1)))
+    np.testing.assert_array_equal(measured[outside], true[outside])
+    assert np.all(np.diff(true[inside], axis=0)[:, 3] != 0.0)  # joint 4 rolls on
+
+
 def test_same_seed_same_readings_other_seed_others():
     f = faults(radar_spike_m=0.05, radar_spike_probability=0.3, radar_noise_std=0.002,
                ft_noise_std=[0.5] * 6, ft_dropout_probability=0.2)
@@ -233,11 +275,26 @@ def test_each_fault_runs_past_its_recovery_deadline():
     # the approach window's 1.7 s -> 3.2 s.
     for fault in FAULTS:
         f = apply_fault(Scenario(), fault).faults
-        if "start_s" in fault.override:  # a sensor fault, in its window
+        if "start_s" in fault.override and not fault.safe_stop:  # a window to ride through
             assert fault.end_s == pytest.approx(
                 f.start_s + f.duration_s + RECOVERY_DEADLINE_S + HOLD_S)
     assert FAULTS_BY_NAME["ft_noise"].end_s == pytest.approx(5.0)
     assert FAULTS_BY_NAME["approach_radar_spikes"].end_s == pytest.approx(3.2)
+
+
+def test_each_sustained_fault_runs_into_the_hold():
+    # Onset 2.5 s + detection + the longest release (126 N / 180 N/s = 0.7 s, or the stop
+    # from 0.1 m/s, 0.5 m/s^2) + the 50 mm back-off (its jerk bound: (60 d / j)^(1/3) =
+    # 1.063 s) + HOLD_S: ~5.1 s; the radars' detection is 0.18 m / 0.1 m/s = 1.8 s.
+    sustained = [fault for fault in FAULTS if fault.safe_stop]
+    assert {fault.safe_stop for fault in sustained} == {
+        "ft_nonfinite", "ft_frozen", "encoders_frozen", "radars_dark"}
+    for fault in sustained:
+        f = apply_fault(Scenario(), fault).faults
+        assert f.start_s == 2.5 and f.in_window(fault.end_s)  # to the end of the run
+        detection = 1.8 if fault.safe_stop == "radars_dark" else 0.04
+        assert 2.5 + detection + 0.7 + 1.063 + HOLD_S < fault.end_s \
+            < 2.5 + detection + 1.1 + 1.063 + HOLD_S + 0.15
 
 
 # --- the closed loop --------------------------------------------------------------------
@@ -293,6 +350,10 @@ def _met(requirement, run, fault):
         e, x = run.logs["r_d"] - run.logs["p_tcp"], run.logs["x_tool"]
         along = np.linalg.norm(np.cross(e, x), axis=1)  # |e| sin(angle to the axis)
         return np.max(along[t >= t_contact]) <= 0.010
+    if requirement == "no_safe_stop":
+        return run.logs["safe_stop"][-1, 0] == 0
+    if requirement in SAFE_STATE_CHECKS:
+        return SAFE_STATE_CHECKS[requirement](run, fault)
     assert requirement == "joint_limits"
     limits = joint_limits(make_arm_model())
     lower, upper = (np.array(s.safety.joint_position_limits).T
@@ -305,7 +366,7 @@ def _met(requirement, run, fault):
 
 def _requirement_cases():
     for fault in FAULTS:
-        for key in REQUIREMENTS:
+        for key in fault.requirements:
             marks = [pytest.mark.xfail(reason=fault.failing[key], strict=True)] \
                 if key in fault.failing else []
             yield on(fault.name, key, marks=marks)
@@ -319,10 +380,10 @@ def test_fault_meets_the_requirement(closed_loop, name, requirement):
     run, metrics, row = closed_loop(name)
     met = _met(requirement, run, fault)
     assert row["requirements"][requirement] == met  # the table says what the logs say
-    assert met, f"{fault.name} fails {requirement}: {REQUIREMENTS[requirement]}"
+    assert met, f"{fault.name} fails {requirement}: {fault.requirements[requirement]}"
 
 
-@pytest.mark.parametrize("name", [on(fault.name) for fault in FAULTS])
+@pytest.mark.parametrize("name", [on(fault.name) for fault in FAULTS if not fault.safe_stop])
 def test_fault_regression_snapshot(closed_loop, name):
     # Not a requirement: the seed-0 behaviour plus ~30 %, to notice a change.
     fault = FAULTS_BY_NAME[name]
@@ -436,6 +497,176 @@ def test_ft_dropouts_never_reach_the_actuation(closed_loop):
     assert np.all(np.isfinite(run.logs["f_cmd"]))
 
 
+# --- sustained faults: the safe state (SAFE_STOP_REQUIREMENTS), worked out from the logs
+# and the scenario's numbers: control period h = 1 ms, F/T timeout 20 ms, frozen counts 40
+# (F/T) and 10 (encoders), the radars 0.18 m / 0.1 m/s = 1.8 s dark in contact; release at
+# 180 N/s; back-off 50 mm in max(1.875 d / v, sqrt(5.7735 d / a), (60 d / j)^(1/3)) =
+# max(0.94, 0.76, 1.063) s; the ForceLimiter's highest command (1.5 - 0.1) x 90 = 126 N.
+
+H = 1e-3
+DETECTION_S = {"ft_nonfinite": 0.020, "ft_frozen": 0.040, "encoders_frozen": 0.010,
+               "radars_dark": 1.8}
+BACKOFF_M, BACKOFF_S, RATE = 0.05, (60 * 0.05 / 2.5) ** (1 / 3), 180.0
+SUSTAINED = [fault.name for fault in FAULTS if fault.safe_stop]
+
+
+def _t_trip(run):
+    code, t = run.logs["safe_stop"][-1]
+    return t if code else math.inf
+
+
+def _held_window(run, fault):
+    """From when the safe state holds (the back-off's end; encoders: 0.1 s after the trip,
+    the drives' stop) to the end."""
+    t, t_trip = run.t, _t_trip(run)
+    if fault.safe_stop.startswith("encoders"):
+        return t >= t_trip + 0.1
+    s_f, s_v = run.logs["command"][:, 10], run.logs["command"][:, 11]
+    back = (t >= t_trip) & (s_f == 0.0) & (s_v == 1.0)
+    return t >= (t[np.argmax(back)] + BACKOFF_S if back.any() else math.inf)
+
+
+def _true_tcp(run):
+    model = make_arm_model()
+    context, tcp = model.CreateDefaultContext(), model.GetFrameByName("tcp")
+    p, v = [], []
+    for x in run.logs["arm_state"]:
+        model.SetPositionsAndVelocities(context, x)
+        p.append(tcp.CalcPoseInWorld(context).translation())
+        v.append(tcp.CalcSpatialVelocityInWorld(context).translational())
+    return np.array(p), np.array(v)
+
+
+def _backed_off(run, fault):
+    held = _held_window(run, fault)
+    if not held.any() or run.t[-1] < run.t[np.argmax(held)] + HOLD_S:
+        return False
+    p = _true_tcp(run)[0]
+    if fault.safe_stop.startswith("encoders"):  # held where it stopped, within 1 mm
+        p_trip = p[np.searchsorted(run.t, _t_trip(run))]
+        return bool(np.all(np.linalg.norm(p[held] - p_trip, axis=1) <= 1e-3))
+    gap = 1.5 - p[held, 0]  # the flat wall at x = 1.5 m, its normal +x
+    return bool(np.all(np.abs(gap - BACKOFF_M) <= 1e-3))
+
+
+def _held(run, fault):
+    held = _held_window(run, fault)
+    if not held.any() or run.t[-1] < run.t[np.argmax(held)] + HOLD_S:
+        return False
+    return bool(np.max(np.linalg.norm(_true_tcp(run)[1][held], axis=1)) < 1e-3)
+
+
+SAFE_STATE_CHECKS = {
+    "safe_stop": lambda run, fault: bool(
+        run.logs["safe_stop"][-1, 0] != 0
+        and CAUSES[int(run.logs["safe_stop"][-1, 0]) - 1] == fault.safe_stop
+        and _t_trip(run) <= 2.5 + DETECTION_S[fault.safe_stop] + 2 * H + 1e-9),
+    "force_released": lambda run, fault: bool(np.all(
+        _f_normal(run)[run.t >= _t_trip(run) + 126.0 / RATE + 0.1] < 1.0)),
+    "backed_off": _backed_off,
+    "held": _held,
+}
+
+
+@pytest.mark.parametrize("name", [on(name) for name in SUSTAINED])
+def test_sustained_fault_trips_after_its_detection_time(closed_loop, name):
+    # The fault's first faulty sample reaches the supervisor one period after the onset
+    # (it sees the step before); it trips at the sample that makes the spell longer than
+    # the timeout (F/T NaN: the 21st) or completes the count (N repeats after the first
+    # frozen sample: the (N + 1)-th). So exactly 2.5 s + detection + 1 ms.
+    fault = FAULTS_BY_NAME[name]
+    run, metrics, row = closed_loop(name)
+    assert metrics["safe_stop"]["cause"] == fault.safe_stop
+    assert _t_trip(run) == pytest.approx(2.5 + DETECTION_S[fault.safe_stop] + H, abs=1e-9)
+    assert not metrics["completed"] and "safe stop" in metrics["failure"]
+    assert run.failure is None and run.t[-1] == pytest.approx(fault.end_s)  # not a crash
+    # Latched: the status never changes after the trip (logged from the next sample: a
+    # logger publishes before the updates of its time).
+    after = run.t > _t_trip(run)
+    assert np.all(run.logs["safe_stop"][after] == run.logs["safe_stop"][-1])
+
+
+@pytest.mark.parametrize("name", [on(name) for name in SUSTAINED if "encoders" not in name])
+def test_safe_state_releases_the_force_then_backs_off_and_holds(closed_loop, name):
+    run, metrics, row = closed_loop(name)
+    t, t_trip = run.t, _t_trip(run)
+    command = run.logs["command"]  # as the law read it, logged one sample later
+    k = np.searchsorted(t, t_trip)
+    f_0 = command[k + 1, 9]
+    T_ramp = f_0 / RATE
+    # F_cmd ramps from its value at the trip to 0 at 180 N/s.
+    ramp = (t > t_trip) & (t <= t_trip + H + T_ramp)
+    np.testing.assert_allclose(command[ramp, 9], f_0 - RATE * (t[ramp] - H - t_trip),
+                               atol=1e-6)
+    assert f_0 > 80.0  # it was pressing when it tripped
+    # The true force follows: the disc, pressed with k = 8e6 Pa/m x pi 0.09^2 = 2.0e5 N/m,
+    # relaxes against the normal damping Lambda K_Dn (26 kg x 150 1/s) with tau = 20 ms;
+    # with the ramp's lag, rate x tau = 3.6 N, it is below 1 N after tau ln 3.6 = 26 ms and
+    # (Hunt-Crossley's damping slows it) surely within 5 tau = 0.1 s; then the back-off
+    # lifts the disc off: no contact from the back-off's end on.
+    assert np.all(_f_normal(run)[t >= t_trip + T_ramp + 0.1] < 1.0)
+    held = _held_window(run, FAULTS_BY_NAME[name])
+    in_contact = run.logs["contact_truth"][:, SIGNALS.index("in_contact")]
+    assert not np.any(in_contact[held])
+    # Backed off along the disc axis at the trip (the estimated normal): the true tcp
+    # moves 50 mm along it from where the back-off started, and not sideways. The axis is
+    # within the project's 2 deg of the wall normal (d (1 - cos 2 deg) = 0.03 mm) and the
+    # hold's PD on the exact model has no steady error: 0.1 mm.
+    p, v = _true_tcp(run)
+    n = run.logs["x_tool"][k]
+    start = np.argmax((t >= t_trip) & (command[:, 10] == 0.0))
+    moved = p[held] - p[start]
+    np.testing.assert_allclose(moved @ n, -BACKOFF_M, atol=1e-4)
+    assert np.max(np.linalg.norm(moved - np.outer(moved @ n, n), axis=1)) < 1e-4
+    gap = 1.5 - p[held, 0]
+    np.testing.assert_allclose(gap, 1.5 - p[start, 0] + BACKOFF_M, atol=1e-4)
+    # The back-off is smooth: the reference's speed and acceleration within the task's
+    # 0.1 m/s and 0.5 m/s^2, no jump between samples beyond a_max h.
+    back = (t >= t[start]) & (t <= t[start] + BACKOFF_S)
+    speed = np.linalg.norm(command[back, 3:6], axis=1)
+    assert speed.max() <= 0.1 + 1e-9 and speed.max() > 0.05
+    assert np.max(np.linalg.norm(command[back, 6:9], axis=1)) <= 0.5 + 1e-9
+    assert np.max(np.abs(np.diff(speed))) <= 0.5 * H + 1e-9
+    # Held and damped: at rest within 10 um/s over the last 0.2 s (the PD's 30 1/s decay).
+    assert np.max(np.linalg.norm(v[t >= t[-1] - 0.2], axis=1)) < 1e-5
+
+
+@pytest.mark.xdist_group("encoders_frozen_sustained")
+def test_encoder_trip_hands_the_arm_to_the_drives_safe_stop(closed_loop):
+    # Without encoders the controller cannot hold the arm: the drives take over with their
+    # own encoders (the true state here): tau = g(q) - H(q) v / T, T = 10 ms, worked out
+    # here from the model; the limp tool loses the push within 0.1 s and stays within 1 mm.
+    run, metrics, row = closed_loop("encoders_frozen_sustained")
+    t, t_trip = run.t, _t_trip(run)
+    model = make_arm_model()
+    context = model.CreateDefaultContext()
+    for k in np.searchsorted(t, [t_trip + 0.01, t_trip + 0.5, t[-1] - 0.01]):
+        x = run.logs["arm_state"][k]
+        model.SetPositionsAndVelocities(context, x)
+        tau = -model.CalcGravityGeneralizedForces(context) \
+            - model.CalcMassMatrix(context) @ x[6:] / 0.01
+        np.testing.assert_allclose(run.logs["actuation"][k], tau, atol=1e-9)
+    assert np.all(_f_normal(run)[t >= t_trip + 0.1] < 1.0)
+    p, v = _true_tcp(run)
+    assert np.max(np.linalg.norm(p[t >= t_trip] - p[np.searchsorted(t, t_trip)], axis=1)) \
+        < 1e-3
+    assert np.max(np.linalg.norm(v[t >= t_trip + 0.1], axis=1)) < 1e-3
+
+
+@pytest.mark.xdist_group("ft_bias_x_5N_from_start")
+def test_a_bias_from_the_start_is_tared_away(closed_loop):
+    # The 5 N bias along x_S is in the reading from t = 0; the tare averages 100 samples in
+    # free space (the radars see the wall beyond 40 mm + the 50 mm set-back), less the
+    # tool's weight from the model: the offset is the bias (the noiseless sensor's
+    # inertial compensation leaves ~1e-4 N), and the force is held as without it.
+    run, metrics, row = closed_loop("ft_bias_x_5N_from_start")
+    tare = run.logs["ft_tare"][-1]
+    np.testing.assert_allclose(tare[:6], [0, 0, 0, 5.0, 0, 0], atol=1e-3)
+    assert tare[6:] == pytest.approx([100, 1])
+    steady = run.t > metrics["t_impact_s"] + 1.0
+    np.testing.assert_allclose(_f_normal(run)[steady], 90.0, atol=2.0)
+
+
 def _row(**values):
     base = dict(fault="x", meets_requirements=True, failed=[], cause="",
                 normal_force_max_after_impact_N=93.6, normal_force_limit_N=135.0,
@@ -456,10 +687,26 @@ def test_write_matrix(tmp_path):
     write_matrix(rows, tmp_path)
     table = (tmp_path / "faults.md").read_text()
     assert "1 of 2 faults meet the requirements" in table
-    assert "| x | yes | none | 93.6 | 135 | 0 | 3.50 | 3.50 | 4.50 | 0.5 | none |  |" in table
-    assert ("| y | **no** | force_recovery | 93.6 | 135 | 0 | - | - | 4.50 | 0.5 | none | "
+    assert "| x | yes | none | 93.6 | 135 | 0 | 3.50 | 3.50 | 4.50 | 0.5 | none | - |  |" \
+        in table
+    assert ("| y | **no** | force_recovery | 93.6 | 135 | 0 | - | - | 4.50 | 0.5 | none | - | "
             "force_recovery: it pivots |") in table
     assert "| y | **no** | 93.6 | - | 2.0 | - | 0.50 | 2.50 | d |" in table  # the snapshot
+    assert "Sustained faults" not in table
+    sustained = dict(
+        fault="z", meets_requirements=True, failed=[], cause="", expected_cause="ft_frozen",
+        safe_stop={"cause": "ft_frozen", "t_s": 2.541}, trip_deadline_s=2.542,
+        force_below_threshold_from_s=3.1, force_release_deadline_s=3.341, held_from_s=4.5,
+        held_target="50 mm from the wall", held_distance_min_mm=50.17,
+        held_distance_max_mm=50.18, held_speed_max_mm_s=0.2,
+        normal_force_max_after_impact_N=90.5, actuation_nonfinite_samples=0,
+        joint_limits_reached=[])
+    write_matrix(rows + [sustained], tmp_path)
+    table = (tmp_path / "faults.md").read_text()
+    assert "2 of 3 faults meet the requirements" in table and "## Sustained faults" in table
+    assert ("| z | yes | none | ft_frozen at 2.541 s | 2.542 | 3.100 | 3.341 | 4.500 | 50 mm "
+            "from the wall | 50.17 | 50.18 | 0.200 | 90.5 | 0 | none |  |") in table
+    assert table.count("| z |") == 1  # no snapshot for a sustained fault
     data = json.loads((tmp_path / "faults.json").read_text())
     assert data[1]["force_error_max_from_onset_N"] is None and data[0]["meets_requirements"]
 
