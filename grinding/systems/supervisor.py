@@ -217,10 +217,9 @@ class Supervisor(LeafSystem):
                          for name in ("wrench_select", "command_select", "drive_stop")}
         self._status = self.DeclareDiscreteState([0.0, math.nan])
         self._command = self.DeclareDiscreteState(sum(COMMAND_SIZES))
-        # The last readings, bit for bit: encoders (12), F/T (6).
-        self._last = self.DeclareDiscreteState(np.full(2 * _N + 6, np.nan))
-        # [F/T non-finite, F/T repeated, encoders bad, dark in contact]: samples in a row
-        self._counts = self.DeclareDiscreteState(4)
+        # [the cause (0 while healthy); F/T non-finite, F/T repeated, encoders bad, dark in
+        #  contact: samples in a row; the last readings, bit for bit: encoders (12), F/T (6)]
+        self._memory = self.DeclareDiscreteState(np.r_[np.zeros(5), np.full(2 * _N + 6, np.nan)])
         # [n (3), F_0, S_f, S_v, T_1, t_2 (NaN until the back-off starts), r_2 (3),
         #  the stop's quintic coefficients (18)]
         self._plan = self.DeclareDiscreteState(np.full(29, np.nan))
@@ -237,35 +236,32 @@ class Supervisor(LeafSystem):
         return self._T_b
 
     def _update(self, context, state):
-        status = context.get_discrete_state(self._status).get_value()
-        if status[0] != 0.0:
-            if status[0] not in ENCODER_CAUSES:
-                self._safe(context, state, status[1])
+        memory = context.get_discrete_state(self._memory).get_value()
+        if memory[0] != 0.0:
+            if memory[0] not in ENCODER_CAUSES:
+                self._safe(context, state,
+                           context.get_discrete_state(self._status).get_value()[1])
             return
-        last = context.get_discrete_state(self._last).get_value()
-        counts = context.get_discrete_state(self._counts).get_value()
         x, u = self._x.Eval(context), self._u.Eval(context)
-        x_finite, u_finite = math.isfinite(x.sum()), math.isfinite(u.sum())
-        x_same = x_finite and x.tobytes() == last[:12].tobytes()
-        u_same = u_finite and u.tobytes() == last[12:].tobytes()
-        new = counts.copy()
-        new[0] = 0.0 if u_finite else counts[0] + 1
-        new[1] = counts[1] + (not x_same) if u_same else 0.0  # holds while the arm rests
-        new[2] = counts[2] + 1 if not x_finite or (x_same and self._moving(context, x)) \
-            else 0.0
-        if np.isfinite(self._ranges.Eval(context)).any():
-            new[3] = 0.0
-        else:  # dark: counts in contact, holds out of it
-            new[3] = counts[3] + math.isfinite(self._t_impact.Eval(context)[0])
-        if not np.array_equal(new, counts):
-            state.get_mutable_discrete_state(self._counts).SetFromVector(new)
-        if not (x_same and u_same):
-            state.get_mutable_discrete_state(self._last).SetFromVector(
-                np.r_[x if x_finite else last[:12], u if u_finite else last[12:]])
-        cause = (1 if new[0] > self._ft_samples
-                 else 2 if self._ft_frozen and new[1] >= self._ft_frozen
-                 else (3 if not x_finite else 4) if new[2] >= self._enc_frozen
-                 else 5 if new[3] > self._dark_samples else 0)
+        x_same = x.tobytes() == memory[5:17].tobytes()  # (the last one stored is finite)
+        u_same = u.tobytes() == memory[17:].tobytes()
+        x_finite = x_same or math.isfinite(x.sum())
+        u_finite = u_same or math.isfinite(u.sum())
+        _, ft_nan, ft_same, enc_bad, dark = memory[:5].tolist()
+        counts = (0.0 if u_finite else ft_nan + 1,
+                  ft_same + (not x_same) if u_same else 0.0,  # holds while the arm rests
+                  enc_bad + 1 if not x_finite or (x_same and self._moving(context, x))
+                  else 0.0,
+                  0.0 if (self._ranges.Eval(context) < math.inf).any()
+                  else dark + math.isfinite(self._t_impact.Eval(context)[0]))  # in contact
+        cause = (1 if counts[0] > self._ft_samples
+                 else 2 if self._ft_frozen and counts[1] >= self._ft_frozen
+                 else (3 if not x_finite else 4) if counts[2] >= self._enc_frozen
+                 else 5 if counts[3] > self._dark_samples else 0)
+        if not (x_same and u_same) or cause or counts != (ft_nan, ft_same, enc_bad, dark):
+            state.get_mutable_discrete_state(self._memory).SetFromVector(np.concatenate((
+                (cause,), counts, x if x_finite else memory[5:17],
+                u if u_finite else memory[17:])))
         if cause:
             self._trip(context, state, cause)
 
