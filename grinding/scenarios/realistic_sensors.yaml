@@ -20,8 +20,10 @@ sensors:
     # sensor's sample rate (1 kHz), unfiltered (the controller's 50 Hz WrenchFilter is the
     # only filter).
     noise_std: [0.00066489, 0.00132979, 0.00132979, 0.0625, 0.0625, 0.0625]
-    # bias: ATI publishes no offset drift; the driver tares the sensor (ATI's bias command)
-    # before each approach, so none is left here (faults.ft_bias injects one as a fault).
+    # bias: ATI publishes no offset drift; the controller tares the sensor in free space
+    # before each approach (grinding.systems.ft_tare, controller.ft_tare_s), so a bias
+    # here would be tared away; none is set (faults.ft_bias injects one as a fault, which
+    # appears after the tare).
     bias: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
     sample_period: 0.001
   radars:
