@@ -346,7 +346,7 @@ FAULTS = [
               "damping (Lambda K_Dn v_n = 26 kg x 150/s x 16 mm/s = 63 N) takes that off "
               "the push, the integral raises F_cmd to 150 N, the ForceLimiter clips it at "
               "126 N from 3.75 s, and the true force falls to 71 N (19 N under F_d); back "
-              "within 5 N at 4.34 s, 0.74 s after the deadline (3.60 s)"}),
+              "within 5 N at 4.41 s, 0.81 s after the deadline (3.60 s)"}),
     Fault("wall_stiffness_x10", "the wall 10 times stiffer past y = 0.1 m",
           "wall: {feature: stiffness_change, feature_y: 0.1, stiffness_factor: 10}",
           snapshot_error_N=10.5, snapshot_recovery_s=0.98),
