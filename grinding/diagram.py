@@ -90,12 +90,12 @@ MONITORED = {
     "q_ref": ("wrist_admittance", "q_ref"),
     "tau_reac": ("wrist_admittance", "tau_reac"),
     "force_limiter_active": ("force_limiter", "active"),
-    "command": ("command_switch", None),
+    "loop_command": ("command_switch", None),
     "safe_stop": ("supervisor", "status"),
     "ft_tare": ("ft_tare", "tare"),
 }
 """Controller signals logged, by name."""
-AT_UPDATE = ("f_measured", "s_f", "pause", "f_cmd", "force_limiter_active", "command")
+AT_UPDATE = ("f_measured", "s_f", "pause", "f_cmd", "force_limiter_active", "loop_command")
 """Of MONITORED, the outputs fed through by a block whose state changes at the update:
 logged as the blocks read them at the update (``build_diagram`` samples them there), since
 evaluated afterwards they would mix the new state with the old reading and cost a second
@@ -443,6 +443,9 @@ def add_logger(builder: DiagramBuilder, ports: dict, period: float, controller=N
         logged[group] = port
         sizes.update((name, monitored_port(controller.GetSubsystemByName, name).size())
                      for name in names)
+    twice = sorted(set(sizes) & set(ports))
+    if twice:
+        raise ValueError(f"add_logger: {twice} logged twice (the layout would shift)")
     logged.update(ports)
     sizes.update((name, port.size()) for name, port in ports.items())
     stack = builder.AddNamedSystem("logged_signals", Multiplexer(

@@ -556,7 +556,7 @@ def _safe_state_row(fault: Fault, run, metrics, completed, nonfinite, joints) ->
         held_from = t_trip + RELEASE_LAG_S
         target = "within 1 mm of the tool at the trip"
     else:  # the supervisor's command gives the normal axis back to position control
-        command = run.logs["command"]
+        command = run.logs["loop_command"]
         back = np.flatnonzero((t >= t_trip) & (command[:, 10] == 0.0) & (command[:, 11] == 1.0))
         held_from = (t[back[0]] + backoff_duration(v.backoff, s.task.v_max, s.task.a_max,
                                                    s.task.j_max)) if back.size else math.inf

@@ -284,8 +284,8 @@ class Controller:
     contact_force_threshold: float = 1.0
     """N: measured normal force that establishes contact (t_impact of eq. 14)."""
     ft_tare_s: float = 0.1
-    """s: the F/T tare (``grinding.systems.ft_tare``) averages this long from the start,
-    while the radars see the wall farther than d_final (free space): 100 samples at 1 kHz
+    """s: the F/T tare (``grinding.systems.ft_tare``) averages this long from the first
+    step, while the radars see the wall farther than d_final (free space): 100 samples at 1 kHz
     leave sigma / 10 of the sensor's noise in the offset (6 mN for the ATI Mini45), and the
     approach from 70 mm reaches 40 mm after ~0.45 s."""
     wrist: Wrist = dc.field(default_factory=Wrist)
@@ -387,7 +387,7 @@ class Supervisor:
     of a step) repeats with probability below 1e-9 per sample (one false trip in ~280 h at
     1 kHz): 38 for the realistic ATI Mini45 (``realistic_sensors.yaml``: each component
     repeats with probability 0.912, all six with 0.576), 2 for the noiseless one (a moving
-    arm's reading, continuous, never repeats)."""
+    arm's reading, continuous, never repeats); times the control periods a sample lasts."""
     encoder_frozen_samples: int = 10
     """This many encoder readings in a row, each bit for bit the one before (or non-finite),
     while the reading's own velocity or the plan says the joints move, trip. A healthy
@@ -992,16 +992,23 @@ def _check_supervisor(s: Scenario) -> None:
     _require(finite(v.ft_timeout_s) and low <= v.ft_timeout_s <= 1.0,
              "safety.supervisor.ft_timeout_s", v.ft_timeout_s,
              f"in [{low:g}, 1] s (two F/T samples at least: one missing sample is a dropout)")
-    needed = frozen_samples_needed(ft.noise_std, ft.resolution)
+    # Between its samples a sensor's reading holds (the plant's state between its steps,
+    # the F/T's noise between its samples): those repeats are no freeze.
+    h = s.controller.control_period
+    held = math.ceil(s.plant.time_step / h - 1e-9)
+    needed = max(frozen_samples_needed(ft.noise_std, ft.resolution)
+                 * math.ceil(ft.sample_period / h - 1e-9), held + 1)
     _require(v.ft_frozen_samples == 0 or needed <= v.ft_frozen_samples <= 10000,
              "safety.supervisor.ft_frozen_samples", v.ft_frozen_samples,
-             f"0 (off) or in [{needed}, 10000]: with sensors.force_torque's noise and "
-             "resolution a healthy sensor repeats fewer times in a row than that with "
-             "probability 1 - 1e-9" if needed < math.inf else
-             "0 (off): sensors.force_torque has a component rounded without noise, which "
-             "repeats its reading whenever the tool rests (nothing shows a freeze)")
-    _require(2 <= v.encoder_frozen_samples <= 10000, "safety.supervisor.encoder_frozen_samples",
-             v.encoder_frozen_samples, "in [2, 10000]")
+             f"0 (off) or in [{needed}, 10000]: with sensors.force_torque's noise, "
+             "resolution and sample period a healthy sensor repeats fewer times in a row than "
+             "that with probability 1 - 1e-9" if needed < math.inf else
+             "0 (off): every component of sensors.force_torque is rounded without noise, so "
+             "it repeats its reading whenever the tool rests (nothing shows a freeze)")
+    _require(held + 1 <= v.encoder_frozen_samples <= 10000,
+             "safety.supervisor.encoder_frozen_samples", v.encoder_frozen_samples,
+             f"in [{held + 1}, 10000] (the plant's state holds for plant.time_step / "
+             "controller.control_period samples)")
     _require(finite(v.radars_dark_diameters) and 0 < v.radars_dark_diameters <= 100,
              "safety.supervisor.radars_dark_diameters", v.radars_dark_diameters,
              "in (0, 100] disc diameters")

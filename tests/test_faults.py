@@ -521,7 +521,7 @@ def _held_window(run, fault):
     t, t_trip = run.t, _t_trip(run)
     if fault.safe_stop.startswith("encoders"):
         return t >= t_trip + 0.1
-    s_f, s_v = run.logs["command"][:, 10], run.logs["command"][:, 11]
+    s_f, s_v = run.logs["loop_command"][:, 10], run.logs["loop_command"][:, 11]
     back = (t >= t_trip) & (s_f == 0.0) & (s_v == 1.0)
     return t >= (t[np.argmax(back)] + BACKOFF_S if back.any() else math.inf)
 
@@ -590,7 +590,7 @@ def test_sustained_fault_trips_after_its_detection_time(closed_loop, name):
 def test_safe_state_releases_the_force_then_backs_off_and_holds(closed_loop, name):
     run, metrics, row = closed_loop(name)
     t, t_trip = run.t, _t_trip(run)
-    command = run.logs["command"]  # as the law read it, logged one sample later
+    command = run.logs["loop_command"]  # as the law read it, logged one sample later
     k = np.searchsorted(t, t_trip)
     f_0 = command[k + 1, 9]
     T_ramp = f_0 / RATE

@@ -85,7 +85,8 @@ def test_tares_a_bias_in_free_space_then_reads_the_environment():
     rig.set(wrench=rig.reading(np.zeros(6), bias))
     rig.simulator.AdvanceTo(0.05)
     np.testing.assert_array_equal(rig.out(), np.zeros(6))  # taring: free space, 0
-    rig.simulator.AdvanceTo(0.1005)  # the samples at 0, 1, ..., 99 ms; done at 100 ms
+    rig.simulator.AdvanceTo(0.1005)  # the samples at 1, ..., 100 ms (t = 0 precedes the
+    # first step): done at the 100th
     tare = rig.block.GetOutputPort("tare").Eval(rig.context)
     np.testing.assert_allclose(tare[:6], bias, atol=1e-6)
     assert tare[6:] == pytest.approx([100, 1])
@@ -98,12 +99,12 @@ def test_tares_a_bias_in_free_space_then_reads_the_environment():
 
 
 def test_the_tare_ends_when_the_wall_comes_near():
-    # 30 samples far, then the wall within d_far: the offset is their mean; a NaN sample
-    # in between is not counted.
+    # 29 samples far (1-30 ms, less a NaN at 20 ms, which is not counted), then the wall
+    # within d_far: the offset is their mean.
     bias = np.array([0, 0, 0, 2.0, 0, 0])
     rig = Rig()
     rig.set(wrench=rig.reading(np.zeros(6), bias))
-    rig.simulator.AdvanceTo(0.0195)  # samples 0..19
+    rig.simulator.AdvanceTo(0.0195)  # samples 1..19
     rig.set(wrench=np.full(6, np.nan))
     rig.simulator.AdvanceTo(0.0205)  # sample 20: NaN
     np.testing.assert_array_equal(rig.out(), np.zeros(6))
@@ -113,7 +114,7 @@ def test_the_tare_ends_when_the_wall_comes_near():
     rig.simulator.AdvanceTo(0.05)
     tare = rig.block.GetOutputPort("tare").Eval(rig.context)
     np.testing.assert_allclose(tare[:6], bias, atol=1e-6)
-    assert tare[6:] == pytest.approx([30, 1])
+    assert tare[6:] == pytest.approx([29, 1])
     rig.set(wrench=np.full(6, np.nan))  # a dropped sample reads NaN (the readers hold)
     assert np.all(np.isnan(rig.out()))
 

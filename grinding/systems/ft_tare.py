@@ -70,13 +70,15 @@ class FtTare(LeafSystem):
     g_S = R_WS^T g_W, the mass and centre of mass read from the controller's model of the
     arm, never copied.
 
-    **Tare.** At each periodic update (``control_period_s``) from t = 0 while t < ``tare_s``
-    and the radars see no wall nearer than ``d_far`` (the blending range d_final: the tool
-    in free space, nothing touches), the block adds u - W(R_WS) of every finite reading to a
-    sum; the tare is done at ``tare_s`` or, earlier, when the wall comes within ``d_far``,
-    and then b_hat = sum / n (0 if no sample was taken: untared). Until it is done the
-    output is 0 (the free space the tare assumes); after, u - W - b_hat. A bias present from
-    the start is tared away; one that appears later (drift, a knock) is not.
+    **Tare.** At each periodic update (``control_period_s`` h) after t = 0 (the reading at
+    t = 0 precedes the first plant step; over LCM it is the robot's status before its own
+    initialization) while the radars see no wall nearer than ``d_far`` (the blending range
+    d_final: the tool in free space, nothing touches), the block adds u - W(R_WS) of every
+    finite reading to a sum; the tare is done when it holds ``tare_s`` / h samples or,
+    earlier, when the wall comes within ``d_far``, and then b_hat = sum / n (0 if no sample
+    was taken: untared). Until it is done the output is 0 (the free space the tare
+    assumes); after, u - W - b_hat. A bias present from the start is tared away; one that
+    appears later (drift, a knock) is not.
 
     A non-finite reading or encoder state gives NaN (the readers hold, the supervisor
     counts it).
@@ -89,14 +91,14 @@ class FtTare(LeafSystem):
         super().__init__()
         self._G, self._g_W = tool_gravity(plant)
         self._d_far = number(d_far, "d_far", minimum=0.0, unit="m")
-        self._tare_s = number(tare_s, "tare_s", above=0.0, unit="s")
-        number(control_period_s, "control_period_s", above=0.0, unit="s")
+        h = number(control_period_s, "control_period_s", above=0.0, unit="s")
+        self._samples = max(1, round(number(tare_s, "tare_s", above=0.0, unit="s") / h))
         self._wrench = self.DeclareVectorInputPort("wrench", 6)
         self._arm = self.DeclareAbstractInputPort(
             "arm_state", AbstractValue.Make(ArmState(np.zeros(6), np.zeros(6))))
         self._d_wall = self.DeclareVectorInputPort("d_wall", 1)
         self._tare = self.DeclareDiscreteState(8)
-        self.DeclarePeriodicDiscreteUpdateEvent(control_period_s, 0.0, self._update)
+        self.DeclarePeriodicDiscreteUpdateEvent(h, 0.0, self._update)
         self._out = self.DeclareVectorOutputPort(
             "wrench_tared", 6, self._calc,
             prerequisites_of_calc={self.xd_ticket(), self._wrench.ticket(), self._arm.ticket()})
@@ -108,19 +110,18 @@ class FtTare(LeafSystem):
 
     def _update(self, context, discrete_state):
         tare = context.get_discrete_state(self._tare).get_value()
-        if tare[7] != 0.0:
-            return  # done
-        far = self._d_wall.Eval(context)[0] > self._d_far  # False for NaN
-        if far and context.get_time() < self._tare_s:
+        if tare[7] != 0.0 or context.get_time() <= 0.0:
+            return  # done, or the reading before the first step
+        tare = tare.copy()
+        if self._d_wall.Eval(context)[0] > self._d_far:  # free space (False for NaN)
             u, arm = self._wrench.Eval(context), self._arm.Eval(context)
             if arm.finite and math.isfinite(u.sum()):
-                tare = tare.copy()
                 tare[:6] += u - self.weight(arm.R_WS)
                 tare[6] += 1.0
+            if tare[6] < self._samples:
                 discrete_state.set_value(self._tare, tare)
-            return
-        n = tare[6]
-        discrete_state.set_value(self._tare, np.r_[tare[:6] / max(n, 1.0), n, 1.0])
+                return
+        discrete_state.set_value(self._tare, np.r_[tare[:6] / max(tare[6], 1.0), tare[6], 1.0])
 
     def _calc(self, context, output):
         tare = context.get_discrete_state(self._tare).get_value()
