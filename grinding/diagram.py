@@ -34,7 +34,7 @@ from grinding.systems.orientation_command import OrientationCommand
 from grinding.systems.position_loop import PositionLoop
 from grinding.systems.radar_orientation import RadarOrientation
 from grinding.systems.selection_blender import SelectionBlender
-from grinding.systems.supervisor import COMMAND_SIZES, Supervisor, safe_switch
+from grinding.systems.supervisor import COMMAND, COMMAND_SIZES, Supervisor, safe_switch
 from grinding.systems.tool_kinematics import ToolKinematics
 from grinding.systems.trajectory_source import TrajectorySource
 from grinding.systems.wrist_admittance import WristAdmittance, admittance_gains
@@ -209,15 +209,12 @@ def build_controller(scenario: Scenario, open_signals=()) -> Diagram:
     connect(radar.GetOutputPort("d_wall"), tare.GetInputPort("d_wall"))
     connect(force.GetOutputPort("t_impact"), supervisor.GetInputPort("t_impact"))
 
-    # The command: r_d, dr_d, ddr_d, F_cmd, S_f, S_v (COMMAND) through the switch.
-    for i, (system, name) in enumerate(((trajectory, "r_d"), (trajectory, "dr_d"),
-                                        (trajectory, "ddr_d"), (limiter, "f_cmd"),
-                                        (blender, "s_f"), (blender, "s_v"))):
-        connect(system.GetOutputPort(name), S["command_in"].get_input_port(i))
-    for i, (system, name) in enumerate(((position, "r_d"), (position, "dr_d"),
-                                        (position, "ddr_d"), (law, "f_cmd"), (law, "s_f"),
-                                        (law, "s_v"))):
-        builder.Connect(S["command_out"].get_output_port(i), system.GetInputPort(name))
+    # The command (COMMAND: r_d, dr_d, ddr_d, F_cmd, S_f, S_v) through the switch.
+    sources = (trajectory,) * 3 + (limiter, blender, blender)
+    readers = (position,) * 3 + (law,) * 3
+    for i, (name, source, reader) in enumerate(zip(COMMAND, sources, readers)):
+        connect(source.GetOutputPort(name), S["command_in"].get_input_port(i))
+        builder.Connect(S["command_out"].get_output_port(i), reader.GetInputPort(name))
     connect(kinematics.GetOutputPort("p_tcp"), position.GetInputPort("p_measured"))
     connect(kinematics.GetOutputPort("v_tcp"), position.GetInputPort("v_measured"))
     connect(radar.GetOutputPort("d_wall"), blender.GetInputPort("d_wall"))

@@ -30,8 +30,9 @@ def safe_switch(size: int) -> PortSwitch:
     """A PortSwitch of ``size`` whose input ``healthy`` (HEALTHY) passes the controller's
     signal and ``safe`` (SAFE) the supervisor's, as the supervisor's selector says."""
     switch = PortSwitch(size)
-    assert switch.DeclareInputPort("healthy").get_index() == HEALTHY
-    assert switch.DeclareInputPort("safe").get_index() == SAFE
+    ports = [switch.DeclareInputPort(name).get_index() for name in ("healthy", "safe")]
+    if ports != [HEALTHY, SAFE]:
+        raise RuntimeError(f"PortSwitch numbered its inputs {ports}, not [1, 2]")
     return switch
 
 
@@ -229,11 +230,6 @@ class Supervisor(LeafSystem):
             self.DeclareStateOutputPort(name, index)
         self.DeclareStateOutputPort("command", self._command)
         self.DeclareStateOutputPort("status", self._status)
-
-    @property
-    def backoff_duration_s(self):
-        """s: how long the back-off takes (``backoff_duration``)."""
-        return self._T_b
 
     def _update(self, context, state):
         memory = context.get_discrete_state(self._memory).get_value()
