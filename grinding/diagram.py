@@ -26,12 +26,14 @@ from grinding.systems.force_loop import ForceLoop
 from grinding.systems.grinding_disturbance import GrindingDisturbance
 from grinding.systems.hybrid_force_position_law import HybridForcePositionLaw
 from grinding.systems.joint_limit_guard import JointLimitGuard
+from grinding.systems.joint_state_observer import JointStateObserver
+from grinding.systems.normal_force_estimator import NormalForceEstimator
 from grinding.systems.orientation_command import OrientationCommand
 from grinding.systems.position_loop import PositionLoop
-from grinding.systems.radar_orientation import RadarOrientation
 from grinding.systems.selection_blender import SelectionBlender
 from grinding.systems.tool_kinematics import ToolKinematics
 from grinding.systems.trajectory_source import TrajectorySource
+from grinding.systems.wall_estimator import WallEstimator
 from grinding.systems.wrist_admittance import WristAdmittance, admittance_gains
 from grinding.systems.wrench_filter import WrenchFilter
 from grinding.visualization import add_visualizers
@@ -78,6 +80,8 @@ MONITORED = {
     "f_cmd": ("force_control_loop", "f_cmd"),
     "t_impact": ("force_control_loop", "t_impact"),
     "f_measured": ("normal_force_from_ft", None),
+    "f_estimate": ("normal_force_estimator", "f_normal"),
+    "contact_stiffness": ("normal_force_estimator", "stiffness"),
     "d_wall": ("radar_orientation", "d_wall"),
     "theta": ("radar_orientation", "theta"),
     "q_cmd": ("orientation_command", "q_cmd"),
@@ -86,7 +90,8 @@ MONITORED = {
     "force_limiter_active": ("force_limiter", "active"),
 }
 """Controller signals logged, by name."""
-AT_UPDATE = ("f_measured", "s_f", "pause", "f_cmd", "force_limiter_active")
+AT_UPDATE = ("f_measured", "f_estimate", "contact_stiffness", "s_f", "pause", "f_cmd",
+             "force_limiter_active")
 """Of MONITORED, the outputs fed through by a block whose state changes at the update:
 logged as the blocks read them at the update (``build_diagram`` samples them there), since
 evaluated afterwards they would mix the new state with the old reading and cost a second
@@ -118,14 +123,21 @@ def build_controller(scenario: Scenario) -> Diagram:
     add = builder.AddNamedSystem
 
     arm_model = add("arm_model", ArmModel(model))
+    observer, force_estimator = add_estimators(builder, scenario, model)
     trajectory = add("trajectory_generator", make_trajectory(scenario, model))
     kinematics = add("direct_kinematics", ToolKinematics())
     K_Pr, K_Dr = PositionLoop.gains_from_bandwidth(c.position_bandwidth)
     position = add("position_control_loop", PositionLoop(K_Pr, K_Dr))
     setback, radar_yz = radar_geometry(model)
-    radar = add("radar_orientation", RadarOrientation(radar_yz))
+    # The paper's radar-based orientation (eqs. 9, 21), from the wall's surface in W.
+    radar = add("radar_orientation", WallEstimator(
+        setback, radar_yz, range_noise_std=scenario.sensors.radars.noise_std,
+        curvature_max=c.wall_curvature_max, memory_s=c.estimation.wall_memory_s,
+        outlier_sigmas=c.estimation.outlier_sigmas, sample_delay_s=period,
+        control_period_s=period))
     wrench_filter = add("wrench_filter", WrenchFilter(c.wrench_filter_hz, period))
-    # F_res: the wall's push on the tool is along -x of the sensor frame (= tool axis).
+    # The reading's normal force for the safety layer (the wall pushes along -x_S, the disc
+    # axis): the sensor itself, no model between it and the reflex.
     normal_force = add("normal_force_from_ft", MatrixGain(np.array([[0, 0, 0, -1.0, 0, 0]])))
     # On a convex wall the radars, c off the axis, see it c^2 kappa / 2 further (README).
     d_initial = setback + np.max(np.abs(radar_yz))**2 * c.wall_curvature_max / 2
@@ -151,13 +163,17 @@ def build_controller(scenario: Scenario) -> Diagram:
     torques = add("joint_torques", Multiplexer([3, 3]))
     limiter, guard = add_safety(builder, scenario, model)
 
-    builder.ExportInput(arm_model.GetInputPort("measured_state"), "measured_state")
+    builder.ExportInput(observer.GetInputPort("measured_state"), "measured_state")
     connect = builder.Connect
-    for system in (kinematics, law, orientation, admittance, guard):
+    connect(observer.GetOutputPort("state_estimate"), arm_model.GetInputPort("measured_state"))
+    for system in (kinematics, law, orientation, admittance, guard, observer, radar,
+                   force_estimator):
         connect(arm_model.GetOutputPort("arm_state"), system.GetInputPort("arm_state"))
     builder.ExportInput(wrench_filter.GetInputPort("wrench"), "wrench")
-    for port in (normal_force.get_input_port(), admittance.GetInputPort("wrench")):
-        connect(wrench_filter.GetOutputPort("wrench_filtered"), port)
+    for port in (normal_force.get_input_port(), observer.GetInputPort("wrench"),
+                 force_estimator.GetInputPort("wrench")):
+        builder.ConnectInput("wrench", port)
+    connect(wrench_filter.GetOutputPort("wrench_filtered"), admittance.GetInputPort("wrench"))
     builder.ExportInput(radar.GetInputPort("ranges"), "ranges")
 
     for name in ("r_d", "dr_d", "ddr_d"):
@@ -167,8 +183,10 @@ def build_controller(scenario: Scenario) -> Diagram:
     connect(radar.GetOutputPort("d_wall"), blender.GetInputPort("d_wall"))
     connect(radar.GetOutputPort("valid"), blender.GetInputPort("radars_valid"))
     connect(blender.GetOutputPort("pause"), trajectory.GetInputPort("pause"))
-    for system in (blender, force, limiter):
-        connect(normal_force.get_output_port(), system.GetInputPort("normal_force_measured"))
+    for system in (blender, force):
+        connect(force_estimator.GetOutputPort("f_normal"),
+                system.GetInputPort("normal_force_measured"))
+    connect(normal_force.get_output_port(), limiter.GetInputPort("normal_force_measured"))
     connect(blender.GetOutputPort("s_f"), force.GetInputPort("s_f"))
     connect(blender.GetOutputPort("wall_seen"), force.GetInputPort("wall_seen"))
     connect(position.GetOutputPort("alpha_v"), law.GetInputPort("alpha_v"))
@@ -182,6 +200,7 @@ def build_controller(scenario: Scenario) -> Diagram:
     connect(law.GetOutputPort("tau"), torques.get_input_port(0))
     connect(admittance.GetOutputPort("tau"), torques.get_input_port(1))
     connect(torques.get_output_port(), guard.GetInputPort("tau"))
+    connect(guard.GetOutputPort("tau"), observer.GetInputPort("tau"))
     builder.ExportOutput(guard.GetOutputPort("tau"), "actuation")
     builder.ExportOutput(guard.GetOutputPort("active"), "joint_guard_active")
 
@@ -195,6 +214,28 @@ def build_controller(scenario: Scenario) -> Diagram:
     controller = builder.Build()
     controller.set_name("controller")
     return controller
+
+
+def add_estimators(builder: DiagramBuilder, scenario: Scenario, model):
+    """Adds the joint state observer and the normal force estimator (issue 17), configured
+    from the sensors' data sheet figures (``scenario.sensors``), and returns them for the
+    caller to wire (the wall's estimator is the radar orientation block)."""
+    c, sensors = scenario.controller, scenario.sensors
+    period = c.control_period
+    encoders, ft = sensors.encoders, sensors.force_torque
+    observer = builder.AddNamedSystem("joint_state_observer", JointStateObserver(
+        model, position_resolution=encoders.position_resolution,
+        velocity_noise_std=encoders.velocity_noise_std,
+        acceleration_std=c.estimation.joint_acceleration_std, control_period_s=period))
+    # The tool's speed along its axis from the joint velocities' estimate: n^T J_WT v at q0.
+    arm = ArmModel(model).evaluate(scenario.arm.q0, np.zeros(6))
+    lever = float(np.linalg.norm(arm.R_WT[:, 0] @ arm.J_WT))
+    # The F/T's normal force: its noise and its rounding (uniform over a step: step^2 / 12).
+    force_std = float(np.hypot(ft.noise_std[3], ft.resolution[3] / np.sqrt(12.0)))
+    force_estimator = builder.AddNamedSystem("normal_force_estimator", NormalForceEstimator(
+        force_std=force_std, speed_std=observer.velocity_std * lever,
+        contact_force=c.contact_force_threshold, control_period_s=period))
+    return observer, force_estimator
 
 
 def add_safety(builder: DiagramBuilder, scenario: Scenario, model):

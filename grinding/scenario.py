@@ -200,6 +200,23 @@ class Wrist:
 
 
 @dc.dataclass
+class Estimation:
+    """The estimators between the sensors and the control law (issue 17): the joint state
+    (JointStateObserver), the wall's surface (WallEstimator) and the normal contact force
+    (NormalForceEstimator). Each is configured from the sensors' data sheet figures in
+    ``sensors`` (as an integrator enters them) and these model errors."""
+
+    joint_acceleration_std: float = 0.3
+    """rad/s^2: the error of the arm model's joint accelerations (the F/T reading a period
+    old, the contact force changing within a period): the observer's process noise."""
+    wall_memory_s: float = 0.5
+    """s: the wall estimate's forgetting time: the radars' noise averages over it."""
+    outlier_sigmas: float = 4.0
+    """A radar return further than this many standard deviations from the estimated wall is
+    left out (a spike, a hole)."""
+
+
+@dc.dataclass
 class Controller:
     """The hybrid controller of Fig. 2. Gains are derived in the README's design notes."""
 
@@ -233,6 +250,7 @@ class Controller:
     contact_force_threshold: float = 1.0
     """N: measured normal force that establishes contact (t_impact of eq. 14)."""
     wrist: Wrist = dc.field(default_factory=Wrist)
+    estimation: Estimation = dc.field(default_factory=Estimation)
 
 
 @dc.dataclass
@@ -556,6 +574,9 @@ def check_ranges(s: Scenario) -> None:
               "orientation_max_rate"):
         v = getattr(c.wrist, f)
         _require(finite(v) and v > 0, f"controller.wrist.{f}", v, "positive")
+    for f in ("joint_acceleration_std", "wall_memory_s", "outlier_sigmas"):
+        v = getattr(c.estimation, f)
+        _require(finite(v) and v > 0, f"controller.estimation.{f}", v, "positive")
     d = s.disturbance
     for f in ("U", "omega_0", "depth_of_cut"):
         _require(finite(getattr(d, f)) and getattr(d, f) > 0, f"disturbance.{f}",

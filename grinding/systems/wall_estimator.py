@@ -1,0 +1,273 @@
+"""The wall's surface in the world from the radars and the encoders (paper Sec. II-E, eqs. 9
+and 21): the radar-based orientation, as an estimator of a wall that does not move."""
+
+import itertools
+import math
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
+from scipy.linalg import lapack
+
+from grinding.systems.arguments import number
+from grinding.systems.arm_model import ArmState
+
+MIN_RANGE_STD = 1e-4
+"""m: the weight of a range is never that of a reading better than this. The surface model's
+own error over the radars' span is below it: on a 0.5 m column the quadric misses the circle
+by c^4 / (8 r^3) = 0.05 mm at the radars' c = 85 mm off the axis."""
+MIN_CURVATURE_STD = 0.1
+"""1/m: the prior standard deviation of each curvature, at least (a flat wall's unevenness:
+a 10 m radius)."""
+_NO_RETURN = math.inf
+_COLLINEAR_RTOL = 1e-6
+
+
+class WallEstimator(LeafSystem):
+    r"""The wall's surface, fixed in the world W, estimated from the four 1-D radars riding on
+    the tool and the tool's pose from the encoders; from it, eq. (9)'s D_wall and eq. (21)'s
+    (theta_y, theta_z) at every control period.
+
+    .. pydrake_system::
+
+        name: WallEstimator
+        input_ports:
+        - ranges
+        - arm_state
+        output_ports:
+        - d_wall
+        - theta
+        - valid
+
+    **Ports.** ``ranges`` (4, m): radar i's range along +x_T from its origin o_i = (-setback,
+    y_i, z_i) in T; +inf (no return), NaN or any non-finite value: no measurement.
+    ``arm_state`` (abstract ``ArmState``): the controller's model at the encoders' reading
+    (``ArmModel``): the tool frame T's pose X_WT and velocity v_WT. Outputs, like the per-sample
+    ``RadarOrientation`` they replace: ``d_wall`` (1, m) eq. (9), the smallest range the radars
+    that returned in the latest sample would read now, +inf when none returned; ``theta`` (2,
+    rad) eq. (21), (theta_y, theta_z) of the estimated wall normal at the tcp in T,
+    n_T ~ (1, tan theta_z, -tan theta_y), (0, 0) before the first estimate; ``valid`` (1): 1
+    when the latest sample had at least three returns not on one line (the radars see the
+    wall's plane), else 0. Every output is never NaN.
+
+    **Model.** The wall does not move, the radars move with the tool: each return is a point
+    of the wall in W, p = p_WT(t_s) + R_WT (o_i + r_i x), with t_s = t - ``sample_delay_s`` the
+    time the sample was taken (p_WT(t_s) = p_WT - delay v_WT). In a frame F fixed in W (T's
+    pose at the first sample with three returns) the surface near the tool is the quadric
+
+        x_F = phi(y, z)^T theta,   phi = [1, y, z, y^2 / 2, y z, z^2 / 2],
+        theta = [a, b, c, k_yy, k_yz, k_zz]
+
+    (a plane with its curvatures: a column of radius r along z has k_yy = 1/r). theta is
+    recursive least squares in information form with exponential forgetting towards a prior,
+    at each sample with returns, sigma = max(``range_noise_std``, MIN_RANGE_STD)::
+
+        Lambda <- l Lambda + (1 - l) Lambda_0 + sum_i phi_i phi_i^T / sigma^2
+        eta    <- l eta + sum_i phi_i x_i / sigma^2,     theta = Lambda^-1 eta
+
+    with l = exp(-dt / ``memory_s``), dt the time since the last accepted return, and the
+    prior Lambda_0 = diag(eps, eps, eps, 1/k0^2, 1/k0^2, 1/k0^2), k0 = max(``curvature_max``,
+    MIN_CURVATURE_STD), eps = 1e-6 (no prior on the plane), mean 0. A wall that does not move
+    averages the radars' noise over ``memory_s`` whatever the tool does; the curvature keeps the
+    normal at the tool right while it slides along a column (a plane fitted over the path would
+    lag the turning normal by memory x v / r).
+
+    **Outliers.** A return whose residual e_i = x_i - phi_i^T theta exceeds
+    ``outlier_sigmas`` x sqrt(sigma^2 + phi_i^T Lambda^-1 phi_i) is left out (a spike, a
+    radar looking into a hole). When three returns or more of a sample are all left out
+    ``reset_samples`` samples in a row, the wall has changed (a step): the estimate restarts
+    from that sample (F = T then), as it starts from the first.
+
+    **Outputs at t_k** from theta and the pose now (the samples arrive at the radars' rate, the
+    pose at the control rate): (y0, z0, x0) the tcp in F, the surface's height s and slope
+    (s_y, s_z) there, the normal n_F = (1, -s_y, -s_z) / |.| (into the wall), n_T = R_FT^T n_F
+    (eq. 21's angles). Radar i would read, on the tangent plane n_T . p = e with
+    e = n_F,x (s - x0), plus the curvature's sag h_i = phi(Y_i, Z_i)^T theta's quadratic part
+    (Y_i, Z_i its offset in F's y, z)::
+
+        r_i = setback + (e - n_T,y y_i - n_T,z z_i + h_i) / n_T,x
+
+    With three exact returns on a flat wall this is eq. (21) (corrected) and eq. (9) exactly.
+
+    **Cost.** A sample (at the radars' rate) costs two 6x6 Cholesky solves (LAPACK dposv); a
+    control period without a new sample costs a comparison of the four ranges, and the outputs
+    a few scalar operations (one cache entry shared by the three ports).
+
+    Arguments: ``setback`` (m, >= 0) and ``radar_yz`` (4x2, m): the radars' origins in T
+    (``grinding.diagram.radar_geometry``), not all on one line; ``range_noise_std`` (m, >= 0):
+    the radars' noise (their data sheet); ``curvature_max`` (1/m, >= 0): the most curved wall
+    the task expects (``controller.wall_curvature_max``); ``memory_s`` (s, > 0);
+    ``outlier_sigmas`` (> 0); ``reset_samples`` (>= 1); ``sample_delay_s`` (s, >= 0): how old
+    a sample is when it is read (the radars' output is a held sample read one control period
+    after it was taken); ``control_period_s`` (s, > 0).
+    """
+
+    def __init__(self, setback, radar_yz, range_noise_std=0.0, curvature_max=0.0,
+                 memory_s=0.5, outlier_sigmas=4.0, reset_samples=3, sample_delay_s=1e-3,
+                 control_period_s=1e-3):
+        super().__init__()
+        self._setback = number(setback, "setback", minimum=0.0, unit="m")
+        yz = np.asarray(radar_yz, dtype=float)
+        if yz.shape != (4, 2) or not np.all(np.isfinite(yz)):
+            raise ValueError(f"radar_yz must be a finite 4x2 array of (y, z) in m, got {radar_yz!r}")
+        self._yz = [tuple(p) for p in yz.tolist()]
+        self._planes = set()  # subsets of radars whose returns span a plane
+        for k in (3, 4):
+            for subset in itertools.combinations(range(4), k):
+                pts = yz[list(subset)]
+                sv = np.linalg.svd(pts - pts.mean(axis=0), compute_uv=False)
+                if sv[-1] > _COLLINEAR_RTOL * max(sv[0], np.finfo(float).tiny):
+                    self._planes.add(subset)
+        if (0, 1, 2, 3) not in self._planes:
+            raise ValueError(f"radar_yz must not place all four radars on one line, got "
+                             f"{yz.tolist()}")
+        sigma = max(number(range_noise_std, "range_noise_std", minimum=0.0, unit="m"),
+                    MIN_RANGE_STD)
+        self._weight = 1.0 / sigma**2
+        self._variance = sigma**2
+        k0 = max(number(curvature_max, "curvature_max", minimum=0.0, unit="1/m"),
+                 MIN_CURVATURE_STD)
+        self._prior = np.diag([1e-6] * 3 + [1.0 / k0**2] * 3)
+        self._memory = number(memory_s, "memory_s", above=0.0, unit="s")
+        self._gate = number(outlier_sigmas, "outlier_sigmas", above=0.0)
+        self._reset = int(number(reset_samples, "reset_samples", minimum=1))
+        self._delay = number(sample_delay_s, "sample_delay_s", minimum=0.0, unit="s")
+        h = number(control_period_s, "control_period_s", above=0.0, unit="s")
+
+        self._ranges_port = self.DeclareVectorInputPort(name="ranges", size=4)
+        self._arm_port = self.DeclareAbstractInputPort(
+            "arm_state", AbstractValue.Make(ArmState(np.zeros(6), np.zeros(6))))
+        # [theta (6), R_FW (9, row-major), p_WF (3), initialized]
+        self._surface = self.DeclareDiscreteState(19)
+        # [Lambda (36), eta (6)]
+        self._info = self.DeclareDiscreteState(42)
+        # the latest sample: [ranges (4, non-finite as +inf), returned (4), valid,
+        # rejected samples in a row, time of the last accepted return]
+        self._sample = self.DeclareDiscreteState([_NO_RETURN] * 4 + [0.0] * 7)
+        self.DeclarePeriodicDiscreteUpdateEvent(period_sec=h, offset_sec=0.0,
+                                                update=self._update)
+        self._estimate = self.DeclareCacheEntry(
+            description="[d_wall, theta_y, theta_z, valid]",
+            value_producer=ValueProducer(allocate=AbstractValue.Make(BasicVector(4)).Clone,
+                                         calc=self._calc_estimate),
+            prerequisites_of_calc={self.xd_ticket(), self._arm_port.ticket()})
+        prerequisites = {self._estimate.ticket()}
+        for name, part in (("d_wall", slice(0, 1)), ("theta", slice(1, 3)),
+                           ("valid", slice(3, 4))):
+            self.DeclareVectorOutputPort(
+                name=name, size=part.stop - part.start, prerequisites_of_calc=prerequisites,
+                calc=lambda context, output, part=part: output.SetFromVector(
+                    self._estimate.Eval(context).value()[part]))
+
+    # --- the measurement update, at each new sample --------------------------------------
+
+    def _update(self, context, discrete_state):
+        ranges = [x if math.isfinite(x) else _NO_RETURN
+                  for x in self._ranges_port.Eval(context).tolist()]
+        sample = context.get_discrete_state(self._sample).get_value()
+        if ranges == sample[:4].tolist():
+            return  # the held sample, already used
+        returned = [i for i in range(4) if ranges[i] < _NO_RETURN]
+        valid = tuple(returned) in self._planes
+        rejected, t_last = sample[9], sample[10]
+        arm = self._arm_port.Eval(context)
+        t = context.get_time()
+        if returned and arm.finite:
+            surface = context.get_discrete_state(self._surface).get_value()
+            # The returns as points of the wall in T at the sample's time, then in W.
+            points_T = np.array([[ranges[i] - self._setback, *self._yz[i]] for i in returned])
+            p_WT = arm.p_WT - self._delay * arm.v_WT
+            if surface[18] < 0.5:
+                if valid:
+                    self._start(discrete_state, arm.R_WT, p_WT, points_T)
+                    rejected, t_last = 0, t
+            else:
+                R_FW, p_WF = surface[6:15].reshape(3, 3), surface[15:18]
+                points_F = (points_T @ arm.R_WT.T + (p_WT - p_WF)) @ R_FW.T
+                phi = _features(points_F[:, 1], points_F[:, 2])
+                info = context.get_discrete_state(self._info).get_value()
+                Lambda, eta = info[:36].reshape(6, 6), info[36:]
+                residual = points_F[:, 0] - phi @ surface[:6]
+                spread = _solve(Lambda, phi.T)
+                gate = self._gate * np.sqrt(self._variance + np.sum(phi.T * spread, axis=0))
+                accepted = np.abs(residual) <= gate
+                rejected = (rejected + 1 if len(returned) >= 3
+                            and np.count_nonzero(~accepted) >= 3 else 0)
+                if rejected >= self._reset and valid:
+                    self._start(discrete_state, arm.R_WT, p_WT, points_T)  # the wall changed
+                    rejected, t_last = 0, t
+                elif accepted.any():
+                    forget = math.exp(-(t - t_last) / self._memory)
+                    phi_a, x_a = phi[accepted], points_F[accepted, 0]
+                    Lambda = (forget * Lambda + (1.0 - forget) * self._prior
+                              + self._weight * phi_a.T @ phi_a)
+                    eta = forget * eta + self._weight * phi_a.T @ x_a
+                    self._store(discrete_state, Lambda, eta, surface[6:18])
+                    t_last = t
+        discrete_state.set_value(self._sample, [*ranges, *(float(r < _NO_RETURN)
+                                                           for r in ranges),
+                                                float(valid), rejected, t_last])
+
+    def _start(self, discrete_state, R_WT, p_WT, points_T):
+        """The estimate from one sample's returns alone, in F = T at the sample's time."""
+        phi = _features(points_T[:, 1], points_T[:, 2])
+        Lambda = self._prior + self._weight * phi.T @ phi
+        eta = self._weight * phi.T @ points_T[:, 0]
+        self._store(discrete_state, Lambda, eta, np.concatenate([R_WT.T.ravel(), p_WT]))
+
+    def _store(self, discrete_state, Lambda, eta, frame):
+        theta = _solve(Lambda, eta)
+        discrete_state.set_value(self._surface, np.concatenate([theta, frame, [1.0]]))
+        discrete_state.set_value(self._info, np.concatenate([Lambda.ravel(), eta]))
+
+    # --- the outputs, at every control period ---------------------------------------------
+
+    def _calc_estimate(self, context, value):
+        sample = context.get_discrete_state(self._sample).get_value().tolist()
+        ranges, valid = sample[:4], sample[8]
+        surface = context.get_discrete_state(self._surface).get_value()
+        arm = self._arm_port.Eval(context)
+        returned = [i for i in range(4) if ranges[i] < _NO_RETURN]
+        if surface[18] < 0.5 or not arm.finite:
+            d_wall = min((ranges[i] for i in returned), default=_NO_RETURN)  # eq. (9), raw
+            value.get_mutable_value().SetFromVector([d_wall, 0.0, 0.0, valid])
+            return
+        a, b, c, k_yy, k_yz, k_zz = surface[:6].tolist()
+        R_FW = surface[6:15].reshape(3, 3)
+        R_FT = R_FW @ arm.R_WT
+        x0, y0, z0 = (R_FW @ (arm.p_WT - surface[15:18])).tolist()
+        s = a + b * y0 + c * z0 + 0.5 * k_yy * y0 * y0 + k_yz * y0 * z0 + 0.5 * k_zz * z0 * z0
+        s_y, s_z = b + k_yy * y0 + k_yz * z0, c + k_yz * y0 + k_zz * z0
+        norm = math.sqrt(1.0 + s_y * s_y + s_z * s_z)
+        n_F = np.array([1.0, -s_y, -s_z]) / norm
+        nx, ny, nz = (R_FT.T @ n_F).tolist()
+        if nx <= 0.0:  # the wall behind the tool's plane: no usable estimate
+            value.get_mutable_value().SetFromVector([_NO_RETURN, 0.0, 0.0, 0.0])
+            return
+        e = (s - x0) / norm
+        (_, r11, r12), (_, r21, r22) = R_FT[1].tolist(), R_FT[2].tolist()
+        d_wall = _NO_RETURN
+        for i in returned:
+            y, z = self._yz[i]
+            Y, Z = r11 * y + r12 * z, r21 * y + r22 * z
+            sag = 0.5 * k_yy * Y * Y + k_yz * Y * Z + 0.5 * k_zz * Z * Z
+            d_wall = min(d_wall, self._setback + (e - ny * y - nz * z + sag) / nx)
+        value.get_mutable_value().SetFromVector(
+            [d_wall, math.atan(-nz / nx), math.atan(ny / nx), valid])
+
+
+def _features(y, z):
+    """phi(y, z) of each point (rows): [1, y, z, y^2 / 2, y z, z^2 / 2]."""
+    return np.column_stack([np.ones_like(y), y, z, 0.5 * y * y, y * z, 0.5 * z * z])
+
+
+def _solve(Lambda, rhs):
+    """Lambda^-1 rhs for the symmetric positive definite information matrix (LAPACK dposv:
+    a few microseconds where numpy's solve costs ten)."""
+    _, x, info = lapack.dposv(Lambda, rhs)
+    if info != 0:
+        raise RuntimeError(f"WallEstimator: information matrix not positive definite ({info})")
+    return x
+
+
+__all__ = ["WallEstimator", "MIN_RANGE_STD", "MIN_CURVATURE_STD"]
