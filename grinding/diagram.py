@@ -134,7 +134,7 @@ def build_controller(scenario: Scenario) -> Diagram:
         setback, radar_yz, range_noise_std=scenario.sensors.radars.noise_std,
         curvature_max=c.wall_curvature_max, memory_s=c.estimation.wall_memory_s,
         outlier_sigmas=c.estimation.outlier_sigmas, sample_delay_s=period,
-        control_period_s=period))
+        lead_s=1.0 / wrist.orientation_gain, control_period_s=period))
     wrench_filter = add("wrench_filter", WrenchFilter(c.wrench_filter_hz, period))
     # The reading's normal force for the safety layer (the wall pushes along -x_S, the disc
     # axis): the sensor itself, no model between it and the reflex.
@@ -195,6 +195,7 @@ def build_controller(scenario: Scenario) -> Diagram:
     connect(blender.GetOutputPort("s_f"), law.GetInputPort("s_f"))
     connect(blender.GetOutputPort("s_v"), law.GetInputPort("s_v"))
     connect(radar.GetOutputPort("theta"), orientation.GetInputPort("theta"))
+    connect(radar.GetOutputPort("normal"), force_estimator.GetInputPort("normal"))
     connect(radar.GetOutputPort("valid"), orientation.GetInputPort("valid"))
     connect(orientation.GetOutputPort("q_cmd"), admittance.GetInputPort("q_cmd"))
     connect(law.GetOutputPort("tau"), torques.get_input_port(0))

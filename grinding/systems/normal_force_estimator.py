@@ -1,5 +1,5 @@
-"""The normal contact force from the F/T sensor and the tool's motion: a Kalman estimator with
-the wall's contact stiffness estimated online (the force loop's F_res, eq. 7)."""
+"""The normal contact force from the F/T sensor and the tool's motion into the wall: a Kalman
+estimator with the contact's stiffness estimated online (the force loop's F_res, eq. 7)."""
 
 import math
 
@@ -12,150 +12,171 @@ from grinding.systems.arm_model import ArmState
 
 NOMINAL_STIFFNESS = 2.0e5
 """N/m: the contact stiffness the controller's gains were derived for (README, "How the
-gains follow from the model"): the prior of the stiffness estimate."""
+gains follow from the model"): where the stiffness estimate starts."""
+
+
+def estimator_gain(force_std, speed_std, stiffness, period):
+    """The steady-state correction gain L of the force estimate on a wall of ``stiffness``
+    (N/m): the Kalman gain of F_k = F_k-1 + k dx + w, w ~ k h ``speed_std`` (the speed
+    reading's noise, m/s), read with ``force_std`` (N). 1 for an ideal sensor."""
+    q = (stiffness * period * speed_std)**2
+    r = force_std**2
+    if r == 0.0:
+        return 1.0
+    p = 0.5 * (q + math.sqrt(q * q + 4.0 * q * r))  # the prior variance: p = p r/(p + r) + q
+    return p / (p + r)
 
 
 def force_loop_gain(K_PF, L, rho):
     """The force loop's gain on a wall stiff enough that the force follows the command within
-    the loop's delay (ForceLoop): K_PF times the estimator's largest gain from the true force
-    to its estimate, max over frequency of |G|, G(z) = (L + (1 - L) rho (1 - 1/z)) /
-    (1 - (1 - L) / z) for a correction gain L and a stiffness estimate rho times the wall's.
-    |G| <= 1 at every frequency when rho <= 1 (the motion path never predicts more force
-    than the wall gives): the gain is then K_PF. For rho > 1 the largest |G| is at the
-    Nyquist rate, (L + 2 (1 - L) rho) / (2 - L)."""
-    peak = max(1.0, (L + 2.0 * (1.0 - L) * rho) / (2.0 - L))
-    return K_PF * peak
+    the loop's delay (ForceLoop: then K_PF is the loop gain): K_PF times the largest |G| over
+    frequency, G(z) = (L + (1 - L) rho (1 - 1/z)) / (1 - (1 - L)/z) the estimate's answer to
+    the true force for a correction gain L and a stiffness estimate rho times the wall's.
+    |G| <= 1 at every frequency for rho <= 1 (the gain is then K_PF); for rho > 1 the peak is
+    at the Nyquist rate, (L + 2 (1 - L) rho) / (2 - L)."""
+    return K_PF * max(1.0, (L + 2.0 * (1.0 - L) * rho) / (2.0 - L))
 
 
 class NormalForceEstimator(LeafSystem):
-    r"""The normal contact force F_res (N, positive pushing on the wall) and the contact
-    stiffness k (N/m), from the F/T reading and the tool's motion along its axis.
+    r"""The normal contact force F_res (N, positive pushing on the wall) and the contact's
+    stiffness k (N/m), from the F/T reading and the tool's motion into the wall.
 
     .. pydrake_system::
 
         name: NormalForceEstimator
         input_ports:
         - wrench
+        - normal
         - arm_state
         output_ports:
         - f_normal
         - stiffness
 
     **Ports.** ``wrench`` (6): the F/T reading [torque (N m); force (N)] at So in S, the tool's
-    weight and inertia removed; the wall pushes along -x_S (the disc axis), so the reading's
-    normal force is F_m = -f_x. NaN: a dropped sample. ``arm_state`` (abstract ``ArmState``):
-    the model at the estimated joint state: the disc axis n = x_T and the tcp's velocity, so
-    the tool's speed into the wall is v_n = n . v_WT (m/s). ``f_normal`` (1, N): the estimate,
-    for the selection blender and the force loop; ``stiffness`` (1, N/m): the stiffness
-    estimate k^. Never NaN.
+    weight and inertia removed; the wall pushes along -x_S (the disc axis), the reading's
+    normal force is F_m = -f_x; NaN: a dropped sample. ``normal`` (3): the wall's unit inward
+    normal n at the tool, in W (the wall estimator's); non-finite: the disc axis x_T.
+    ``arm_state`` (abstract ``ArmState``): the model at the
+    estimated joint state (R_WT, v_WT). ``f_normal`` (1, N): the estimate, for the selection
+    blender and the force loop; ``stiffness`` (1, N/m): k^. Never NaN.
 
-    **Model.** Pressed on the wall, the force follows the penetration: over a period h the
-    tool moves dx = h (v_n,k-1 + v_n,k) / 2 into the wall (trapezoid) and
+    **Model.** Pressed on the wall the force follows the penetration: over a period h the tool
+    moves dx = h (v_n,k-1 + v_n,k) / 2 into the wall, v_n = n . v_WT (the wall's normal, so
+    that sliding along a tilted or curved wall is no penetration), and
 
-        F_k = F_k-1 + k dx_k + w_F,      k_k = k_k-1 + w_k
+        F_k- = F_k-1 + k^ dx,      P- = P + (k^ h sigma_v)^2
 
-    (an extended Kalman filter on x = (F, k), A = [[1, dx], [0, 1]], process noise
-    Q = diag(q_F, q_k), q_F = (k^ h sigma_v)^2 from the speed reading's noise ``speed_std``,
-    q_k = (``stiffness_drift`` h)^2 ... per period); measured F_m = F + v, R = ``force_std``^2.
-    Out of contact (F^ below ``contact_force``) the force is not tied to the motion: the
-    prediction holds F and the correction follows the sensor at once (q_F = R x 100). The
-    correction is the Kalman update; an innovation beyond ``gate_sigmas`` standard
-    deviations (a hole under the disc, an impact, the disc lifting off) restarts F from the
-    reading (P_FF = R). k^ is kept in [k_0 / 100, 100 k_0]; the prediction uses the lower
-    two-sigma bound k^ - 2 sigma_k, at least 0: the motion path does not predict more force
-    than the wall gives (rho <= 1 below, with 97.7 % confidence).
+    with sigma_v = ``speed_std`` the speed reading's noise; then the Kalman correction with the
+    reading, R = ``force_std``^2: K = P- / (P- + R), F = F- + K (F_m - F-), P = (1 - K) P-.
+    Below ``contact_force`` the force is not tied to the motion: F- = F, P- = P + 100 R (the
+    estimate follows the sensor at once, so the touch is seen without lag). An innovation
+    beyond ``gate_sigmas`` standard deviations (a hole under the disc, an impact, the disc
+    lifting off) restarts F at the reading (P = R).
 
-    **Why the force loop stays stable** (``force_loop_gain``): the correction is a convex
-    blend of the prediction and the reading (gain K_F in [0, 1]); the prediction's motion
-    term is rho times the true force's change, rho = k_used / k. For a gain L the estimate
-    answers the true force with G(z) = (L + (1 - L) rho (1 - 1/z)) / (1 - (1 - L)/z), whose
-    modulus is at most 1 for rho <= 1, so the loop gain stays K_PF < 1 on any wall, as with
-    the low-pass it replaces.
+    **Stiffness**, online, from secants: the penetration x = sum dx and the estimate F are
+    kept at a reference point; in contact, once F has moved ``secant_force`` from it, the
+    secant k_s = (F - F_ref) / (x - x_ref) (when x moved the same way) updates
+    k^ <- k^ + (k_s - k^) / 2, within [k_0 / 100, 100 k_0], and the reference moves there. In
+    steady grinding the force hardly changes, so k^ holds (no drift from the speed's noise,
+    which biases a per-period regression towards zero); the force ramp of eq. (14) and every
+    push change it. Out of contact the reference follows the estimate.
+
+    The commanded force acts on the estimate through the motion it causes, which the encoders
+    measure every period (the hybrid law's normal axis, eq. 1, is the arm's model driven by
+    F_cmd: modelling it again here would predict what is measured anyway).
+
+    **Why the force loop stays stable** (``force_loop_gain``): the correction blends the
+    prediction and the reading (K in [0, 1]); the prediction's motion term is rho times the
+    true force's change, rho = k^ / k. The estimate answers the true force with G(z) = (L +
+    (1 - L) rho (1 - 1/z)) / (1 - (1 - L)/z), |G| <= 1 for rho <= 1: the loop gain stays
+    K_PF < 1 on any wall, as with the low-pass it replaces; a stiffness overestimated by rho
+    keeps it below 1 while K_PF (L + 2 (1 - L) rho) / (2 - L) < 1 (the scenario's check). On
+    a stiffer wall L grows with k^ (the motion predicts less well than the sensor reads), so
+    the estimate leans on the reading and the margin grows.
 
     The output at t_k is the correction with the reading at t_k (direct feedthrough from
-    ``wrench`` and ``arm_state``); the update stores it. A dropped sample: the prediction
-    alone. Ideal sensors (``force_std`` = 0): the reading passes through.
+    ``wrench``, ``normal`` and ``arm_state``); the update stores it. A dropped sample: the
+    prediction alone. An ideal sensor (``force_std`` = 0): the reading is the estimate.
 
-    Arguments: ``force_std`` (N, >= 0, the F/T's noise with its rounding, from the data
-    sheet); ``speed_std`` (m/s, >= 0): the noise of the tool's speed from the encoders;
-    ``contact_force`` (N, > 0); ``nominal_stiffness`` k_0 (N/m, > 0) and
-    ``stiffness_std`` (N/m, > 0): the prior; ``stiffness_drift`` (N/m/s, >= 0);
-    ``gate_sigmas`` (> 0); ``control_period_s`` h (s, > 0).
+    Arguments: ``force_std`` (N, >= 0: the F/T's noise with its rounding, from its data sheet);
+    ``speed_std`` (m/s, >= 0: the noise of the tool's speed from the encoders);
+    ``contact_force`` (N, > 0); ``nominal_stiffness`` k_0 (N/m, > 0); ``secant_force`` (N,
+    > 0); ``gate_sigmas`` (> 0); ``control_period_s`` h (s, > 0).
     """
 
     def __init__(self, force_std=0.0, speed_std=0.0, contact_force=1.0,
-                 nominal_stiffness=NOMINAL_STIFFNESS, stiffness_std=NOMINAL_STIFFNESS,
-                 stiffness_drift=1.0e5, gate_sigmas=6.0, control_period_s=1e-3):
+                 nominal_stiffness=NOMINAL_STIFFNESS, secant_force=10.0, gate_sigmas=6.0,
+                 control_period_s=1e-3):
         super().__init__()
         self._R = number(force_std, "force_std", minimum=0.0, unit="N")**2
         self._speed_std = number(speed_std, "speed_std", minimum=0.0, unit="m/s")
         self._contact = number(contact_force, "contact_force", above=0.0, unit="N")
         k0 = number(nominal_stiffness, "nominal_stiffness", above=0.0, unit="N/m")
         self._k_range = (k0 / 100.0, 100.0 * k0)
-        k_std = number(stiffness_std, "stiffness_std", above=0.0, unit="N/m")
-        self._h = h = number(control_period_s, "control_period_s", above=0.0, unit="s")
-        self._q_k = (number(stiffness_drift, "stiffness_drift", minimum=0.0,
-                            unit="N/m/s") * h)**2
+        self._secant = number(secant_force, "secant_force", above=0.0, unit="N")
         self._gate = number(gate_sigmas, "gate_sigmas", above=0.0)**2
+        self._h = h = number(control_period_s, "control_period_s", above=0.0, unit="s")
 
         self._wrench_port = self.DeclareVectorInputPort(name="wrench", size=6)
+        self._normal_port = self.DeclareVectorInputPort(name="normal", size=3)
         self._arm_port = self.DeclareAbstractInputPort(
             "arm_state", AbstractValue.Make(ArmState(np.zeros(6), np.zeros(6))))
-        # [F, k, P_FF, P_Fk, P_kk, v_n of the last period]
-        self._state = self.DeclareDiscreteState([0.0, k0, 0.0, 0.0, k_std**2, 0.0])
+        # [F, P, k, v_n of the last period, x, F_ref, x_ref]
+        self._state = self.DeclareDiscreteState([0.0, 0.0, k0, 0.0, 0.0, 0.0, 0.0])
         self.DeclarePeriodicDiscreteUpdateEvent(period_sec=h, offset_sec=0.0,
                                                 update=self._update)
         self._estimate = self.DeclareCacheEntry(
-            description="[F, k, P_FF, P_Fk, P_kk, v_n]",
-            value_producer=ValueProducer(allocate=AbstractValue.Make(BasicVector(6)).Clone,
+            description="the estimator's state after this period's reading",
+            value_producer=ValueProducer(allocate=AbstractValue.Make(BasicVector(7)).Clone,
                                          calc=self._calc),
             prerequisites_of_calc={self.xd_ticket(), self._wrench_port.ticket(),
-                                   self._arm_port.ticket()})
-        prerequisites = {self._estimate.ticket()}
-        self.DeclareVectorOutputPort(
-            name="f_normal", size=1, prerequisites_of_calc=prerequisites,
-            calc=lambda context, output: output.SetAtIndex(
-                0, self._estimate.Eval(context).GetAtIndex(0)))
-        self.DeclareVectorOutputPort(
-            name="stiffness", size=1, prerequisites_of_calc=prerequisites,
-            calc=lambda context, output: output.SetAtIndex(
-                0, self._estimate.Eval(context).GetAtIndex(1)))
+                                   self._normal_port.ticket(), self._arm_port.ticket()})
+        for index, name in ((0, "f_normal"), (2, "stiffness")):
+            self.DeclareVectorOutputPort(
+                name=name, size=1, prerequisites_of_calc={self._estimate.ticket()},
+                calc=lambda context, output, i=index: output.SetAtIndex(
+                    0, self._estimate.Eval(context).GetAtIndex(i)))
 
     def _calc(self, context, value):
-        F, k, P_FF, P_Fk, P_kk, v_last = context.get_discrete_state(self._state) \
+        F, P, k, v_last, x, F_ref, x_ref = context.get_discrete_state(self._state) \
             .get_value().tolist()
+        reading = -float(self._wrench_port.Eval(context)[3])
         arm = self._arm_port.Eval(context)
-        v_n = float(arm.R_WT[:, 0] @ arm.v_WT) if arm.finite else v_last
-        reading = -self._wrench_port.Eval(context)[3]
-        if self._R == 0.0:  # ideal sensor: the reading is the force
-            value.get_mutable_value().SetFromVector(
-                [reading if math.isfinite(reading) else F, k, 0.0, 0.0, P_kk, v_n])
-            return
-        if F >= self._contact:
-            dx = 0.5 * self._h * (v_last + v_n)
-            k_used = max(k - 2.0 * math.sqrt(P_kk), 0.0)
-            F += k_used * dx
-            # P- = A P A^T + Q, A = [[1, dx], [0, 1]]
-            P_FF += 2.0 * dx * P_Fk + dx * dx * P_kk + (k * self._h * self._speed_std)**2
-            P_Fk += dx * P_kk
-            P_kk += self._q_k
+        v_n = v_last
+        if arm.finite:
+            n = self._normal_port.Eval(context)
+            if not all(map(math.isfinite, n.tolist())):
+                n = arm.R_WT[:, 0]
+            v_n = float(n @ arm.v_WT)
+        dx = 0.5 * self._h * (v_last + v_n)
+        x += dx
+        if self._R == 0.0:  # an ideal sensor: the reading is the force
+            F = reading if math.isfinite(reading) else F
         else:
-            P_FF += 100.0 * self._R
-        if math.isfinite(reading):
-            innovation, S = reading - F, P_FF + self._R
-            if innovation * innovation > self._gate * S:
-                F, P_FF, P_Fk = reading, self._R, 0.0  # the contact changed: restart F
+            if F >= self._contact:
+                F += k * dx
+                P += (k * self._h * self._speed_std)**2
             else:
-                K_F, K_k = P_FF / S, P_Fk / S
-                F += K_F * innovation
-                k += K_k * innovation
-                P_FF, P_Fk, P_kk = ((1.0 - K_F) * P_FF, (1.0 - K_F) * P_Fk,
-                                    P_kk - K_k * P_Fk)
-        k = min(max(k, self._k_range[0]), self._k_range[1])
-        value.get_mutable_value().SetFromVector([F, k, P_FF, P_Fk, P_kk, v_n])
+                P += 100.0 * self._R
+            if math.isfinite(reading):
+                innovation, S = reading - F, P + self._R
+                if innovation * innovation > self._gate * S:
+                    F, P = reading, self._R  # the contact changed: restart at the reading
+                else:
+                    gain = P / S
+                    F += gain * innovation
+                    P *= 1.0 - gain
+        if F < self._contact:
+            F_ref, x_ref = F, x
+        elif abs(F - F_ref) >= self._secant:
+            if (F - F_ref) * (x - x_ref) > 0.0:
+                secant = (F - F_ref) / (x - x_ref)
+                k = min(max(k + 0.5 * (secant - k), self._k_range[0]), self._k_range[1])
+            F_ref, x_ref = F, x
+        value.get_mutable_value().SetFromVector([F, P, k, v_n, x, F_ref, x_ref])
 
     def _update(self, context, discrete_state):
         discrete_state.set_value(self._state, self._estimate.Eval(context).value())
 
 
-__all__ = ["NormalForceEstimator", "force_loop_gain", "NOMINAL_STIFFNESS"]
+__all__ = ["NormalForceEstimator", "estimator_gain", "force_loop_gain", "NOMINAL_STIFFNESS"]

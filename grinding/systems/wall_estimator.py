@@ -104,7 +104,7 @@ class WallEstimator(LeafSystem):
 
     def __init__(self, setback, radar_yz, range_noise_std=0.0, curvature_max=0.0,
                  memory_s=0.5, outlier_sigmas=4.0, reset_samples=3, sample_delay_s=1e-3,
-                 control_period_s=1e-3):
+                 lead_s=0.0, control_period_s=1e-3):
         super().__init__()
         self._setback = number(setback, "setback", minimum=0.0, unit="m")
         yz = np.asarray(radar_yz, dtype=float)
@@ -132,6 +132,7 @@ class WallEstimator(LeafSystem):
         self._gate = number(outlier_sigmas, "outlier_sigmas", above=0.0)
         self._reset = int(number(reset_samples, "reset_samples", minimum=1))
         self._delay = number(sample_delay_s, "sample_delay_s", minimum=0.0, unit="s")
+        self._lead = number(lead_s, "lead_s", minimum=0.0, unit="s")
         h = number(control_period_s, "control_period_s", above=0.0, unit="s")
 
         self._ranges_port = self.DeclareVectorInputPort(name="ranges", size=4)
@@ -147,13 +148,13 @@ class WallEstimator(LeafSystem):
         self.DeclarePeriodicDiscreteUpdateEvent(period_sec=h, offset_sec=0.0,
                                                 update=self._update)
         self._estimate = self.DeclareCacheEntry(
-            description="[d_wall, theta_y, theta_z, valid]",
-            value_producer=ValueProducer(allocate=AbstractValue.Make(BasicVector(4)).Clone,
+            description="[d_wall, theta_y, theta_z, valid, normal_W]",
+            value_producer=ValueProducer(allocate=AbstractValue.Make(BasicVector(7)).Clone,
                                          calc=self._calc_estimate),
             prerequisites_of_calc={self.xd_ticket(), self._arm_port.ticket()})
         prerequisites = {self._estimate.ticket()}
         for name, part in (("d_wall", slice(0, 1)), ("theta", slice(1, 3)),
-                           ("valid", slice(3, 4))):
+                           ("valid", slice(3, 4)), ("normal", slice(4, 7))):
             self.DeclareVectorOutputPort(
                 name=name, size=part.stop - part.start, prerequisites_of_calc=prerequisites,
                 calc=lambda context, output, part=part: output.SetFromVector(
@@ -228,23 +229,26 @@ class WallEstimator(LeafSystem):
         surface = context.get_discrete_state(self._surface).get_value()
         arm = self._arm_port.Eval(context)
         returned = [i for i in range(4) if ranges[i] < _NO_RETURN]
+        out = value.get_mutable_value()
         if surface[18] < 0.5 or not arm.finite:
             d_wall = min((ranges[i] for i in returned), default=_NO_RETURN)  # eq. (9), raw
-            value.get_mutable_value().SetFromVector([d_wall, 0.0, 0.0, valid])
+            x_T = arm.R_WT[:, 0] if arm.finite else (1.0, 0.0, 0.0)
+            out.SetFromVector([d_wall, 0.0, 0.0, valid, *x_T])
             return
-        a, b, c, k_yy, k_yz, k_zz = surface[:6].tolist()
+        theta = surface[:6].tolist()
         R_FW = surface[6:15].reshape(3, 3)
         R_FT = R_FW @ arm.R_WT
         x0, y0, z0 = (R_FW @ (arm.p_WT - surface[15:18])).tolist()
-        s = a + b * y0 + c * z0 + 0.5 * k_yy * y0 * y0 + k_yz * y0 * z0 + 0.5 * k_zz * z0 * z0
-        s_y, s_z = b + k_yy * y0 + k_yz * z0, c + k_yz * y0 + k_zz * z0
-        norm = math.sqrt(1.0 + s_y * s_y + s_z * s_z)
-        n_F = np.array([1.0, -s_y, -s_z]) / norm
+        s, n_F = _surface_at(theta, y0, z0)
+        n_W = R_FW.T @ n_F
         nx, ny, nz = (R_FT.T @ n_F).tolist()
-        if nx <= 0.0:  # the wall behind the tool's plane: no usable estimate
-            value.get_mutable_value().SetFromVector([_NO_RETURN, 0.0, 0.0, 0.0])
+        if nx <= 0.0:  # the wall behind the radars' plane: no usable estimate
+            out.SetFromVector([_NO_RETURN, 0.0, 0.0, 0.0, *arm.R_WT[:, 0]])
             return
-        e = (s - x0) / norm
+        # eq. (9): the nearest of the radars that see the wall, on the tangent plane at the
+        # tcp (n_T . p = e) plus the curvature's sag under each radar.
+        e = (s - x0) * float(n_F[0])
+        _, _, _, k_yy, k_yz, k_zz = theta
         (_, r11, r12), (_, r21, r22) = R_FT[1].tolist(), R_FT[2].tolist()
         d_wall = _NO_RETURN
         for i in returned:
@@ -252,8 +256,20 @@ class WallEstimator(LeafSystem):
             Y, Z = r11 * y + r12 * z, r21 * y + r22 * z
             sag = 0.5 * k_yy * Y * Y + k_yz * Y * Z + 0.5 * k_zz * Z * Z
             d_wall = min(d_wall, self._setback + (e - ny * y - nz * z + sag) / nx)
-        value.get_mutable_value().SetFromVector(
-            [d_wall, math.atan(-nz / nx), math.atan(ny / nx), valid])
+        # eq. (21): the normal where the tool will be once the orientation command, a lag of
+        # lead_s, has followed it (on a flat wall the normal at the tcp).
+        if self._lead > 0.0:
+            _, y1, z1 = (R_FW @ (self._lead * arm.v_WT)).tolist()
+            nx, ny, nz = (R_FT.T @ _surface_at(theta, y0 + y1, z0 + z1)[1]).tolist()
+        out.SetFromVector([d_wall, math.atan(-nz / nx), math.atan(ny / nx), valid, *n_W])
+
+
+def _surface_at(theta, y, z):
+    """(height s (m), unit normal n_F into the wall): the quadric theta at (y, z) in F."""
+    a, b, c, k_yy, k_yz, k_zz = theta
+    s = a + b * y + c * z + 0.5 * k_yy * y * y + k_yz * y * z + 0.5 * k_zz * z * z
+    s_y, s_z = b + k_yy * y + k_yz * z, c + k_yz * y + k_zz * z
+    return s, np.array([1.0, -s_y, -s_z]) / math.sqrt(1.0 + s_y * s_y + s_z * s_z)
 
 
 def _features(y, z):
