@@ -73,13 +73,15 @@ class NormalForceEstimator(LeafSystem):
     beyond ``gate_sigmas`` standard deviations (a hole under the disc, an impact, the disc
     lifting off) restarts F at the reading (P = R).
 
-    **Stiffness**, online, from secants: the penetration x = sum dx and the estimate F are
-    kept at a reference point; in contact, once F has moved ``secant_force`` from it, the
-    secant k_s = (F - F_ref) / (x - x_ref) (when x moved the same way) updates
-    k^ <- k^ + (k_s - k^) / 2, within [k_0 / 100, 100 k_0], and the reference moves there. In
-    steady grinding the force hardly changes, so k^ holds (no drift from the speed's noise,
-    which biases a per-period regression towards zero); the force ramp of eq. (14) and every
-    push change it. Out of contact the reference follows the estimate.
+    **Stiffness**, online, from secants: the estimate F and the tcp's position p_WT are kept at
+    a reference point; in contact, once F has moved ``secant_force`` from it, the secant
+    k_s = (F - F_ref) / (n . (p_WT - p_ref)) (when the tool moved the same way) updates
+    k^ <- k^ + (k_s - k^) / 2, within [k_0 / 100, 100 k_0], and the reference moves there.
+    Positions, not the integrated speed, over a secant: their error does not grow with its
+    length (the encoders' count), where the speed's would; per period the speed is the better
+    (h sigma_v against a count). In steady grinding the force hardly changes, so k^ holds (a
+    per-period regression would drift towards zero with the speed's noise); the force ramp of
+    eq. (14) and every push change it. Out of contact the reference follows the estimate.
 
     The commanded force acts on the estimate through the motion it causes, which the encoders
     measure every period (the hybrid law's normal axis, eq. 1, is the arm's model driven by
@@ -105,7 +107,7 @@ class NormalForceEstimator(LeafSystem):
     """
 
     def __init__(self, force_std=0.0, speed_std=0.0, contact_force=1.0,
-                 nominal_stiffness=NOMINAL_STIFFNESS, secant_force=10.0, gate_sigmas=6.0,
+                 nominal_stiffness=NOMINAL_STIFFNESS, secant_force=20.0, gate_sigmas=6.0,
                  control_period_s=1e-3):
         super().__init__()
         self._R = number(force_std, "force_std", minimum=0.0, unit="N")**2
@@ -121,13 +123,13 @@ class NormalForceEstimator(LeafSystem):
         self._normal_port = self.DeclareVectorInputPort(name="normal", size=3)
         self._arm_port = self.DeclareAbstractInputPort(
             "arm_state", AbstractValue.Make(ArmState(np.zeros(6), np.zeros(6))))
-        # [F, P, k, v_n of the last period, x, F_ref, x_ref]
-        self._state = self.DeclareDiscreteState([0.0, 0.0, k0, 0.0, 0.0, 0.0, 0.0])
+        # [F, P, k, v_n of the last period, F_ref, p_ref (3)]
+        self._state = self.DeclareDiscreteState([0.0, 0.0, k0, 0.0, 0.0, 0.0, 0.0, 0.0])
         self.DeclarePeriodicDiscreteUpdateEvent(period_sec=h, offset_sec=0.0,
                                                 update=self._update)
         self._estimate = self.DeclareCacheEntry(
             description="the estimator's state after this period's reading",
-            value_producer=ValueProducer(allocate=AbstractValue.Make(BasicVector(7)).Clone,
+            value_producer=ValueProducer(allocate=AbstractValue.Make(BasicVector(8)).Clone,
                                          calc=self._calc),
             prerequisites_of_calc={self.xd_ticket(), self._wrench_port.ticket(),
                                    self._normal_port.ticket(), self._arm_port.ticket()})
@@ -138,23 +140,22 @@ class NormalForceEstimator(LeafSystem):
                     0, self._estimate.Eval(context).GetAtIndex(i)))
 
     def _calc(self, context, value):
-        F, P, k, v_last, x, F_ref, x_ref = context.get_discrete_state(self._state) \
-            .get_value().tolist()
+        state = context.get_discrete_state(self._state).get_value()
+        F, P, k, v_last, F_ref = state[:5].tolist()
+        p_ref = state[5:8]
         reading = -float(self._wrench_port.Eval(context)[3])
         arm = self._arm_port.Eval(context)
-        v_n = v_last
+        n, v_n, p = None, v_last, p_ref
         if arm.finite:
             n = self._normal_port.Eval(context)
             if not all(map(math.isfinite, n.tolist())):
                 n = arm.R_WT[:, 0]
-            v_n = float(n @ arm.v_WT)
-        dx = 0.5 * self._h * (v_last + v_n)
-        x += dx
+            v_n, p = float(n @ arm.v_WT), arm.p_WT
         if self._R == 0.0:  # an ideal sensor: the reading is the force
             F = reading if math.isfinite(reading) else F
         else:
             if F >= self._contact:
-                F += k * dx
+                F += k * 0.5 * self._h * (v_last + v_n)
                 P += (k * self._h * self._speed_std)**2
             else:
                 P += 100.0 * self._R
@@ -166,14 +167,15 @@ class NormalForceEstimator(LeafSystem):
                     gain = P / S
                     F += gain * innovation
                     P *= 1.0 - gain
-        if F < self._contact:
-            F_ref, x_ref = F, x
+        if F < self._contact or n is None:
+            F_ref, p_ref = F, p
         elif abs(F - F_ref) >= self._secant:
-            if (F - F_ref) * (x - x_ref) > 0.0:
-                secant = (F - F_ref) / (x - x_ref)
-                k = min(max(k + 0.5 * (secant - k), self._k_range[0]), self._k_range[1])
-            F_ref, x_ref = F, x
-        value.get_mutable_value().SetFromVector([F, P, k, v_n, x, F_ref, x_ref])
+            dx = float(n @ (p - p_ref))
+            if (F - F_ref) * dx > 0.0:
+                k = min(max(k + 0.5 * ((F - F_ref) / dx - k), self._k_range[0]),
+                        self._k_range[1])
+            F_ref, p_ref = F, p
+        value.get_mutable_value().SetFromVector([F, P, k, v_n, F_ref, *p_ref])
 
     def _update(self, context, discrete_state):
         discrete_state.set_value(self._state, self._estimate.Eval(context).value())
