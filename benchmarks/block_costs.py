@@ -1,6 +1,6 @@
 """The closed loop's cost per 1 ms step, block by block (issue 10).
 
-Run: .venv/bin/python benchmarks/block_costs.py [--seconds 1]
+Run: .venv/bin/python benchmarks/block_costs.py [--seconds 1] [--scenario FILE]
 (``benchmarks/realtime.py`` runs it too, after its totals.)
 
 Python blocks: every callback a Python LeafSystem declares (output ports, cache entries,
@@ -132,7 +132,7 @@ def _cpp_leaves(system, prefix=""):
             yield path, sub
 
 
-def _measure(seconds):
+def _measure(seconds, scenario_path=None):
     """In this (instrumented) process: {block path: ms per step} and the totals."""
     # pydrake's modules first (they extend LeafSystem's bindings when loaded), then the
     # wrappers, then grinding (whose modules bind ValueProducer when imported).
@@ -144,9 +144,9 @@ def _measure(seconds):
 
     from grinding.diagram import build_diagram
     from grinding.plant.world import world_plant
-    from grinding.scenario import Scenario
+    from grinding.scenario import load_scenario
 
-    scenario = Scenario()
+    scenario = load_scenario(scenario_path)
     built = build_diagram(scenario)
     simulator = Simulator(built.diagram)
     context = simulator.get_mutable_context()
@@ -195,15 +195,18 @@ def _measure(seconds):
                 wrapped_calls=sum(timers.calls.values()) / steps)
 
 
-def block_costs(seconds=1.0):
-    """Runs the instrumented closed loop in a child process; returns its figures."""
-    out = subprocess.run([sys.executable, __file__, "--child", "--seconds", str(seconds)],
-                         check=True, capture_output=True, text=True).stdout
+def block_costs(seconds=1.0, scenario_path=None):
+    """Runs the instrumented closed loop (of ``scenario_path``, default the paper's scenario)
+    in a child process; returns its figures."""
+    extra = ["--scenario", str(scenario_path)] if scenario_path else []
+    out = subprocess.run([sys.executable, __file__, "--child", "--seconds", str(seconds)]
+                         + extra, check=True, capture_output=True, text=True).stdout
     return json.loads(out.strip().splitlines()[-1])
 
 
 def print_block_costs(scenario=None, seconds=1.0):
-    figures = block_costs(seconds)
+    """Prints the per-block table; ``scenario``: a scenario file (default: the paper's)."""
+    figures = block_costs(seconds, scenario)
     python, cpp = figures["python"], figures["cpp"]
     print(f"\nper block, {seconds:g} s in contact, instrumented (ms per 1 ms step; "
           f"{figures['overhead_us']:.2f} us of instrumentation per call subtracted):")
@@ -224,12 +227,14 @@ def print_block_costs(scenario=None, seconds=1.0):
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=1.0)
+    parser.add_argument("--scenario", default=None,
+                        help="a scenario file (default: the paper's scenario)")
     parser.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.child:
-        print(json.dumps(_measure(args.seconds)))
+        print(json.dumps(_measure(args.seconds, args.scenario)))
     else:
-        print_block_costs(seconds=args.seconds)
+        print_block_costs(args.scenario, seconds=args.seconds)
 
 
 if __name__ == "__main__":

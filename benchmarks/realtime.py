@@ -169,7 +169,7 @@ def main():
               f"{1 / median[name]:6.2f} {median[name] / median['floor']:8.2f}")
     if not args.no_blocks:
         from block_costs import print_block_costs
-        print_block_costs(scenario, seconds=min(args.seconds, 1.0))
+        print_block_costs(seconds=min(args.seconds, 1.0))
 
 
 if __name__ == "__main__":

@@ -587,6 +587,7 @@ def check_ranges(s: Scenario) -> None:
     _require(len(s.arm.q0) == 6 and all(map(finite, s.arm.q0)), "arm.q0", s.arm.q0,
              "6 finite joint positions, rad")
     _check_wrist_feedthrough(s)
+    _check_force_estimation(s)
 
     _check_faults(s.faults)
     _check_safety(s)
@@ -613,6 +614,36 @@ def _check_wrist_feedthrough(s: Scenario) -> None:
              f"K_i / omega_i^2 = {M_i:.3g} kg m^2 is the admittance's inertia, and against "
              f"joint {joint + 4}'s own {inertia[joint]:.3g} kg m^2 it feeds the wall's torque "
              f"back with gain {gain[joint]:.2f} (it must be < 1; or lower omega_i)")
+
+
+def _check_force_estimation(s: Scenario) -> None:
+    """The force loop with the normal force estimator in it (``NormalForceEstimator``): on a
+    stiff wall its gain is K_PF times the estimate's largest answer to the true force, which
+    is 1 while the stiffness estimate does not exceed the wall's, and (L + 2 (1 - L) rho) /
+    (2 - L) when it does by rho (``force_loop_gain``). rho: a secant's three-sigma error from
+    the encoders' count at the tcp; L: the estimator's gain there; over walls from 1/100 to
+    100 times the nominal stiffness."""
+    from grinding.plant.arm import make_arm_model
+    from grinding.systems.arm_model import ArmModel
+    from grinding.systems.joint_state_observer import observer_gain
+    from grinding.systems.normal_force_estimator import (NOMINAL_STIFFNESS, estimator_gain,
+                                                         force_loop_gain, secant_error)
+
+    c, encoders, ft = s.controller, s.sensors.encoders, s.sensors.force_torque
+    _, P = observer_gain(encoders.position_resolution / math.sqrt(12),
+                         encoders.velocity_noise_std, c.estimation.joint_acceleration_std,
+                         c.control_period)
+    arm = ArmModel(make_arm_model()).evaluate(s.arm.q0, np.zeros(6))
+    lever = float(np.linalg.norm(arm.R_WT[:, 0] @ arm.J_WT))
+    force_std = math.hypot(ft.noise_std[3], ft.resolution[3] / math.sqrt(12))
+    gain, k = max((force_loop_gain(c.K_PF, estimator_gain(
+        force_std, math.sqrt(P[1, 1]) * lever, k, c.control_period),
+        1.0 + secant_error(math.sqrt(P[0, 0]) * lever, k)), k)
+        for k in NOMINAL_STIFFNESS * np.logspace(-2, 2, 41))
+    _require(gain < 1.0, "controller.K_PF", c.K_PF,
+             f"lower: with the force estimator the force loop's gain on a {k:.3g} N/m wall is "
+             f"{gain:.3f} (it must be < 1; the encoders' count at the tcp makes the stiffness "
+             "estimate's three-sigma error too large for it)")
 
 
 def _check_faults(f: Faults) -> None:

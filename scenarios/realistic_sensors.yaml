@@ -17,8 +17,8 @@ sensors:
     # noise_std: ATI gives no standard deviation; the quoted step is four raw counts of
     # noise dropped, so the raw noise spans about one step: taken as +-2 sigma, sigma =
     # step / 4, per sample. ATI states no bandwidth for the figure, so it is taken at this
-    # sensor's sample rate (1 kHz), unfiltered (the controller's 50 Hz WrenchFilter is the
-    # only filter).
+    # sensor's sample rate (1 kHz), unfiltered (the controller's NormalForceEstimator and,
+    # for the wrist's moments, its 50 Hz WrenchFilter, are what filters it).
     noise_std: [0.00066489, 0.00132979, 0.00132979, 0.0625, 0.0625, 0.0625]
     # bias: ATI publishes no offset drift; the driver tares the sensor (ATI's bias command)
     # before each approach, so none is left here (faults.ft_bias injects one as a fault).
@@ -27,10 +27,19 @@ sensors:
   radars:
     # Acconeer A121 (60 GHz pulsed coherent 1D radar, XM125 module), at the scenario's
     # 100 Hz and 1 m. NOT FROM A DATA SHEET: no per-sample distance noise or accuracy figure
-    # of the A121 could be read here (no copy of its data sheet was reachable). 1 mm is
-    # issue 17's plausible figure, kept until the data sheet's is entered; Acconeer's
-    # distance detector documentation notes that ranges under ~6 cm (the 50 mm set-back at
-    # contact) need its close-range leakage calibration.
+    # of the A121 could be read here (its data sheet was not reachable; Acconeer's own
+    # documentation defines the accuracy metrics, docs/figure_of_merits/a121.rst of
+    # acconeer-python-exploration, without values). 1 mm is issue 17's plausible figure,
+    # kept until the data sheet's is entered. Acconeer's distance detector documentation
+    # notes that ranges under ~6 cm (the 50 mm set-back at contact) need its close-range
+    # leakage calibration.
+    # The 1D range sensors whose figures could be reached do not fit this tool:
+    # - TR-Electronic LLB500-00100 laser distance sensor (its manual, TR-ELE-BA-DGB-0022-04,
+    #   4.1 "Measuring accuracy"): typical accuracy +-1 mm at 95.4 % (2 sigma: sigma 0.5 mm)
+    #   in tracking mode; a long-range (500 m) device, not for a 50 mm stand-off.
+    # - ST VL53L1X time-of-flight laser (ST's STEBCN2V1 user manual): short-distance mode to
+    #   1.3 m, minimum ranging distance 40 mm, up to 50 Hz; "ranging error typically
+    #   +-20 mm in the dark" (accuracy plus repeatability): twenty times this figure.
     noise_std: 0.001
     sample_period: 0.01
     max_range: 1.0

@@ -65,12 +65,11 @@ def test_gain_is_the_kalman_gain_and_ideal_encoders_pass_through():
     # The velocity estimate is 5 times better than the encoders' own reading.
     assert math.sqrt(P[1, 1]) < sv / 4.9
     np.testing.assert_array_equal(observer_gain(0.0, 0.0, sa, H)[0], np.eye(2))
-    rig = Rig()  # ideal encoders: the reading is the estimate, before and after a step
+    rig = Rig()  # ideal encoders: the reading is the estimate, and nothing to update
     x = np.r_[np.linspace(0.1, 0.6, 6), np.linspace(-1, 1, 6)]
     rig.fix(x, model_state(x[:6], x[6:]), tau=np.ones(6))
     np.testing.assert_array_equal(rig.out(), x)
-    rig.step()
-    np.testing.assert_array_equal(rig.out(), x)
+    assert rig.block.GetUniquePeriodicDiscreteUpdateAttribute() is None
 
 
 def test_prediction_is_the_model_and_correction_the_gain():

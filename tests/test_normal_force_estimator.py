@@ -138,3 +138,16 @@ def test_bad_arguments_name_themselves():
         NormalForceEstimator(force_std=-1.0)
     with pytest.raises(ValueError, match="secant_force"):
         NormalForceEstimator(secant_force=0.0)
+
+
+def test_the_scenario_refuses_a_force_gain_the_estimator_would_destabilize():
+    # With the realistic sensors' encoders, a secant's three-sigma overestimate on a ~6e5 N/m
+    # wall lifts the loop gain 2 % above K_PF: 0.8 passes (0.82), 0.99 does not (1.02).
+    from pathlib import Path
+
+    from grinding.scenario import ScenarioError, load_scenario
+
+    text = (Path(__file__).parents[1] / "scenarios" / "realistic_sensors.yaml").read_text()
+    load_scenario(text=text)
+    with pytest.raises(ScenarioError, match="controller.K_PF = 0.99.*force estimator"):
+        load_scenario(text=text + "\ncontroller: {K_PF: 0.99}\n")

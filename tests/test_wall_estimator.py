@@ -59,8 +59,12 @@ class Rig:
         context.SetDiscreteState(block.EvalUniquePeriodicDiscreteUpdate(context))
         self.t += H
 
-    def out(self, arm):
-        self.block.GetInputPort("arm_state").FixValue(self.context, AbstractValue.Make(arm))
+    def out(self, arm=None):
+        """The outputs for the next period; with ``arm``, after a period at that pose with
+        no new sample (the held ranges)."""
+        if arm is not None:
+            held = self.block.GetInputPort("ranges").Eval(self.context).copy()
+            self.step(held, arm)
         return {name: self.block.GetOutputPort(name).Eval(self.context).copy()
                 for name in ("d_wall", "theta", "valid", "normal")}
 
@@ -157,8 +161,7 @@ def test_dark_radars_are_no_measurement_and_never_nan():
 
 
 def test_no_sample_yet_reads_no_return():
-    rig, arm = Rig(), tool()
-    out = rig.out(arm)
+    out = Rig().out()
     assert math.isinf(out["d_wall"][0]) and out["valid"][0] == 0.0
     np.testing.assert_allclose(out["theta"], [0.0, 0.0])
 
@@ -170,6 +173,7 @@ def test_sliding_along_a_column_the_normal_at_the_tool_follows_its_curvature():
     # a plane fitted over the path would lag it by memory x v / r.
     r, v, memory = 0.6, 0.1, 0.5
     rig = Rig(curvature_max=1 / r, memory_s=memory)
+    rig_lead = Rig(curvature_max=1 / r, memory_s=memory, lead_s=0.2)
 
     def ranges_at(y0):
         out = []
@@ -177,23 +181,22 @@ def test_sliding_along_a_column_the_normal_at_the_tool_follows_its_curvature():
             out.append(2.1 - math.sqrt(r * r - (y0 + y) ** 2) - (1.40 - SETBACK))
         return out
 
+    def normal_angle(y):  # theta_z of the column's normal at y: it turns towards -y
+        return -math.atan(y / math.sqrt(r * r - y * y))
+
     for k in range(31):  # 31 samples, 10 ms apart
         y0 = v * 0.01 * k
-        arm = tool(p_WT=(1.40, y0, 0.0), v_WT=(0.0, v, 0.0))
-        rig.t = 0.01 * k
-        rig.step(ranges_at(y0), arm)
-    y0 = v * 0.3
-    out = rig.out(tool(p_WT=(1.40, y0, 0.0), v_WT=(0.0, v, 0.0)))
-    true_theta_z = -math.atan(y0 / math.sqrt(r * r - y0 * y0))  # the normal turns to -y
-    assert out["theta"][1] == pytest.approx(true_theta_z, abs=math.radians(0.05))
-    np.testing.assert_allclose(out["d_wall"], [min(ranges_at(y0))], atol=2e-5)
-    # The lead: the normal where the tool will be lead_s later.
-    rig_lead = Rig(curvature_max=1 / r, memory_s=memory, lead_s=0.2)
-    rig_lead.context.SetDiscreteState(rig.context.get_discrete_state())
-    ahead = rig_lead.out(tool(p_WT=(1.40, y0, 0.0), v_WT=(0.0, v, 0.0)))["theta"][1]
-    y1 = y0 + 0.2 * v
-    assert ahead == pytest.approx(-math.atan(y1 / math.sqrt(r * r - y1 * y1)),
-                                  abs=math.radians(0.05))
+        for each in (rig, rig_lead):
+            each.t = 0.01 * k
+            each.step(ranges_at(y0), tool(p_WT=(1.40, y0, 0.0), v_WT=(0.0, v, 0.0)))
+    y1 = v * 0.3 + v * H  # the outputs are for the next period: the tcp 0.1 mm further
+    out = rig.out()
+    assert out["theta"][1] == pytest.approx(normal_angle(y1), abs=math.radians(0.05))
+    np.testing.assert_allclose(out["d_wall"], [min(ranges_at(y1))], atol=2e-5)
+    # The lead: the normal where the tool will be lead_s = 0.2 s later.
+    assert rig_lead.out()["theta"][1] == pytest.approx(normal_angle(y1 + 0.2 * v),
+                                                       abs=math.radians(0.05))
+    assert abs(normal_angle(y1 + 0.2 * v) - normal_angle(y1)) > math.radians(1.5)
 
 
 def test_bad_arguments_name_themselves():

@@ -105,11 +105,14 @@ class JointStateObserver(LeafSystem):
         self._wrench_port = self.DeclareVectorInputPort(name="wrench", size=6)
         # [q- (6), v- (6), held external joint torques (6), predicted (0/1)]
         self._state = self.DeclareDiscreteState(3 * _N + 1)
-        self.DeclarePeriodicDiscreteUpdateEvent(period_sec=self._h, offset_sec=0.0,
-                                                update=self._update)
+        prerequisites = {self._measured_port.ticket()}
+        if not self._pass_through:  # ideal encoders: no state to update, none read
+            self.DeclarePeriodicDiscreteUpdateEvent(period_sec=self._h, offset_sec=0.0,
+                                                    update=self._update)
+            prerequisites.add(self.xd_ticket())
         self._output = self.DeclareVectorOutputPort(
             name="state_estimate", size=2 * _N, calc=self._calc,
-            prerequisites_of_calc={self.xd_ticket(), self._measured_port.ticket()})
+            prerequisites_of_calc=prerequisites)
 
     @property
     def gain(self):
@@ -124,7 +127,7 @@ class JointStateObserver(LeafSystem):
     def _calc(self, context, output):
         z = self._measured_port.Eval(context)
         x = context.get_discrete_state(self._state).get_value()
-        if x[-1] < 0.5 or self._pass_through:
+        if self._pass_through or x[-1] < 0.5:
             output.SetFromVector(z)
             return
         q, v = x[:_N], x[_N:2 * _N]
@@ -137,8 +140,6 @@ class JointStateObserver(LeafSystem):
                                              v + l21 * e_q + l22 * e_v]))
 
     def _update(self, context, discrete_state):
-        if self._pass_through:
-            return
         x = self._output.Eval(context)
         arm = self._arm_port.Eval(context)
         tau = self._tau_port.Eval(context)

@@ -37,6 +37,13 @@ def force_loop_gain(K_PF, L, rho):
     return K_PF * max(1.0, (L + 2.0 * (1.0 - L) * rho) / (2.0 - L))
 
 
+def secant_error(position_std, stiffness, secant_force=20.0):
+    """A stiffness secant's three-sigma relative error: two positions with ``position_std``
+    (m) each over the ``secant_force`` (N) a wall of ``stiffness`` (N/m) takes to move
+    secant_force / stiffness: 3 sqrt(2) position_std stiffness / secant_force."""
+    return 3.0 * math.sqrt(2.0) * position_std * stiffness / secant_force
+
+
 class NormalForceEstimator(LeafSystem):
     r"""The normal contact force F_res (N, positive pushing on the wall) and the contact's
     stiffness k (N/m), from the F/T reading and the tool's motion into the wall.
@@ -58,7 +65,8 @@ class NormalForceEstimator(LeafSystem):
     normal n at the tool, in W (the wall estimator's); non-finite: the disc axis x_T.
     ``arm_state`` (abstract ``ArmState``): the model at the
     estimated joint state (R_WT, v_WT). ``f_normal`` (1, N): the estimate, for the selection
-    blender and the force loop; ``stiffness`` (1, N/m): k^. Never NaN.
+    blender and the force loop; ``stiffness`` (1, N/m): k^ (state: as of the last period).
+    Never NaN.
 
     **Model.** Pressed on the wall the force follows the penetration: over a period h the tool
     moves dx = h (v_n,k-1 + v_n,k) / 2 into the wall, v_n = n . v_WT (the wall's normal, so
@@ -123,8 +131,9 @@ class NormalForceEstimator(LeafSystem):
         self._normal_port = self.DeclareVectorInputPort(name="normal", size=3)
         self._arm_port = self.DeclareAbstractInputPort(
             "arm_state", AbstractValue.Make(ArmState(np.zeros(6), np.zeros(6))))
-        # [F, P, k, v_n of the last period, F_ref, p_ref (3)]
+        # [F, P, k, v_n of the last period, F_ref, p_ref (3)]; k again, for its output
         self._state = self.DeclareDiscreteState([0.0, 0.0, k0, 0.0, 0.0, 0.0, 0.0, 0.0])
+        self._k_index = self.DeclareDiscreteState([k0])
         self.DeclarePeriodicDiscreteUpdateEvent(period_sec=h, offset_sec=0.0,
                                                 update=self._update)
         self._estimate = self.DeclareCacheEntry(
@@ -133,11 +142,11 @@ class NormalForceEstimator(LeafSystem):
                                          calc=self._calc),
             prerequisites_of_calc={self.xd_ticket(), self._wrench_port.ticket(),
                                    self._normal_port.ticket(), self._arm_port.ticket()})
-        for index, name in ((0, "f_normal"), (2, "stiffness")):
-            self.DeclareVectorOutputPort(
-                name=name, size=1, prerequisites_of_calc={self._estimate.ticket()},
-                calc=lambda context, output, i=index: output.SetAtIndex(
-                    0, self._estimate.Eval(context).GetAtIndex(i)))
+        self.DeclareVectorOutputPort(
+            name="f_normal", size=1, prerequisites_of_calc={self._estimate.ticket()},
+            calc=lambda context, output: output.SetAtIndex(
+                0, self._estimate.Eval(context).GetAtIndex(0)))
+        self.DeclareStateOutputPort("stiffness", self._k_index)  # slow: a period old
 
     def _calc(self, context, value):
         state = context.get_discrete_state(self._state).get_value()
@@ -178,7 +187,10 @@ class NormalForceEstimator(LeafSystem):
         value.get_mutable_value().SetFromVector([F, P, k, v_n, F_ref, *p_ref])
 
     def _update(self, context, discrete_state):
-        discrete_state.set_value(self._state, self._estimate.Eval(context).value())
+        estimate = self._estimate.Eval(context).value()
+        discrete_state.set_value(self._state, estimate)
+        discrete_state.set_value(self._k_index, estimate[2:3])
 
 
-__all__ = ["NormalForceEstimator", "estimator_gain", "force_loop_gain", "NOMINAL_STIFFNESS"]
+__all__ = ["NormalForceEstimator", "estimator_gain", "force_loop_gain", "secant_error",
+           "NOMINAL_STIFFNESS"]

@@ -13,7 +13,7 @@ _N = 3  # wrist joints 4, 5, 6
 
 
 def wall_normal_in_tool(theta) -> np.ndarray:
-    """Unit wall normal in T from RadarOrientation's (theta_y, theta_z), eq. (21).
+    """Unit wall normal in T from the radar orientation's (theta_y, theta_z), eq. (21).
 
     The fitted plane x = a + b y + c z has theta_y = atan(c), theta_z = -atan(b), so its
     normal (into the wall) is proportional to (1, -b, -c) = (1, tan theta_z, -tan theta_y).
@@ -46,7 +46,7 @@ class OrientationCommand(LeafSystem):
         - q_cmd
         - axis_W
 
-    **Ports.** ``theta`` (2, rad): (theta_y, theta_z) from RadarOrientation, the rotation
+    **Ports.** ``theta`` (2, rad): (theta_y, theta_z) from WallEstimator, the rotation
     of the tool about y_T, z_T that brings its disc axis x_T onto the wall normal (eq. 21).
     ``valid`` (1): 1 when theta is usable. ``arm_state`` (abstract ``ArmState``): the
     model of the arm at the encoders' reading (``ArmModel``: q, R_WT, R_W4). ``q_cmd``

@@ -36,7 +36,7 @@ class SelectionBlender(LeafSystem):
     - ``normal_force_measured`` (1, N): normal contact force from the force/torque
       sensor, positive when the tool pushes on the wall. It sets the contact latch
       (below) in both modes.
-    - ``radars_valid`` (1): 1 while the radars give the wall's plane (RadarOrientation's
+    - ``radars_valid`` (1): 1 while the radars give the wall's plane (WallEstimator's
       ``valid``: at least three returns not on one line), else 0.
 
     Outputs (dimensionless, in [0, 1]):

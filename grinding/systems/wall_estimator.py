@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
+from pydrake.systems.framework import LeafSystem
 from scipy.linalg import lapack
 
 from grinding.systems.arguments import number
@@ -38,17 +38,20 @@ class WallEstimator(LeafSystem):
         - d_wall
         - theta
         - valid
+        - normal
 
     **Ports.** ``ranges`` (4, m): radar i's range along +x_T from its origin o_i = (-setback,
     y_i, z_i) in T; +inf (no return), NaN or any non-finite value: no measurement.
-    ``arm_state`` (abstract ``ArmState``): the controller's model at the encoders' reading
-    (``ArmModel``): the tool frame T's pose X_WT and velocity v_WT. Outputs, like the per-sample
-    ``RadarOrientation`` they replace: ``d_wall`` (1, m) eq. (9), the smallest range the radars
-    that returned in the latest sample would read now, +inf when none returned; ``theta`` (2,
-    rad) eq. (21), (theta_y, theta_z) of the estimated wall normal at the tcp in T,
-    n_T ~ (1, tan theta_z, -tan theta_y), (0, 0) before the first estimate; ``valid`` (1): 1
-    when the latest sample had at least three returns not on one line (the radars see the
-    wall's plane), else 0. Every output is never NaN.
+    ``arm_state`` (abstract ``ArmState``): the controller's model at the estimated joint state
+    (``ArmModel``): the tool frame T's pose X_WT and velocity v_WT. Outputs (the per-sample
+    eq. 9 and 21 of the paper, from the estimate): ``d_wall`` (1, m) eq. (9), the smallest
+    range the radars that returned in the latest sample would read now, +inf when none
+    returned (the raw smallest range before the first estimate); ``theta`` (2, rad) eq. (21),
+    (theta_y, theta_z) of the estimated wall normal in T, n_T ~ (1, tan theta_z,
+    -tan theta_y), taken ``lead_s`` ahead on the tool's path (below), (0, 0) before the first
+    estimate; ``valid`` (1): 1 when the latest sample had at least three returns not on one
+    line (the radars see the wall's plane), else 0; ``normal`` (3): the estimated wall's unit
+    inward normal at the tcp, in W (the disc axis before the first estimate). Never NaN.
 
     **Model.** The wall does not move, the radars move with the tool: each return is a point
     of the wall in W, p = p_WT(t_s) + R_WT (o_i + r_i x), with t_s = t - ``sample_delay_s`` the
@@ -78,8 +81,10 @@ class WallEstimator(LeafSystem):
     ``reset_samples`` samples in a row, the wall has changed (a step): the estimate restarts
     from that sample (F = T then), as it starts from the first.
 
-    **Outputs at t_k** from theta and the pose now (the samples arrive at the radars' rate, the
-    pose at the control rate): (y0, z0, x0) the tcp in F, the surface's height s and slope
+    **Outputs**, discrete state written by the update at t_k for t_k+1 from theta and the pose
+    then, p_WT + h v_WT and R_WT turned by h w_WT (the samples arrive at the radars' rate, the
+    pose at the control rate; over a period the tcp moves 0.1 mm at 0.1 m/s, which this
+    predicts to a micrometre): (y0, z0, x0) the tcp in F, the surface's height s and slope
     (s_y, s_z) there, the normal n_F = (1, -s_y, -s_z) / |.| (into the wall), n_T = R_FT^T n_F
     (eq. 21's angles). Radar i would read, on the tangent plane n_T . p = e with
     e = n_F,x (s - x0), plus the curvature's sag h_i = phi(Y_i, Z_i)^T theta's quadratic part
@@ -88,10 +93,15 @@ class WallEstimator(LeafSystem):
         r_i = setback + (e - n_T,y y_i - n_T,z z_i + h_i) / n_T,x
 
     With three exact returns on a flat wall this is eq. (21) (corrected) and eq. (9) exactly.
+    ``theta`` is the normal at (y0, z0) + ``lead_s`` v_WT's projection: the orientation command
+    (OrientationCommand) follows theta with a first-order lag of 1 / gain, which lags a normal
+    turning at rate w (sliding at v along a column of radius r: w = v / r) by w / gain; fed
+    the normal where the tool will be 1 / gain later, it lags none (on the 0.6 m column at
+    0.1 m/s, 1.9 deg less at a gain of 5/s). On a flat wall the lead changes nothing.
 
-    **Cost.** A sample (at the radars' rate) costs two 6x6 Cholesky solves (LAPACK dposv); a
-    control period without a new sample costs a comparison of the four ranges, and the outputs
-    a few scalar operations (one cache entry shared by the three ports).
+    **Cost.** One Python callback per period, the update: a sample (at the radars' rate) costs
+    two 6x6 Cholesky solves (LAPACK dposv), a period without one a comparison of the four
+    ranges; then the outputs' few scalar operations. The outputs are state: no callback.
 
     Arguments: ``setback`` (m, >= 0) and ``radar_yz`` (4x2, m): the radars' origins in T
     (``grinding.diagram.radar_geometry``), not all on one line; ``range_noise_std`` (m, >= 0):
@@ -99,7 +109,8 @@ class WallEstimator(LeafSystem):
     the task expects (``controller.wall_curvature_max``); ``memory_s`` (s, > 0);
     ``outlier_sigmas`` (> 0); ``reset_samples`` (>= 1); ``sample_delay_s`` (s, >= 0): how old
     a sample is when it is read (the radars' output is a held sample read one control period
-    after it was taken); ``control_period_s`` (s, > 0).
+    after it was taken); ``lead_s`` (s, >= 0): the orientation command's lag, 1 / its gain;
+    ``control_period_s`` (s, > 0).
     """
 
     def __init__(self, setback, radar_yz, range_noise_std=0.0, curvature_max=0.0,
@@ -145,33 +156,30 @@ class WallEstimator(LeafSystem):
         # the latest sample: [ranges (4, non-finite as +inf), returned (4), valid,
         # rejected samples in a row, time of the last accepted return]
         self._sample = self.DeclareDiscreteState([_NO_RETURN] * 4 + [0.0] * 7)
+        self._h = h
+        # The outputs, written by the update for the next period.
+        self._outputs = [self.DeclareDiscreteState(initial) for initial in
+                         ([_NO_RETURN], [0.0, 0.0], [0.0], [1.0, 0.0, 0.0])]
         self.DeclarePeriodicDiscreteUpdateEvent(period_sec=h, offset_sec=0.0,
                                                 update=self._update)
-        self._estimate = self.DeclareCacheEntry(
-            description="[d_wall, theta_y, theta_z, valid, normal_W]",
-            value_producer=ValueProducer(allocate=AbstractValue.Make(BasicVector(7)).Clone,
-                                         calc=self._calc_estimate),
-            prerequisites_of_calc={self.xd_ticket(), self._arm_port.ticket()})
-        prerequisites = {self._estimate.ticket()}
-        for name, part in (("d_wall", slice(0, 1)), ("theta", slice(1, 3)),
-                           ("valid", slice(3, 4)), ("normal", slice(4, 7))):
-            self.DeclareVectorOutputPort(
-                name=name, size=part.stop - part.start, prerequisites_of_calc=prerequisites,
-                calc=lambda context, output, part=part: output.SetFromVector(
-                    self._estimate.Eval(context).value()[part]))
+        for name, index in zip(("d_wall", "theta", "valid", "normal"), self._outputs):
+            self.DeclareStateOutputPort(name, index)
 
     # --- the measurement update, at each new sample --------------------------------------
 
     def _update(self, context, discrete_state):
         ranges = [x if math.isfinite(x) else _NO_RETURN
                   for x in self._ranges_port.Eval(context).tolist()]
+        arm = self._arm_port.Eval(context)
+        if ranges != context.get_discrete_state(self._sample).get_value()[:4].tolist():
+            self._measure(context, discrete_state, ranges, arm)  # a new sample
+        self._write_outputs(discrete_state, arm)
+
+    def _measure(self, context, discrete_state, ranges, arm):
         sample = context.get_discrete_state(self._sample).get_value()
-        if ranges == sample[:4].tolist():
-            return  # the held sample, already used
         returned = [i for i in range(4) if ranges[i] < _NO_RETURN]
         valid = tuple(returned) in self._planes
         rejected, t_last = sample[9], sample[10]
-        arm = self._arm_port.Eval(context)
         t = context.get_time()
         if returned and arm.finite:
             surface = context.get_discrete_state(self._surface).get_value()
@@ -221,29 +229,33 @@ class WallEstimator(LeafSystem):
         discrete_state.set_value(self._surface, np.concatenate([theta, frame, [1.0]]))
         discrete_state.set_value(self._info, np.concatenate([Lambda.ravel(), eta]))
 
-    # --- the outputs, at every control period ---------------------------------------------
+    # --- the outputs, for the next control period ------------------------------------------
 
-    def _calc_estimate(self, context, value):
-        sample = context.get_discrete_state(self._sample).get_value().tolist()
+    def _write_outputs(self, discrete_state, arm):
+        """The outputs at t_k+1 from the estimate and the pose then (p_WT + h v_WT, R_WT turned
+        by h w_WT: the tool's motion over a period)."""
+        sample = discrete_state.get_value(self._sample).tolist()
         ranges, valid = sample[:4], sample[8]
-        surface = context.get_discrete_state(self._surface).get_value()
-        arm = self._arm_port.Eval(context)
+        surface = discrete_state.get_value(self._surface)
         returned = [i for i in range(4) if ranges[i] < _NO_RETURN]
-        out = value.get_mutable_value()
         if surface[18] < 0.5 or not arm.finite:
             d_wall = min((ranges[i] for i in returned), default=_NO_RETURN)  # eq. (9), raw
-            x_T = arm.R_WT[:, 0] if arm.finite else (1.0, 0.0, 0.0)
-            out.SetFromVector([d_wall, 0.0, 0.0, valid, *x_T])
+            normal = arm.R_WT[:, 0] if arm.finite else None
+            self._set(discrete_state, d_wall, 0.0, 0.0, valid, normal)
             return
+        h = self._h
+        wx, wy, wz = (h * (arm.J_WS[:3] @ arm.v)).tolist()  # the turn over a period
+        R_WT = arm.R_WT + np.array([[0.0, -wz, wy], [wz, 0.0, -wx], [-wy, wx, 0.0]]) @ arm.R_WT
+        p_WT = arm.p_WT + h * arm.v_WT
         theta = surface[:6].tolist()
         R_FW = surface[6:15].reshape(3, 3)
-        R_FT = R_FW @ arm.R_WT
-        x0, y0, z0 = (R_FW @ (arm.p_WT - surface[15:18])).tolist()
+        R_FT = R_FW @ R_WT
+        x0, y0, z0 = (R_FW @ (p_WT - surface[15:18])).tolist()
         s, n_F = _surface_at(theta, y0, z0)
-        n_W = R_FW.T @ n_F
+        normal = R_FW.T @ n_F
         nx, ny, nz = (R_FT.T @ n_F).tolist()
         if nx <= 0.0:  # the wall behind the radars' plane: no usable estimate
-            out.SetFromVector([_NO_RETURN, 0.0, 0.0, 0.0, *arm.R_WT[:, 0]])
+            self._set(discrete_state, _NO_RETURN, 0.0, 0.0, 0.0, R_WT[:, 0])
             return
         # eq. (9): the nearest of the radars that see the wall, on the tangent plane at the
         # tcp (n_T . p = e) plus the curvature's sag under each radar.
@@ -261,7 +273,16 @@ class WallEstimator(LeafSystem):
         if self._lead > 0.0:
             _, y1, z1 = (R_FW @ (self._lead * arm.v_WT)).tolist()
             nx, ny, nz = (R_FT.T @ _surface_at(theta, y0 + y1, z0 + z1)[1]).tolist()
-        out.SetFromVector([d_wall, math.atan(-nz / nx), math.atan(ny / nx), valid, *n_W])
+        self._set(discrete_state, d_wall, math.atan(-nz / nx), math.atan(ny / nx), valid,
+                  normal)
+
+    def _set(self, discrete_state, d_wall, theta_y, theta_z, valid, normal):
+        d, th, v, n = self._outputs
+        discrete_state.set_value(d, [d_wall])
+        discrete_state.set_value(th, [theta_y, theta_z])
+        discrete_state.set_value(v, [valid])
+        if normal is not None:
+            discrete_state.set_value(n, normal)
 
 
 def _surface_at(theta, y, z):
@@ -274,7 +295,11 @@ def _surface_at(theta, y, z):
 
 def _features(y, z):
     """phi(y, z) of each point (rows): [1, y, z, y^2 / 2, y z, z^2 / 2]."""
-    return np.column_stack([np.ones_like(y), y, z, 0.5 * y * y, y * z, 0.5 * z * z])
+    phi = np.empty((len(y), 6))
+    phi[:, 0] = 1.0
+    phi[:, 1], phi[:, 2] = y, z
+    phi[:, 3], phi[:, 4], phi[:, 5] = 0.5 * y * y, y * z, 0.5 * z * z
+    return phi
 
 
 def _solve(Lambda, rhs):
