@@ -137,13 +137,18 @@ def test_a_spike_is_left_out_and_a_step_restarts_the_estimate():
     dark.step([math.inf, 0.12, 0.12, 0.12], arm)
     for name in ("d_wall", "theta", "normal"):
         np.testing.assert_allclose(spiked.out(arm)[name], dark.out(arm)[name], atol=1e-12)
-    # The wall steps back 20 mm under all four: left out twice, then the estimate restarts.
+    # Scattered both ways beyond the gate (a burst of noise): left out, no restart.
     rig = spiked
-    for k in range(3):
+    for k in range(8):
+        rig.step([0.14, 0.10, 0.14, 0.10] if k % 2 else [0.10, 0.14, 0.10, 0.14], arm)
+        assert rig.out()["d_wall"][0] < 0.125
+    # The wall steps back 20 mm under all four: left out four times, then the estimate
+    # restarts at the fifth sample.
+    for k in range(5):
         rig.step([0.14 + 1e-6 * k] * 4, arm)
-        if k < 2:
-            assert rig.out(arm)["d_wall"][0] < 0.125
-    np.testing.assert_allclose(rig.out(arm)["d_wall"], [0.14 + 2e-6], atol=1e-9)
+        if k < 4:
+            assert rig.out()["d_wall"][0] < 0.125
+    np.testing.assert_allclose(rig.out()["d_wall"], [0.14 + 4e-6], atol=1e-9)
 
 
 def test_dark_radars_are_no_measurement_and_never_nan():

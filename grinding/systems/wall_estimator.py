@@ -77,9 +77,11 @@ class WallEstimator(LeafSystem):
 
     **Outliers.** A return whose residual e_i = x_i - phi_i^T theta exceeds
     ``outlier_sigmas`` x sqrt(sigma^2 + phi_i^T Lambda^-1 phi_i) is left out (a spike, a
-    radar looking into a hole). When three returns or more of a sample are all left out
-    ``reset_samples`` samples in a row, the wall has changed (a step): the estimate restarts
-    from that sample (F = T then), as it starts from the first.
+    radar looking into a hole, a burst of noise beyond the data sheet's). When three returns
+    or more of a sample are left out, all off the wall the same way, ``reset_samples``
+    samples in a row, the wall has changed (a step): the estimate restarts from that sample
+    (F = T then), as it starts from the first. (Noise beyond the gate scatters both ways: with
+    four returns all one way by chance 1 in 8, five samples in a row 1 in 32768.)
 
     **Outputs**, discrete state written by the update at t_k for t_k+1 from theta and the pose
     then, p_WT + h v_WT and R_WT turned by h w_WT (the samples arrive at the radars' rate, the
@@ -114,7 +116,7 @@ class WallEstimator(LeafSystem):
     """
 
     def __init__(self, setback, radar_yz, range_noise_std=0.0, curvature_max=0.0,
-                 memory_s=0.5, outlier_sigmas=4.0, reset_samples=3, sample_delay_s=1e-3,
+                 memory_s=0.5, outlier_sigmas=4.0, reset_samples=5, sample_delay_s=1e-3,
                  lead_s=0.0, control_period_s=1e-3):
         super().__init__()
         self._setback = number(setback, "setback", minimum=0.0, unit="m")
@@ -200,8 +202,11 @@ class WallEstimator(LeafSystem):
                 spread = _solve(Lambda, phi.T)
                 gate = self._gate * np.sqrt(self._variance + np.sum(phi.T * spread, axis=0))
                 accepted = np.abs(residual) <= gate
-                rejected = (rejected + 1 if len(returned) >= 3
-                            and np.count_nonzero(~accepted) >= 3 else 0)
+                # The wall moved (a step) when three returns or more are off it, all the same
+                # way; noise beyond the gate scatters both ways.
+                off = residual[~accepted]
+                moved = off.size >= 3 and (np.all(off > 0.0) or np.all(off < 0.0))
+                rejected = rejected + 1 if moved else 0
                 if rejected >= self._reset and valid:
                     self._start(discrete_state, arm.R_WT, p_WT, points_T)  # the wall changed
                     rejected, t_last = 0, t
