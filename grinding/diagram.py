@@ -235,6 +235,7 @@ def add_estimators(builder: DiagramBuilder, scenario: Scenario, model):
     force_std = float(np.hypot(ft.noise_std[3], ft.resolution[3] / np.sqrt(12.0)))
     force_estimator = builder.AddNamedSystem("normal_force_estimator", NormalForceEstimator(
         force_std=force_std, speed_std=observer.velocity_std * lever,
+        min_gain=WrenchFilter(c.wrench_filter_hz, period).smoothing,
         contact_force=c.contact_force_threshold, control_period_s=period))
     return observer, force_estimator
 

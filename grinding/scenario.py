@@ -621,8 +621,8 @@ def _check_force_estimation(s: Scenario) -> None:
     stiff wall its gain is K_PF times the estimate's largest answer to the true force, which
     is 1 while the stiffness estimate does not exceed the wall's, and (L + 2 (1 - L) rho) /
     (2 - L) when it does by rho (``force_loop_gain``). rho: a secant's three-sigma error from
-    the encoders' count at the tcp; L: the estimator's gain there; over walls from 1/100 to
-    100 times the nominal stiffness."""
+    the encoders' count at the tcp; L: the estimator's gain there (at least the F/T
+    low-pass's step); over walls from 1/100 to 100 times the nominal stiffness."""
     from grinding.plant.arm import make_arm_model
     from grinding.systems.arm_model import ArmModel
     from grinding.systems.joint_state_observer import observer_gain
@@ -636,8 +636,9 @@ def _check_force_estimation(s: Scenario) -> None:
     arm = ArmModel(make_arm_model()).evaluate(s.arm.q0, np.zeros(6))
     lever = float(np.linalg.norm(arm.R_WT[:, 0] @ arm.J_WT))
     force_std = math.hypot(ft.noise_std[3], ft.resolution[3] / math.sqrt(12))
+    min_gain = -math.expm1(-2 * math.pi * c.wrench_filter_hz * c.control_period)
     gain, k = max((force_loop_gain(c.K_PF, estimator_gain(
-        force_std, math.sqrt(P[1, 1]) * lever, k, c.control_period),
+        force_std, math.sqrt(P[1, 1]) * lever, k, c.control_period, min_gain),
         1.0 + secant_error(math.sqrt(P[0, 0]) * lever, k)), k)
         for k in NOMINAL_STIFFNESS * np.logspace(-2, 2, 41))
     _require(gain < 1.0, "controller.K_PF", c.K_PF,

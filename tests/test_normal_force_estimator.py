@@ -49,6 +49,11 @@ def test_gain_solves_the_scalar_riccati_equation():
     p = L * r * r / (1 - L)  # L = p / (p + r^2)
     assert p == pytest.approx(p * r * r / (p + r * r) + q, rel=1e-12)
     assert estimator_gain(0.0, sigma_v, k, H) == 1.0
+    # With exact motion the only process noise is the model's: the gain is the floor, the
+    # 50 Hz low-pass's step 1 - exp(-2 pi 50 h) = 0.2696.
+    a = 1 - math.exp(-2 * math.pi * 50 * H)
+    assert estimator_gain(r, 0.0, k, H, min_gain=a) == pytest.approx(a, rel=1e-12)
+    assert estimator_gain(r, sigma_v, k, H, min_gain=a) > L
 
 
 def test_loop_gain_by_hand_and_against_the_frequency_response():

@@ -56,8 +56,9 @@ def test_the_force_estimate_is_nearer_the_truth_than_the_reading(run):
 
 
 def test_the_wall_estimate_is_steady(run):
-    # Sliding on the flat wall the estimated normal in T (eq. 21's theta) moves by less than
-    # the radars' noise would move a plane fitted to one sample (1 mm over 0.17 m: 0.34 deg).
+    # Sliding on the flat wall the radars read with 1 mm of noise each 10 ms; eq. (9)'s
+    # D_wall from the estimate moves by less than a fifth of that from one period to the next
+    # (the raw smallest of four ranges jumps by ~1 mm every sample).
     steady = windows(run)["steady"]
-    theta = np.degrees(run.logs["theta"][steady])
-    assert np.max(np.abs(np.diff(theta, axis=0))) < 0.01
+    d_wall = run.logs["d_wall"][steady, 0]
+    assert np.max(np.abs(np.diff(d_wall))) < 0.2e-3

@@ -15,14 +15,24 @@ NOMINAL_STIFFNESS = 2.0e5
 gains follow from the model"): where the stiffness estimate starts."""
 
 
-def estimator_gain(force_std, speed_std, stiffness, period):
+def model_noise(force_std, min_gain):
+    """N^2 per period: the force changes the motion does not predict (the contact's tilt and
+    dissipation, the wall's shape), as process noise: the variance for which the scalar
+    filter's steady gain is ``min_gain`` with exact motion, a^2 R / (1 - a), R =
+    ``force_std``^2. With a = the F/T low-pass's step (``WrenchFilter``), the estimate never
+    answers such changes slower than the low-pass it replaces."""
+    return min_gain**2 * force_std**2 / (1.0 - min_gain)
+
+
+def estimator_gain(force_std, speed_std, stiffness, period, min_gain=0.0):
     """The steady-state correction gain L of the force estimate on a wall of ``stiffness``
     (N/m): the Kalman gain of F_k = F_k-1 + k dx + w, w ~ k h ``speed_std`` (the speed
-    reading's noise, m/s), read with ``force_std`` (N). 1 for an ideal sensor."""
-    q = (stiffness * period * speed_std)**2
+    reading's noise, m/s) plus ``model_noise``, read with ``force_std`` (N). 1 for an ideal
+    sensor."""
     r = force_std**2
     if r == 0.0:
         return 1.0
+    q = (stiffness * period * speed_std)**2 + model_noise(force_std, min_gain)
     p = 0.5 * (q + math.sqrt(q * q + 4.0 * q * r))  # the prior variance: p = p r/(p + r) + q
     return p / (p + r)
 
@@ -74,8 +84,10 @@ class NormalForceEstimator(LeafSystem):
 
         F_k- = F_k-1 + k^ dx,      P- = P + (k^ h sigma_v)^2
 
-    with sigma_v = ``speed_std`` the speed reading's noise; then the Kalman correction with the
-    reading, R = ``force_std``^2: K = P- / (P- + R), F = F- + K (F_m - F-), P = (1 - K) P-.
+    plus ``model_noise`` (the force changes the motion does not predict: with exact motion the
+    gain is ``min_gain``, the low-pass's it replaces), with sigma_v = ``speed_std`` the speed
+    reading's noise; then the Kalman correction with the reading, R = ``force_std``^2:
+    K = P- / (P- + R), F = F- + K (F_m - F-), P = (1 - K) P-.
     Below ``contact_force`` the force is not tied to the motion: F- = F, P- = P + 100 R (the
     estimate follows the sensor at once, so the touch is seen without lag). An innovation
     beyond ``gate_sigmas`` standard deviations (a hole under the disc, an impact, the disc
@@ -110,16 +122,19 @@ class NormalForceEstimator(LeafSystem):
 
     Arguments: ``force_std`` (N, >= 0: the F/T's noise with its rounding, from its data sheet);
     ``speed_std`` (m/s, >= 0: the noise of the tool's speed from the encoders);
-    ``contact_force`` (N, > 0); ``nominal_stiffness`` k_0 (N/m, > 0); ``secant_force`` (N,
-    > 0); ``gate_sigmas`` (> 0); ``control_period_s`` h (s, > 0).
+    ``min_gain`` (in [0, 1): the correction's gain with exact motion, the F/T low-pass's step
+    1 - exp(-2 pi f_c h)); ``contact_force`` (N, > 0); ``nominal_stiffness`` k_0 (N/m, > 0);
+    ``secant_force`` (N, > 0); ``gate_sigmas`` (> 0); ``control_period_s`` h (s, > 0).
     """
 
-    def __init__(self, force_std=0.0, speed_std=0.0, contact_force=1.0,
+    def __init__(self, force_std=0.0, speed_std=0.0, min_gain=0.0, contact_force=1.0,
                  nominal_stiffness=NOMINAL_STIFFNESS, secant_force=20.0, gate_sigmas=6.0,
                  control_period_s=1e-3):
         super().__init__()
         self._R = number(force_std, "force_std", minimum=0.0, unit="N")**2
         self._speed_std = number(speed_std, "speed_std", minimum=0.0, unit="m/s")
+        self._q_model = model_noise(math.sqrt(self._R),
+                                    number(min_gain, "min_gain", minimum=0.0, below=1.0))
         self._contact = number(contact_force, "contact_force", above=0.0, unit="N")
         k0 = number(nominal_stiffness, "nominal_stiffness", above=0.0, unit="N/m")
         self._k_range = (k0 / 100.0, 100.0 * k0)
@@ -165,7 +180,7 @@ class NormalForceEstimator(LeafSystem):
         else:
             if F >= self._contact:
                 F += k * 0.5 * self._h * (v_last + v_n)
-                P += (k * self._h * self._speed_std)**2
+                P += (k * self._h * self._speed_std)**2 + self._q_model
             else:
                 P += 100.0 * self._R
             if math.isfinite(reading):
@@ -192,5 +207,5 @@ class NormalForceEstimator(LeafSystem):
         discrete_state.set_value(self._k_index, estimate[2:3])
 
 
-__all__ = ["NormalForceEstimator", "estimator_gain", "force_loop_gain", "secant_error",
-           "NOMINAL_STIFFNESS"]
+__all__ = ["NormalForceEstimator", "estimator_gain", "force_loop_gain", "model_noise",
+           "secant_error", "NOMINAL_STIFFNESS"]
