@@ -26,8 +26,8 @@ from grinding.systems.force_loop import ForceLoop
 from grinding.systems.grinding_disturbance import GrindingDisturbance
 from grinding.systems.hybrid_force_position_law import HybridForcePositionLaw
 from grinding.systems.joint_limit_guard import JointLimitGuard
-from grinding.systems.joint_state_observer import JointStateObserver
-from grinding.systems.normal_force_estimator import NormalForceEstimator
+from grinding.systems.joint_state_observer import JointStateObserver, along_tool_axis
+from grinding.systems.normal_force_estimator import NormalForceEstimator, reading_std
 from grinding.systems.orientation_command import OrientationCommand
 from grinding.systems.position_loop import PositionLoop
 from grinding.systems.selection_blender import SelectionBlender
@@ -228,13 +228,9 @@ def add_estimators(builder: DiagramBuilder, scenario: Scenario, model):
         model, position_resolution=encoders.position_resolution,
         velocity_noise_std=encoders.velocity_noise_std,
         acceleration_std=c.estimation.joint_acceleration_std, control_period_s=period))
-    # The tool's speed along its axis from the joint velocities' estimate: n^T J_WT v at q0.
-    arm = ArmModel(model).evaluate(scenario.arm.q0, np.zeros(6))
-    lever = float(np.linalg.norm(arm.R_WT[:, 0] @ arm.J_WT))
-    # The F/T's normal force: its noise and its rounding (uniform over a step: step^2 / 12).
-    force_std = float(np.hypot(ft.noise_std[3], ft.resolution[3] / np.sqrt(12.0)))
     force_estimator = builder.AddNamedSystem("normal_force_estimator", NormalForceEstimator(
-        force_std=force_std, speed_std=observer.velocity_std * lever,
+        force_std=reading_std(ft.noise_std[3], ft.resolution[3]),
+        speed_std=along_tool_axis(model, scenario.arm.q0, observer.velocity_std),
         min_gain=WrenchFilter(c.wrench_filter_hz, period).smoothing,
         contact_force=c.contact_force_threshold, control_period_s=period))
     return observer, force_estimator

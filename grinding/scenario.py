@@ -624,22 +624,23 @@ def _check_force_estimation(s: Scenario) -> None:
     the encoders' count at the tcp; L: the estimator's gain there (at least the F/T
     low-pass's step); over walls from 1/100 to 100 times the nominal stiffness."""
     from grinding.plant.arm import make_arm_model
-    from grinding.systems.arm_model import ArmModel
-    from grinding.systems.joint_state_observer import observer_gain
+    from grinding.systems.joint_state_observer import along_tool_axis, observer_gain
     from grinding.systems.normal_force_estimator import (NOMINAL_STIFFNESS, estimator_gain,
-                                                         force_loop_gain, secant_error)
+                                                         force_loop_gain, reading_std,
+                                                         secant_error)
 
     c, encoders, ft = s.controller, s.sensors.encoders, s.sensors.force_torque
     _, P = observer_gain(encoders.position_resolution / math.sqrt(12),
                          encoders.velocity_noise_std, c.estimation.joint_acceleration_std,
                          c.control_period)
-    arm = ArmModel(make_arm_model()).evaluate(s.arm.q0, np.zeros(6))
-    lever = float(np.linalg.norm(arm.R_WT[:, 0] @ arm.J_WT))
-    force_std = math.hypot(ft.noise_std[3], ft.resolution[3] / math.sqrt(12))
+    model = make_arm_model()
+    speed_std, position_std = (along_tool_axis(model, s.arm.q0, math.sqrt(P[i, i]))
+                               for i in (1, 0))
+    force_std = reading_std(ft.noise_std[3], ft.resolution[3])
     min_gain = -math.expm1(-2 * math.pi * c.wrench_filter_hz * c.control_period)
     gain, k = max((force_loop_gain(c.K_PF, estimator_gain(
-        force_std, math.sqrt(P[1, 1]) * lever, k, c.control_period, min_gain),
-        1.0 + secant_error(math.sqrt(P[0, 0]) * lever, k)), k)
+        force_std, speed_std, k, c.control_period, min_gain),
+        1.0 + secant_error(position_std, k)), k)
         for k in NOMINAL_STIFFNESS * np.logspace(-2, 2, 41))
     _require(gain < 1.0, "controller.K_PF", c.K_PF,
              f"lower: with the force estimator the force loop's gain on a {k:.3g} N/m wall is "

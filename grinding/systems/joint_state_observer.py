@@ -31,6 +31,16 @@ def observer_gain(position_std, velocity_std, acceleration_std, period):
     return L, (np.eye(2) - L) @ P
 
 
+def along_tool_axis(plant, q, joint_std):
+    """The standard deviation of the tcp's motion along the disc axis x_T (m, or m/s) at
+    joint positions ``q`` (rad) from independent errors of ``joint_std`` (rad, or rad/s) on
+    each joint: |x_T^T J_WT| joint_std, J_WT the tcp's translational Jacobian (m/rad)."""
+    from grinding.systems.arm_model import ArmModel
+
+    arm = ArmModel(plant).evaluate(q, np.zeros(_N))
+    return float(np.linalg.norm(arm.R_WT[:, 0] @ arm.J_WT)) * joint_std
+
+
 class JointStateObserver(LeafSystem):
     r"""The joint state [q; v] the controller computes with, from the encoders' quantized
     positions and noisy velocities and the arm's model driven by the torques the controller
@@ -120,6 +130,11 @@ class JointStateObserver(LeafSystem):
         return self._gain.copy()
 
     @property
+    def position_std(self):
+        """rad: the standard deviation of each joint's position estimate (steady state)."""
+        return math.sqrt(self._covariance[0, 0])
+
+    @property
     def velocity_std(self):
         """rad/s: the standard deviation of each joint's velocity estimate (steady state)."""
         return math.sqrt(self._covariance[1, 1])
@@ -163,4 +178,4 @@ class JointStateObserver(LeafSystem):
             [q + h * v + (0.5 * h * h) * a, v + h * a, tau_ext, [1.0]]))
 
 
-__all__ = ["JointStateObserver", "observer_gain"]
+__all__ = ["JointStateObserver", "along_tool_axis", "observer_gain"]

@@ -15,6 +15,12 @@ NOMINAL_STIFFNESS = 2.0e5
 gains follow from the model"): where the stiffness estimate starts."""
 
 
+def reading_std(noise_std, resolution):
+    """N: the F/T normal force's error per sample, its noise (N) and its rounding to a
+    ``resolution`` step (N; uniform over the step: step^2 / 12)."""
+    return math.hypot(noise_std, resolution / math.sqrt(12.0))
+
+
 def model_noise(force_std, min_gain):
     """N^2 per period: the force changes the motion does not predict (the contact's tilt and
     dissipation, the wall's shape), as process noise: the variance for which the scalar
@@ -208,4 +214,4 @@ class NormalForceEstimator(LeafSystem):
 
 
 __all__ = ["NormalForceEstimator", "estimator_gain", "force_loop_gain", "model_noise",
-           "secant_error", "NOMINAL_STIFFNESS"]
+           "reading_std", "secant_error", "NOMINAL_STIFFNESS"]
