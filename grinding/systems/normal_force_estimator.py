@@ -13,6 +13,9 @@ from grinding.systems.arm_model import ArmState
 NOMINAL_STIFFNESS = 2.0e5
 """N/m: the contact stiffness the controller's gains were derived for (README, "How the
 gains follow from the model"): where the stiffness estimate starts."""
+SECANT_FORCE = 20.0
+"""N: the force change over which a stiffness secant is taken (four during eq. 14's ramp to
+90 N; 100 um on the nominal wall, 20 um on a 5 x stiffer one)."""
 
 
 def reading_std(noise_std, resolution):
@@ -53,7 +56,7 @@ def force_loop_gain(K_PF, L, rho):
     return K_PF * max(1.0, (L + 2.0 * (1.0 - L) * rho) / (2.0 - L))
 
 
-def secant_error(position_std, stiffness, secant_force=20.0):
+def secant_error(position_std, stiffness, secant_force=SECANT_FORCE):
     """A stiffness secant's three-sigma relative error: two positions with ``position_std``
     (m) each over the ``secant_force`` (N) a wall of ``stiffness`` (N/m) takes to move
     secant_force / stiffness: 3 sqrt(2) position_std stiffness / secant_force."""
@@ -134,7 +137,7 @@ class NormalForceEstimator(LeafSystem):
     """
 
     def __init__(self, force_std=0.0, speed_std=0.0, min_gain=0.0, contact_force=1.0,
-                 nominal_stiffness=NOMINAL_STIFFNESS, secant_force=20.0, gate_sigmas=6.0,
+                 nominal_stiffness=NOMINAL_STIFFNESS, secant_force=SECANT_FORCE, gate_sigmas=6.0,
                  control_period_s=1e-3):
         super().__init__()
         self._R = number(force_std, "force_std", minimum=0.0, unit="N")**2
