@@ -166,7 +166,9 @@ def test_dark_radars_are_no_measurement_and_never_nan():
 
 
 def test_no_sample_yet_reads_no_return():
-    out = Rig().out()
+    rig = Rig()
+    rig.block.GetInputPort("ranges").FixValue(rig.context, np.full(4, math.inf))
+    out = rig.out()
     assert math.isinf(out["d_wall"][0]) and out["valid"][0] == 0.0
     np.testing.assert_allclose(out["theta"], [0.0, 0.0])
 

@@ -16,9 +16,11 @@ MIN_RANGE_STD = 1e-4
 """m: the weight of a range is never that of a reading better than this. The surface model's
 own error over the radars' span is below it: on a 0.5 m column the quadric misses the circle
 by c^4 / (8 r^3) = 0.05 mm at the radars' c = 85 mm off the axis."""
-MIN_CURVATURE_STD = 0.1
-"""1/m: the prior standard deviation of each curvature, at least (a flat wall's unevenness:
-a 10 m radius)."""
+MIN_CURVATURE_STD = 0.01
+"""1/m: the prior standard deviation of each curvature, at least: a flat wall's unevenness,
+a 100 m radius, 0.04 mm of sag over the radars' 85 mm (kappa c^2 / 2). Where no motion
+spreads the returns, the prior is what holds the curvature: a looser one let small
+systematic errors of a turning tool bend the fitted surface by 0.1 mm at the radars."""
 _NO_RETURN = math.inf
 _COLLINEAR_RTOL = 1e-6
 
@@ -43,19 +45,21 @@ class WallEstimator(LeafSystem):
     **Ports.** ``ranges`` (4, m): radar i's range along +x_T from its origin o_i = (-setback,
     y_i, z_i) in T; +inf (no return), NaN or any non-finite value: no measurement.
     ``arm_state`` (abstract ``ArmState``): the controller's model at the estimated joint state
-    (``ArmModel``): the tool frame T's pose X_WT and velocity v_WT. Outputs (the per-sample
-    eq. 9 and 21 of the paper, from the estimate): ``d_wall`` (1, m) eq. (9), the smallest
+    (``ArmModel``): the tool frame T's pose X_WT and velocity v_WT. Outputs (the paper's eq. 9
+    and 21, from the estimate): ``d_wall`` (1, m) eq. (9), the smallest
     range the radars that returned in the latest sample would read now, +inf when none
     returned (the raw smallest range before the first estimate); ``theta`` (2, rad) eq. (21),
     (theta_y, theta_z) of the estimated wall normal in T, n_T ~ (1, tan theta_z,
     -tan theta_y), taken ``lead_s`` ahead on the tool's path (below), (0, 0) before the first
-    estimate; ``valid`` (1): 1 when the latest sample had at least three returns not on one
-    line (the radars see the wall's plane), else 0; ``normal`` (3): the estimated wall's unit
+    estimate; ``valid`` (1): 1 when the sample at the input has at least three returns not on
+    one line (the radars see the wall's plane), else 0 (direct feedthrough from ``ranges``,
+    the one output that is not state); ``normal`` (3): the estimated wall's unit
     inward normal at the tcp, in W (the disc axis before the first estimate). Never NaN.
 
     **Model.** The wall does not move, the radars move with the tool: each return is a point
-    of the wall in W, p = p_WT(t_s) + R_WT (o_i + r_i x), with t_s = t - ``sample_delay_s`` the
-    time the sample was taken (p_WT(t_s) = p_WT - delay v_WT). In a frame F fixed in W (T's
+    of the wall in W, p = p_WT(t_s) + R_WT(t_s) (o_i + r_i x), with t_s = t - ``sample_delay_s``
+    the time the sample was taken (p_WT - delay v_WT, R_WT turned back by delay w_WT). In a
+    frame F fixed in W (T's
     pose at the first sample with three returns) the surface near the tool is the quadric
 
         x_F = phi(y, z)^T theta,   phi = [1, y, z, y^2 / 2, y z, z^2 / 2],
@@ -103,7 +107,8 @@ class WallEstimator(LeafSystem):
 
     **Cost.** One Python callback per period, the update: a sample (at the radars' rate) costs
     two 6x6 Cholesky solves (LAPACK dposv), a period without one a comparison of the four
-    ranges; then the outputs' few scalar operations. The outputs are state: no callback.
+    ranges; then the outputs' few scalar operations. The outputs are state, but ``valid``,
+    recomputed when the held sample changes (at the radars' rate).
 
     Arguments: ``setback`` (m, >= 0) and ``radar_yz`` (4x2, m): the radars' origins in T
     (``grinding.diagram.radar_geometry``), not all on one line; ``range_noise_std`` (m, >= 0):
@@ -161,11 +166,16 @@ class WallEstimator(LeafSystem):
         self._h = h
         # The outputs, written by the update for the next period.
         self._outputs = [self.DeclareDiscreteState(initial) for initial in
-                         ([_NO_RETURN], [0.0, 0.0], [0.0], [1.0, 0.0, 0.0])]
+                         ([_NO_RETURN], [0.0, 0.0], [1.0, 0.0, 0.0])]
         self.DeclarePeriodicDiscreteUpdateEvent(period_sec=h, offset_sec=0.0,
                                                 update=self._update)
-        for name, index in zip(("d_wall", "theta", "valid", "normal"), self._outputs):
+        for name, index in zip(("d_wall", "theta", "normal"), self._outputs):
             self.DeclareStateOutputPort(name, index)
+        # valid: of the sample itself (recomputed when the held sample changes, 100 Hz).
+        self.DeclareVectorOutputPort(
+            name="valid", size=1, prerequisites_of_calc={self._ranges_port.ticket()},
+            calc=lambda context, output: output.SetAtIndex(0, float(self._sees_plane(
+                self._ranges_port.Eval(context).tolist()))))
 
     # --- the measurement update, at each new sample --------------------------------------
 
@@ -180,21 +190,25 @@ class WallEstimator(LeafSystem):
     def _measure(self, context, discrete_state, ranges, arm):
         sample = context.get_discrete_state(self._sample).get_value()
         returned = [i for i in range(4) if ranges[i] < _NO_RETURN]
-        valid = tuple(returned) in self._planes
+        valid = self._sees_plane(ranges)
         rejected, t_last = sample[9], sample[10]
         t = context.get_time()
         if returned and arm.finite:
             surface = context.get_discrete_state(self._surface).get_value()
             # The returns as points of the wall in T at the sample's time, then in W.
             points_T = np.array([[ranges[i] - self._setback, *self._yz[i]] for i in returned])
+            # The pose when the sample was taken: delay earlier (the tool moved and turned).
             p_WT = arm.p_WT - self._delay * arm.v_WT
+            wx, wy, wz = (self._delay * (arm.J_WS[:3] @ arm.v)).tolist()
+            R_WT = arm.R_WT - np.array([[0.0, -wz, wy], [wz, 0.0, -wx],
+                                        [-wy, wx, 0.0]]) @ arm.R_WT
             if surface[18] < 0.5:
                 if valid:
-                    self._start(discrete_state, arm.R_WT, p_WT, points_T)
+                    self._start(discrete_state, R_WT, p_WT, points_T)
                     rejected, t_last = 0, t
             else:
                 R_FW, p_WF = surface[6:15].reshape(3, 3), surface[15:18]
-                points_F = (points_T @ arm.R_WT.T + (p_WT - p_WF)) @ R_FW.T
+                points_F = (points_T @ R_WT.T + (p_WT - p_WF)) @ R_FW.T
                 phi = _features(points_F[:, 1], points_F[:, 2])
                 info = context.get_discrete_state(self._info).get_value()
                 Lambda, eta = info[:36].reshape(6, 6), info[36:]
@@ -208,7 +222,7 @@ class WallEstimator(LeafSystem):
                 moved = off.size >= 3 and (np.all(off > 0.0) or np.all(off < 0.0))
                 rejected = rejected + 1 if moved else 0
                 if rejected >= self._reset and valid:
-                    self._start(discrete_state, arm.R_WT, p_WT, points_T)  # the wall changed
+                    self._start(discrete_state, R_WT, p_WT, points_T)  # the wall changed
                     rejected, t_last = 0, t
                 elif accepted.any():
                     forget = math.exp(-(t - t_last) / self._memory)
@@ -221,6 +235,10 @@ class WallEstimator(LeafSystem):
         discrete_state.set_value(self._sample, [*ranges, *(float(r < _NO_RETURN)
                                                            for r in ranges),
                                                 float(valid), rejected, t_last])
+
+    def _sees_plane(self, ranges):
+        """Whether the returns among ``ranges`` are three or more, not on one line."""
+        return tuple(i for i in range(4) if math.isfinite(ranges[i])) in self._planes
 
     def _start(self, discrete_state, R_WT, p_WT, points_T):
         """The estimate from one sample's returns alone, in F = T at the sample's time."""
@@ -239,14 +257,13 @@ class WallEstimator(LeafSystem):
     def _write_outputs(self, discrete_state, arm):
         """The outputs at t_k+1 from the estimate and the pose then (p_WT + h v_WT, R_WT turned
         by h w_WT: the tool's motion over a period)."""
-        sample = discrete_state.get_value(self._sample).tolist()
-        ranges, valid = sample[:4], sample[8]
+        ranges = discrete_state.get_value(self._sample).tolist()[:4]
         surface = discrete_state.get_value(self._surface)
         returned = [i for i in range(4) if ranges[i] < _NO_RETURN]
         if surface[18] < 0.5 or not arm.finite:
             d_wall = min((ranges[i] for i in returned), default=_NO_RETURN)  # eq. (9), raw
             normal = arm.R_WT[:, 0] if arm.finite else None
-            self._set(discrete_state, d_wall, 0.0, 0.0, valid, normal)
+            self._set(discrete_state, d_wall, 0.0, 0.0, normal)
             return
         h = self._h
         wx, wy, wz = (h * (arm.J_WS[:3] @ arm.v)).tolist()  # the turn over a period
@@ -260,7 +277,7 @@ class WallEstimator(LeafSystem):
         normal = R_FW.T @ n_F
         nx, ny, nz = (R_FT.T @ n_F).tolist()
         if nx <= 0.0:  # the wall behind the radars' plane: no usable estimate
-            self._set(discrete_state, _NO_RETURN, 0.0, 0.0, 0.0, R_WT[:, 0])
+            self._set(discrete_state, _NO_RETURN, 0.0, 0.0, R_WT[:, 0])
             return
         # eq. (9): the nearest of the radars that see the wall, on the tangent plane at the
         # tcp (n_T . p = e) plus the curvature's sag under each radar.
@@ -278,14 +295,12 @@ class WallEstimator(LeafSystem):
         if self._lead > 0.0:
             _, y1, z1 = (R_FW @ (self._lead * arm.v_WT)).tolist()
             nx, ny, nz = (R_FT.T @ _surface_at(theta, y0 + y1, z0 + z1)[1]).tolist()
-        self._set(discrete_state, d_wall, math.atan(-nz / nx), math.atan(ny / nx), valid,
-                  normal)
+        self._set(discrete_state, d_wall, math.atan(-nz / nx), math.atan(ny / nx), normal)
 
-    def _set(self, discrete_state, d_wall, theta_y, theta_z, valid, normal):
-        d, th, v, n = self._outputs
+    def _set(self, discrete_state, d_wall, theta_y, theta_z, normal):
+        d, th, n = self._outputs
         discrete_state.set_value(d, [d_wall])
         discrete_state.set_value(th, [theta_y, theta_z])
-        discrete_state.set_value(v, [valid])
         if normal is not None:
             discrete_state.set_value(n, normal)
 
