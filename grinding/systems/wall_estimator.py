@@ -16,11 +16,9 @@ MIN_RANGE_STD = 1e-4
 """m: the weight of a range is never that of a reading better than this. The surface model's
 own error over the radars' span is below it: on a 0.5 m column the quadric misses the circle
 by c^4 / (8 r^3) = 0.05 mm at the radars' c = 85 mm off the axis."""
-MIN_CURVATURE_STD = 0.01
-"""1/m: the prior standard deviation of each curvature, at least: a flat wall's unevenness,
-a 100 m radius, 0.04 mm of sag over the radars' 85 mm (kappa c^2 / 2). Where no motion
-spreads the returns, the prior is what holds the curvature: a looser one let small
-systematic errors of a turning tool bend the fitted surface by 0.1 mm at the radars."""
+MIN_CURVATURE_STD = 0.1
+"""1/m: the prior standard deviation of each curvature, at least (a flat wall's unevenness:
+a 10 m radius)."""
 _NO_RETURN = math.inf
 _COLLINEAR_RTOL = 1e-6
 
