@@ -14,6 +14,8 @@ against the model of its arm and returns it complete:
 - the gains the README derives from the model (``derived_gains``), where the scenario
   leaves them out: K_Dn from Lambda_nn at the start, the wrist admittance's M_i (so
   omega_i) from the wrist's own inertia; and the wrist's feedthrough below 1;
+- the force loop's gain below 1 with the normal force estimator in it
+  (``check_force_estimation``);
 - the path's first waypoint away from the tcp at the start (``check_path_start``);
 - ``safety.joint_position_limits`` within the arm's.
 
@@ -31,6 +33,10 @@ from grinding.plant.arm import (TCP_FRAME, arm_joints, joint_limits, make_arm_mo
                                 set_arm_positions)
 from grinding.scenario import Scenario, ScenarioError
 from grinding.systems.arm_model import ArmModel, wrist_roles
+from grinding.systems.joint_state_observer import along_tool_axis, observer_gain
+from grinding.systems.normal_force_estimator import (NOMINAL_STIFFNESS, estimator_gain,
+                                                     force_loop_gain, reading_std,
+                                                     secant_error)
 from grinding.systems.wrist_admittance import admittance_gains, feedthrough_gain
 
 WRIST_TOLERANCE_M = 1e-3
@@ -58,6 +64,7 @@ def checked(scenario: Scenario) -> Scenario:
         raise ScenarioError(f"{field} = {_short(scenario.arm.q0 or scenario.task.start)}: "
                             f"the start {problems[0]}")
     check_path_start(scenario, model, q0)
+    check_force_estimation(scenario, model, q0)
     K_Dn, omega_i = derived_gains(scenario, model, q0)
     c = scenario.controller
     # The solved start replaces task.start: the scenario runs again as it ran.
@@ -361,6 +368,33 @@ def wrist_admittance_gains(scenario: Scenario, model, q0, omega_i) -> tuple:
     M_i = w.K_i / omega_i**2
     return admittance_gains(omega_i * np.sqrt(stiffness_shares(model, q0)), w.zeta_i,
                             np.full(3, M_i))
+
+
+def check_force_estimation(scenario: Scenario, model, q0) -> None:
+    """The force loop with the normal force estimator in it (``NormalForceEstimator``): on a
+    stiff wall its gain is K_PF times the estimate's largest answer to the true force, which
+    is 1 while the stiffness estimate does not exceed the wall's, and (L + 2 (1 - L) rho) /
+    (2 - L) when it does by rho (``force_loop_gain``). rho: a secant's three-sigma error from
+    the encoders' count at the tcp (at the start ``q0``); L: the estimator's gain there (at
+    least the F/T low-pass's step); over walls from 1/100 to 100 times the nominal
+    stiffness. ScenarioError naming ``controller.K_PF`` if it reaches 1."""
+    c, encoders, ft = scenario.controller, scenario.sensors.encoders, \
+        scenario.sensors.force_torque
+    _, P = observer_gain(encoders.position_resolution / math.sqrt(12),
+                         encoders.velocity_noise_std, c.estimation.joint_acceleration_std,
+                         c.control_period)
+    speed_std, position_std = (along_tool_axis(model, q0, math.sqrt(P[i, i])) for i in (1, 0))
+    force_std = reading_std(ft.noise_std[3], ft.resolution[3])
+    min_gain = -math.expm1(-2 * math.pi * c.wrench_filter_hz * c.control_period)
+    gain, k = max((force_loop_gain(c.K_PF, estimator_gain(
+        force_std, speed_std, k, c.control_period, min_gain),
+        1.0 + secant_error(position_std, k)), k)
+        for k in NOMINAL_STIFFNESS * np.logspace(-2, 2, 41))
+    if gain >= 1.0:
+        raise ScenarioError(
+            f"controller.K_PF = {c.K_PF}: must be lower: with the force estimator the force loop's "
+            f"gain on a {k:.3g} N/m wall is {gain:.3f} (it must be < 1; the encoders' count at "
+            "the tcp makes the stiffness estimate's three-sigma error too large for it)")
 
 
 def check_path_start(scenario: Scenario, model, q0) -> None:

@@ -33,13 +33,15 @@ from grinding.systems.ft_tare import FtTare
 from grinding.systems.grinding_disturbance import GrindingDisturbance
 from grinding.systems.hybrid_force_position_law import HybridForcePositionLaw
 from grinding.systems.joint_limit_guard import JointLimitGuard
+from grinding.systems.joint_state_observer import JointStateObserver, along_tool_axis
+from grinding.systems.normal_force_estimator import NormalForceEstimator, reading_std
 from grinding.systems.orientation_command import OrientationCommand
 from grinding.systems.position_loop import PositionLoop
-from grinding.systems.radar_orientation import RadarOrientation
 from grinding.systems.selection_blender import SelectionBlender
 from grinding.systems.supervisor import COMMAND, COMMAND_SIZES, Supervisor, safe_switch
 from grinding.systems.tool_kinematics import ToolKinematics
 from grinding.systems.trajectory_source import TrajectorySource
+from grinding.systems.wall_estimator import WallEstimator
 from grinding.systems.wrist_admittance import WristAdmittance
 from grinding.systems.wrench_filter import WrenchFilter
 from grinding.visualization import add_visualizers
@@ -88,6 +90,8 @@ MONITORED = {
     "f_cmd": ("force_control_loop", "f_cmd"),
     "t_impact": ("force_control_loop", "t_impact"),
     "f_measured": ("normal_force_from_ft", None),
+    "f_estimate": ("normal_force_estimator", "f_normal"),
+    "contact_stiffness": ("normal_force_estimator", "stiffness"),
     "d_wall": ("radar_orientation", "d_wall"),
     "theta": ("radar_orientation", "theta"),
     "q_cmd": ("orientation_command", "q_cmd"),
@@ -99,7 +103,8 @@ MONITORED = {
     "ft_tare": ("ft_tare", "tare"),
 }
 """Controller signals logged, by name."""
-AT_UPDATE = ("f_measured", "s_f", "pause", "f_cmd", "force_limiter_active", "loop_command")
+AT_UPDATE = ("f_measured", "f_estimate", "contact_stiffness", "s_f", "pause", "f_cmd",
+             "force_limiter_active", "loop_command")
 """Of MONITORED, the outputs fed through by a block whose state changes at the update:
 logged as the blocks read them at the update (``build_diagram`` samples them there), since
 evaluated afterwards they would mix the new state with the old reading and cost a second
@@ -168,14 +173,21 @@ def build_controller(scenario: Scenario, *, open_signals=(),
     add = _adder(builder, replace)
 
     arm_model = add("arm_model", ArmModel(model, roles))
+    observer, force_estimator = add_estimators(builder, scenario, model, q0, add)
     trajectory = add("trajectory_generator", make_trajectory(scenario, model))
     kinematics = add("direct_kinematics", ToolKinematics())
     K_Pr, K_Dr = PositionLoop.gains_from_bandwidth(c.position_bandwidth)
     position = add("position_control_loop", PositionLoop(K_Pr, K_Dr))
     setback, radar_yz = radar_geometry(model)
-    radar = add("radar_orientation", RadarOrientation(radar_yz))
+    # The paper's radar-based orientation (eqs. 9, 21), from the wall's surface in W.
+    radar = add("radar_orientation", WallEstimator(
+        setback, radar_yz, range_noise_std=scenario.sensors.radars.noise_std,
+        curvature_max=c.wall_curvature_max, memory_s=c.estimation.wall_memory_s,
+        outlier_sigmas=c.estimation.outlier_sigmas, sample_delay_s=period,
+        lead_s=1.0 / wrist.orientation_gain, control_period_s=period))
     wrench_filter = add("wrench_filter", WrenchFilter(c.wrench_filter_hz, period))
-    # F_res: the wall's push on the tool is along -x of the sensor frame (= tool axis).
+    # The reading's normal force for the safety layer (the wall pushes along -x_S, the disc
+    # axis): the sensor itself, no model between it and the reflex.
     normal_force = add("normal_force_from_ft", MatrixGain(np.array([[0, 0, 0, -1.0, 0, 0]])))
     d_initial = blender_d_final(c, setback, radar_yz) - c.d_final_gap
     blender = add("selection_blender", SelectionBlender(
@@ -204,18 +216,21 @@ def build_controller(scenario: Scenario, *, open_signals=(),
                                  tare_s=c.ft_tare_s, control_period_s=period))
     supervisor, S = add_supervisor(builder, scenario, add)
 
-    builder.ExportInput(arm_model.GetInputPort("measured_state"), "measured_state")
+    builder.ExportInput(observer.GetInputPort("measured_state"), "measured_state")
     builder.ConnectInput("measured_state", supervisor.GetInputPort("measured_state"))
     connect = builder.Connect
-    for system in (kinematics, law, orientation, admittance, guard, tare, supervisor):
+    connect(observer.GetOutputPort("state_estimate"), arm_model.GetInputPort("measured_state"))
+    for system in (kinematics, law, orientation, admittance, guard, tare, supervisor, observer,
+                   radar, force_estimator):
         connect(arm_model.GetOutputPort("arm_state"), system.GetInputPort("arm_state"))
     builder.ExportInput(tare.GetInputPort("wrench"), "wrench")
     builder.ConnectInput("wrench", supervisor.GetInputPort("wrench"))
     connect(tare.GetOutputPort("wrench_tared"), S["wrench"].GetInputPort("healthy"))
-    connect(S["wrench"].get_output_port(), wrench_filter.GetInputPort("wrench"))
+    for port in (wrench_filter.GetInputPort("wrench"), normal_force.get_input_port(),
+                 observer.GetInputPort("wrench"), force_estimator.GetInputPort("wrench")):
+        connect(S["wrench"].get_output_port(), port)
     connect, check = open_wiring(builder, open_signals)
-    for port in (normal_force.get_input_port(), admittance.GetInputPort("wrench")):
-        connect(wrench_filter.GetOutputPort("wrench_filtered"), port)
+    connect(wrench_filter.GetOutputPort("wrench_filtered"), admittance.GetInputPort("wrench"))
     builder.ExportInput(radar.GetInputPort("ranges"), "ranges")
     builder.ConnectInput("ranges", supervisor.GetInputPort("ranges"))
     connect(radar.GetOutputPort("d_wall"), tare.GetInputPort("d_wall"))
@@ -232,18 +247,22 @@ def build_controller(scenario: Scenario, *, open_signals=(),
     connect(radar.GetOutputPort("d_wall"), blender.GetInputPort("d_wall"))
     connect(radar.GetOutputPort("valid"), blender.GetInputPort("radars_valid"))
     connect(blender.GetOutputPort("pause"), trajectory.GetInputPort("pause"))
-    for system in (blender, force, limiter):
-        connect(normal_force.get_output_port(), system.GetInputPort("normal_force_measured"))
+    for system in (blender, force):
+        connect(force_estimator.GetOutputPort("f_normal"),
+                system.GetInputPort("normal_force_measured"))
+    connect(normal_force.get_output_port(), limiter.GetInputPort("normal_force_measured"))
     connect(blender.GetOutputPort("s_f"), force.GetInputPort("s_f"))
     connect(blender.GetOutputPort("wall_seen"), force.GetInputPort("wall_seen"))
     connect(position.GetOutputPort("alpha_v"), law.GetInputPort("alpha_v"))
     connect(force.GetOutputPort("f_cmd"), limiter.GetInputPort("f_cmd"))
     connect(radar.GetOutputPort("theta"), orientation.GetInputPort("theta"))
+    connect(radar.GetOutputPort("normal"), force_estimator.GetInputPort("normal"))
     connect(radar.GetOutputPort("valid"), orientation.GetInputPort("valid"))
     connect(orientation.GetOutputPort("q_cmd"), admittance.GetInputPort("q_cmd"))
     connect(law.GetOutputPort("tau"), torques.get_input_port(0))
     connect(admittance.GetOutputPort("tau"), torques.get_input_port(1))
     connect(torques.get_output_port(), guard.GetInputPort("tau"))
+    connect(guard.GetOutputPort("tau"), observer.GetInputPort("tau"))
     builder.ExportOutput(guard.GetOutputPort("tau"), "actuation")
     builder.ExportOutput(guard.GetOutputPort("active"), "joint_guard_active")
     builder.ExportOutput(supervisor.GetOutputPort("drive_stop"), "drive_stop")
@@ -300,6 +319,29 @@ def add_supervisor(builder: DiagramBuilder, scenario: Scenario, add=None):
         connect(supervisor.GetOutputPort(f"{name}_select"),
                 S[name].get_port_selector_input_port())
     return supervisor, S
+
+
+def add_estimators(builder: DiagramBuilder, scenario: Scenario, model, q0, add=None):
+    """Adds the joint state observer and the normal force estimator (issue 17), configured
+    from the sensors' data sheet figures (``scenario.sensors``), and returns them for the
+    caller to wire (the wall's estimator is the radar orientation block); ``q0`` (rad) the
+    start, where the tool axis's speed noise is worked out. ``add(name, system)`` adds each
+    (default: ``builder.AddNamedSystem``)."""
+    c, sensors = scenario.controller, scenario.sensors
+    period = c.control_period
+    encoders, ft = sensors.encoders, sensors.force_torque
+    add = add or builder.AddNamedSystem
+    own = JointStateObserver(
+        model, position_resolution=encoders.position_resolution,
+        velocity_noise_std=encoders.velocity_noise_std,
+        acceleration_std=c.estimation.joint_acceleration_std, control_period_s=period)
+    observer = add("joint_state_observer", own)
+    force_estimator = add("normal_force_estimator", NormalForceEstimator(
+        force_std=reading_std(ft.noise_std[3], ft.resolution[3]),
+        speed_std=along_tool_axis(model, q0, own.velocity_std),
+        min_gain=WrenchFilter(c.wrench_filter_hz, period).smoothing,
+        contact_force=c.contact_force_threshold, control_period_s=period))
+    return observer, force_estimator
 
 
 def add_safety(builder: DiagramBuilder, scenario: Scenario, model, add=None):

@@ -18,9 +18,10 @@ difference step).
 The grinding torque's noise and impacts are off (they are inputs, not part of the loop).
 
 Held, not in the model: the radars between their 100 Hz samples (the map is that of a
-tick at which they hold), hence the radar loop (radars -> OrientationCommand's desired
-axis, 5 1/s) is open, and OrientationCommand's desired axis itself (a unit vector, whose
-update is undefined off the sphere); see ``Linearization.held`` for every entry.
+tick at which they hold), hence the radar loop (radars -> the wall estimator ->
+OrientationCommand's desired axis, 5 1/s) is open, with the wall estimator's state, and
+OrientationCommand's desired axis itself (a unit vector, whose update is undefined off the
+sphere); see ``Linearization.held`` for every entry.
 
 Variants of a settled contact (``variant``: other gains, F/T filter, an extra sample of
 delay on the F/T reading) take its state: at a settled contact the state hardly depends
@@ -53,11 +54,15 @@ WRIST_TORQUE = "wrist_admittance.tau"
 LOOPS = (FORCE_COMMAND, WRIST_TORQUE)
 WRENCH = "world.wrench"
 HOLD = ("grinding/controller/orientation_command:axis_W", "grinding/controller/supervisor",
-        "grinding/controller/ft_tare")
+        "grinding/controller/ft_tare", "grinding/controller/radar_orientation")
 """Entries held (``grinding.linearize``): the desired disc axis, a unit vector; the
 supervisor's and the F/T tare's state, which healthy do not act on the loop (the last
 readings the freeze checks compare, counters, a safe command not selected; the offset, fixed
-once tared)."""
+once tared); the wall estimator's (``WallEstimator``: the fitted surface, its information,
+the latest sample, its outputs), the radar loop being open (module docstring). Free, its
+information decays by the forgetting factor with no radar sample in the tick, which the
+map turns into a spurious growing mode (|z| = 1.0020 on the paper's contact, as
+e^(h / wall_memory_s) = 1.0020)."""
 STEP = 1e-6
 """Relative difference step (entry v moves by STEP (1 + |v|), a tenth or a hundredth of
 it where the map is not linear at that scale, ``grinding.linearize``). On the paper's
@@ -188,9 +193,9 @@ def _controller_output(op: Operating, name: str) -> np.ndarray:
 
 
 def variant(op: Operating, scenario: Scenario, extra_delay: int | None = None) -> Operating:
-    """The loop of ``scenario`` (other gains, filter, wall) in the state of ``op``; the
-    delay's samples hold the F/T reading of ``op``."""
-    scenario = linearization_scenario(scenario)
+    """The loop of ``scenario`` (``op.scenario`` with other gains, filter, wall) in the
+    state of ``op``; the delay's samples hold the F/T reading of ``op``. Not checked again:
+    ``op.scenario`` was, and the gains past the checks' bounds are what the map explores."""
     extra_delay = op.extra_delay if extra_delay is None else extra_delay
     diagram, built = loop_diagram(scenario, extra_delay)
     context = diagram.CreateDefaultContext()
