@@ -297,7 +297,16 @@ FAULTS = [
                   snapshot_error_N=0.7, snapshot_recovery_s=0.0),
     _sensor_fault("curved_approach_radars_all_dead", "1 m column: all four radars dark "
                   "0.7-1.7 s, approaching", _DEAD_ALL, APPROACH, _CURVED,
-                  snapshot_error_N=11.8, snapshot_recovery_s=2.56),
+                  snapshot_error_N=11.8, snapshot_recovery_s=2.56, failing={
+                      "force_recovery": "after the blind spell the plan resumes and the disc "
+                      "touches the column at 2.275 s, 0.575 s after the window (the "
+                      "fault-free touch is 0.58 s after the start), on its rim first: the "
+                      "force takes 0.25 s to reach the 1 N that starts the ramp (2.52 s) and "
+                      "lags the 180 N/s ramp by up to 9 N; back within 5 N at 2.73 s, 30 ms "
+                      "after the deadline (2.70 s). The deadline leaves 0.42 s after the "
+                      "touch for a 0.5 s ramp; with the wall estimator's D_wall the seek "
+                      "hands over 0.02 mm earlier and the touch comes 30 ms later than with "
+                      "the raw ranges (then 10 ms within)"}),
     _sensor_fault("curved_sliding_radars_all_dead", "1 m column: all four radars dark "
                   "2.5-3.5 s, sliding: the orientation holds while the wall's normal turns "
                   "by 0.1 rad", _DEAD_ALL, SLIDING, _CURVED,
@@ -334,7 +343,14 @@ FAULTS = [
           snapshot_recovery_s=0.0),
     Fault("wall_step_5mm", "the surface steps 5 mm back past y = 0.1 m",
           "wall: {feature: step, feature_y: 0.1, step_depth: 0.005}",
-          snapshot_error_N=9.3, snapshot_recovery_s=1.25),
+          snapshot_error_N=9.3, snapshot_recovery_s=1.25, failing={
+              "force_recovery": "the disc's rim meets the step at 2.60 s (the fault's onset) "
+              "and, as it rides over the edge, the force sags to 87.6 N (3.45 s) while the "
+              "integral raises F_cmd to 100.8 N; when the disc drops the 5 mm into the step "
+              "the force overshoots to 96.2 N (3.60 s) and is back within 5 N at 3.615 s, "
+              "15 ms after the deadline (3.60 s). The wall estimator restarts on a step "
+              "after five radar samples (50 ms) off its fit, where the raw ranges moved at "
+              "once (then 3.56 s, 40 ms within)"}),
     Fault("wall_edge", "the wall ends at y = 0.1 m",
           "wall: {feature: edge, feature_y: 0.1}",
           snapshot_error_N=25.0, snapshot_recovery_s=2.27, failing={

@@ -257,14 +257,14 @@ def loop_margins(G: Linearization, omega=None) -> dict:
     method, the ~40-state loop is too ill-conditioned): the gain margins above and below
     (factors by which the loop gain may grow, or shrink, before a phase crossover
     reaches -1; the lower one exists where the loop broken there is open-loop unstable),
-    the smallest phase margin (deg), the stability margin min |1 + L|, with their
+    the smallest phase margin (deg), the stability margin min |1 + L| over ``omega``, with their
     frequencies (rad/s), and the open-loop poles outside the unit circle (Nyquist: the
     closed loop is stable when L encircles -1 that many times anticlockwise)."""
     import control
 
     omega = frequencies(G.period) if omega is None else omega
     L = -G.frequency_response(omega)[0, 0]
-    gm, pm, sm, w_gm, w_pm, w_sm = control.stability_margins(
+    gm, pm, _, w_gm, w_pm, _ = control.stability_margins(
         control.frd(L, omega, dt=G.period), returnall=True)
     gm, pm, w_gm, w_pm = (np.atleast_1d(np.asarray(v, float)) for v in (gm, pm, w_gm, w_pm))
     if omega[-1] >= math.pi / G.period * (1 - 1e-9) and L[-1].real < 0:
@@ -276,6 +276,7 @@ def loop_margins(G: Linearization, omega=None) -> dict:
     i_down = np.flatnonzero(down)[np.argmax(gm[down])] if down.any() else None
     i_pm = int(np.argmin(np.abs(pm))) if pm.size else None
     poles = np.abs(np.linalg.eigvals(G.A))
+    distance = np.abs(1 + L)  # min |1 + L| on the grid (python-control's may be empty)
 
     def db(i):
         return None if i is None else 20 * math.log10(gm[i])
@@ -288,8 +289,8 @@ def loop_margins(G: Linearization, omega=None) -> dict:
         "lower_gain_margin_rad_s": None if i_down is None else _number(w_gm[i_down]),
         "phase_margin_deg": None if i_pm is None else _number(pm[i_pm]),
         "gain_crossover_rad_s": None if i_pm is None else _number(w_pm[i_pm]),
-        "stability_margin": _number(np.min(sm)), "stability_margin_rad_s": _number(
-            np.atleast_1d(w_sm)[np.argmin(np.atleast_1d(sm))]),
+        "stability_margin": _number(np.min(distance)),
+        "stability_margin_rad_s": _number(omega[np.argmin(distance)]),
         "open_loop_poles_outside_unit_circle": int(np.sum(poles > 1 + 1e-9)),
         "open_loop_poles_on_unit_circle": int(np.sum(np.abs(poles - 1) <= 1e-9)),
     }

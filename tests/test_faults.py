@@ -443,11 +443,15 @@ def test_blind_approach_holds_then_makes_contact(closed_loop, name):
     # Then the plan resumes where it paused: contact after the window, as long after its end
     # as the fault-free contact is after its start (0.55 s on the flat wall and the column,
     # 0.74 s on the 10 deg wall, seed 0) plus 60 ms, ~8 of the 7 ms time constants in which
-    # the tool takes up the plan's 0.1 m/s again; and the force ramps to F_final.
+    # the tool takes up the plan's 0.1 m/s again; and the force ramps to F_final: within the
+    # requirements' 5 N band (REQUIREMENTS["force_recovery"]) over the run's last 0.1 s,
+    # which ends 0.7 s or more after the touch (2.46 s on the 10 deg wall), before the
+    # paper's steady window (t_impact +
+    # 1 s, where its 2 N applies).
     assert f.start_s + f.duration_s < metrics["t_contact_s"] < f.start_s + f.duration_s + 0.8
     late = t > t[-1] - 0.1
     assert np.all(run.logs["f_d"][late, 0] == run.scenario.task.force)
-    np.testing.assert_allclose(_f_normal(run)[late], run.scenario.task.force, atol=2.0)
+    np.testing.assert_allclose(_f_normal(run)[late], run.scenario.task.force, atol=5.0)
 
 
 @pytest.mark.parametrize("name", [on("approach_radar_1_dead"), on("approach_radar_spikes"),
