@@ -137,21 +137,17 @@ def _measure(seconds, scenario_path=None):
     # pydrake's modules first (they extend LeafSystem's bindings when loaded), then the
     # wrappers, then grinding (whose modules bind ValueProducer when imported).
     import pydrake.all  # noqa: F401
-    from pydrake.systems.analysis import Simulator
     from pydrake.systems.framework import Diagram
     timers = _instrument()
     overhead = _overhead_per_call(timers)
 
-    from grinding.diagram import build_diagram
-    from grinding.plant.world import world_plant
+    from grinding.checks import checked
     from grinding.scenario import load_scenario
+    from grinding.simulate import make_simulator
 
-    scenario = load_scenario(scenario_path)
-    built = build_diagram(scenario)
-    simulator = Simulator(built.diagram)
+    scenario = checked(load_scenario(scenario_path))
+    built, simulator = make_simulator(scenario)
     context = simulator.get_mutable_context()
-    plant = world_plant(built.world)
-    plant.SetPositions(plant.GetMyMutableContextFromRoot(context), scenario.arm.q0)
     simulator.Initialize()
     simulator.AdvanceTo(START_S)
     timers.on = True

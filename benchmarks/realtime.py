@@ -29,12 +29,13 @@ from pydrake.systems.controllers import InverseDynamicsController
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
-from grinding.diagram import build_diagram
+from grinding.checks import checked
 from grinding.plant.arm import TCP_FRAME, add_arm, make_arm_model
 from grinding.plant.wall import add_wall
 from grinding.plant.world import (PLANT_CONFIG, build_world, disc_geometry_id, set_disc_contact,
                                   world_plant)
 from grinding.scenario import Scenario
+from grinding.simulate import make_simulator
 
 START_S = 2.0
 """s: the paper's scenario is then in full-face contact at F_final (ramp done at ~1.8 s)."""
@@ -71,7 +72,7 @@ def floor_diagram(scenario, target):
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlant(
         MultibodyPlantConfig(time_step=scenario.plant.time_step, **PLANT_CONFIG), builder)
-    arm = add_arm(plant)
+    arm, _ = add_arm(plant)
     add_wall(plant, scenario.wall, scenario.contact)
     plant.Finalize()
     set_disc_contact(plant, scene_graph, disc_geometry_id(plant), scenario)
@@ -101,12 +102,9 @@ machine whose speed drifts (other jobs) slows them alike and their ratio holds."
 
 def closed_loop(scenario):
     """The paper's scenario's closed loop, advanced to START_S: (simulator, q there)."""
-    built = build_diagram(scenario)
-    simulator = Simulator(built.diagram)
-    context = simulator.get_mutable_context()
+    built, simulator = make_simulator(scenario)
     plant = world_plant(built.world)
-    plant_context = plant.GetMyMutableContextFromRoot(context)
-    plant.SetPositions(plant_context, scenario.arm.q0)
+    plant_context = plant.GetMyMutableContextFromRoot(simulator.get_mutable_context())
     simulator.Initialize()
     simulator.AdvanceTo(START_S)
     return simulator, plant.GetPositions(plant_context).copy()
@@ -150,7 +148,7 @@ def main():
     parser.add_argument("--no-blocks", action="store_true",
                         help="skip the per-block costs")
     args = parser.parse_args()
-    scenario = Scenario()
+    scenario = checked(Scenario())
     loop, q = closed_loop(scenario)
     floor, floor_plant, floor_context = held(floor_diagram, scenario, q)
     world, world_plant_, world_context = held(world_diagram, scenario, q)

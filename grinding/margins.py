@@ -69,10 +69,10 @@ it where the map is not linear at that scale, ``grinding.linearize``). On the pa
 contact 1e-7, 1e-6 and 1e-5 give spectral radii within 3e-6 and phase margins within
 0.02 deg (``grinding.margins_report.step_study``)."""
 STEPS = (1e-7, 1e-6, 1e-5)
-FILTER = "grinding/controller/wrench_filter"
-"""The F/T low-pass (WrenchFilter), whose state a validation run perturbs."""
-FILTER_FORCE = "wrench_filtered[3]"
-"""Its output's force along x_S, the disc axis ([torque; force] in S)."""
+FORCE_LOOP = "grinding/controller/force_control_loop"
+"""The force loop (ForceLoop), whose integral a validation run kicks."""
+INTEGRAL = "force_error_integral[0]"
+"""Its integral of F_d - F_res (N s), the state behind K_IF I in F_cmd (eq. 7)."""
 
 
 def linearization_scenario(scenario: Scenario) -> Scenario:
@@ -475,17 +475,19 @@ TRIAL_MEAN_S = 0.02
 
 
 def trial(op: Operating, duration: float = 0.4, kick: float = 1.0) -> Trial:
-    """Runs ``op`` for ``duration`` s after a ``kick`` (N) of the F/T filter's normal-force
-    state (the controller reads 1 N more push than there is) and measures what of the
-    normal force's oscillation (``Trial``) is left in the second half."""
+    """Runs ``op`` for ``duration`` s after a ``kick`` (N) of the force command (the force
+    loop's integral raised by kick / K_IF: F_cmd steps up by ``kick``, eq. 7) and measures
+    what of the normal force's oscillation (``Trial``) is left in the second half."""
+    K_IF = op.scenario.controller.K_IF
+    if not K_IF > 0:
+        raise ValueError("trial: the kick goes through the force loop's integral, K_IF > 0")
     context = op.context.Clone()
-    # The filter's state entry behind its output's force along x_S (wrench_filtered is
-    # [torque; force] in S), found by its label, not by its index in the block.
+    # The integral's state entry, found by its label, not by its index in the block.
     entry = next(e for e in label_states(op.diagram, context)
-                 if e.system == FILTER and e.meaning.lstrip("-> ") == FILTER_FORCE)
-    sub = dict(leaves(op.diagram))[FILTER].GetMyMutableContextFromRoot(context)
+                 if e.system == FORCE_LOOP and e.meaning.lstrip("-> ") == INTEGRAL)
+    sub = dict(leaves(op.diagram))[FORCE_LOOP].GetMyMutableContextFromRoot(context)
     x = sub.get_discrete_state(entry.group).CopyToVector()
-    x[entry.index] -= kick  # the sensor reads the wall's push along -x_S
+    x[entry.index] += kick / K_IF
     sub.SetDiscreteState(entry.group, x)
     simulator = Simulator(op.diagram, context)
     simulator.Initialize(InitializeParams(suppress_initialization_events=True))
