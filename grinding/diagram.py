@@ -2,7 +2,8 @@
 
 ``build_controller`` wires the blocks of ``grinding.systems`` into a Diagram named
 ``controller`` that reads only the sensors (``measured_state``, ``wrench``, ``ranges``) and
-writes ``actuation``; its signals for logging leave it as one ``telemetry`` port. 
+writes ``actuation`` (and ``drive_stop``: the supervisor asking the drives for their own
+safe stop); its signals for logging leave it as the ``telemetry`` ports.
 ``build_diagram`` closes the loop around ``build_world`` and adds the grinding process
 (eqs. 22-24) and one logger. Every gain comes from the scenario and the arm's model
 (``grinding.checks.derived_gains``); see the README's design notes for how each is

@@ -459,6 +459,21 @@ def _back_in_band(t, error, since: float):
     return float(t[outside[-1] + 1]) if outside[-1] + 1 < len(t) else None
 
 
+
+def _verdict(fault: Fault, met: dict, run) -> dict:
+    """A row's head: the requirements ``met`` (name -> bool), which failed and, for those
+    the fault declares failing, their causes (``Fault.failing``)."""
+    failed = [key for key, ok in met.items() if not ok]
+    return {
+        "fault": fault.name,
+        "meets_requirements": not failed,
+        "failed": failed,
+        "cause": "; ".join(f"{key}: {fault.failing[key]}" for key in failed
+                           if key in fault.failing),
+        "requirements": met,
+        "failure": run.failure,
+    }
+
 def evaluate(fault: Fault, run, metrics: dict) -> dict:
     """One row of the matrix from a run of ``fault`` and its metrics: the measured values
     against each of ``REQUIREMENTS``, which failed and the documented cause, and the
@@ -499,21 +514,13 @@ def evaluate(fault: Fault, run, metrics: dict) -> dict:
         "joint_limits": not joints,
         "no_safe_stop": stop is None,
     }
-    failed = [key for key, ok in met.items() if not ok]
-
     error_from_onset = _finite_max(error[t >= onset])
     recovery = None
     if completed and math.isfinite(onset):
         back_from_onset = _back_in_band(t, error, onset)
         recovery = None if back_from_onset is None else back_from_onset - onset
     return {
-        "fault": fault.name,
-        "meets_requirements": not failed,
-        "failed": failed,
-        "cause": "; ".join(f"{key}: {fault.failing[key]}" for key in failed
-                           if key in fault.failing),
-        "requirements": met,
-        "failure": run.failure,
+        **_verdict(fault, met, run),
         "normal_force_max_after_impact_N": limits["normal_force_max_after_impact_N"],
         "normal_force_limit_N": limits["normal_force_limit_N"],
         "actuation_nonfinite_samples": nonfinite,
@@ -605,15 +612,8 @@ def _safe_state_row(fault: Fault, run, metrics, completed, nonfinite, joints) ->
         "held": shown and speed_mm_s <= 1e3 * HELD_SPEED_MPS,
         "joint_limits": not joints,
     }
-    failed = [key for key, ok in met.items() if not ok]
     return {
-        "fault": fault.name,
-        "meets_requirements": not failed,
-        "failed": failed,
-        "cause": "; ".join(f"{key}: {fault.failing[key]}" for key in failed
-                           if key in fault.failing),
-        "requirements": met,
-        "failure": run.failure,
+        **_verdict(fault, met, run),
         "safe_stop": stop,
         "expected_cause": fault.safe_stop,
         "t_fault_s": onset,
