@@ -281,8 +281,9 @@ def derived_gains(scenario: Scenario, model, q0) -> tuple:
     eq. (2) along the disc axis, k and d the design wall's (``controller``); omega_i =
     sqrt(K_i / M_i) with M_i the admittance inertia at which the wrist's feedthrough
     (``feedthrough_gain``, largest over joints 4-6, each joint's own inertia H_ii at q0,
-    the stiffness ``wrist_admittance_gains``') is ``controller.wrist.feedthrough_gain``. ScenarioError if K_Dn would be negative or a
-    given omega_i feeds back with a gain of 1 or more."""
+    the stiffness ``wrist_admittance_gains``') is ``controller.wrist.feedthrough_gain``.
+    ScenarioError if K_Dn would be negative or a given omega_i feeds back with a gain of 1
+    or more."""
     c, w = scenario.controller, scenario.controller.wrist
     state = ArmModel(model).evaluate(q0, np.zeros(6))
     K_Dn = c.K_Dn

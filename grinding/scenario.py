@@ -175,8 +175,8 @@ PROJECT_ARM_Q0 = (0.0, 0.420849, -0.1475772, 0.0, -0.2732677, 0.0)
 @dc.dataclass
 class Arm:
     """The robot (issue 12): any 6-R arm with a spherical wrist, from its model file, with
-    the project's tool (grinding/models/grinding_tool.urdf: the F/T sensor, the grinder, the disc and
-    the radars) welded to its flange. ``grinding.checks`` checks the model when a scenario
+    the project's tool (grinding/models/grinding_tool.urdf: the F/T sensor, the grinder, the
+    disc and the radars) welded to its flange. ``grinding.checks`` checks the model when a scenario
     is run: six actuated revolute joints in a chain from the base to the flange, with effort
     and velocity limits; the axes of joints 4-6 meeting in one point; the start within the
     limits and away from singularities."""
@@ -216,8 +216,8 @@ class Task:
     """The grinding task as planned: the tcp's path and the force to hold (Section III).
 
     The path starts at the tcp's initial position (from ``arm.q0``, or ``start``), goes to
-    each waypoint in turn (jerk-limited, stopping at each) and waits ``dwell_s`` there. The first waypoint
-    is the approach: 2 cm behind where the planner believes the wall is, so the tool meets
+    each waypoint in turn (jerk-limited, stopping at each) and waits ``dwell_s`` there. The
+    first waypoint is the approach: 2 cm behind where the planner believes the wall is, so the tool meets
     the wall however far it really is; the force loop then holds the tool on it.
     """
 

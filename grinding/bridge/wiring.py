@@ -80,8 +80,8 @@ def add_controller_side(builder, scenario: Scenario, controller, bus) -> dict:
     b, h = scenario.bridge, scenario.controller.control_period
     receiver = builder.AddNamedSystem("status_receiver", StatusReceiver(bus, h))
     watchdog = builder.AddNamedSystem("controller_watchdog", ControllerWatchdog(
-        make_arm_model(scenario.arm), normal_ages(scenario), b.status_timeout_s, b.hold_time_constant_s,
-        h))
+        make_arm_model(scenario.arm), normal_ages(scenario), b.status_timeout_s,
+        b.hold_time_constant_s, h))
     sender = builder.AddNamedSystem("command_sender", CommandSender(bus, h))
     for name in SENSORS:
         builder.Connect(receiver.GetOutputPort(name), controller.GetInputPort(name))

@@ -8,8 +8,8 @@ SceneGraph, with named ports:
 - sensor outputs, what the controller may read: ``measured_state`` (12: encoders, rad and
   rad/s), ``wrench`` (6: F/T sensor, [N m; N] in the sensor frame), ``ranges`` (4: radars, m);
 - ground truth, for the grinding process, metrics and visualisation only: ``arm_state``,
-  ``contact_results``, ``body_poses``, ``query_object``, ``v_tool``, ``a_tool``, ``f_norm``, ``contact_area``,
-  ``contact_truth`` (see ``ContactMonitor``).
+  ``contact_results``, ``body_poses``, ``query_object``, ``v_tool``, ``a_tool``, ``f_norm``,
+  ``contact_area``, ``contact_truth`` (see ``ContactMonitor``).
 
 When the task has an area, the world also holds ``removal_map``
 (``grinding.plant.removal_map.RemovalMap``), whose state is the depth ground over it.
@@ -58,8 +58,8 @@ def set_disc_contact(plant, scene_graph, disc_id, scenario: Scenario) -> None:
     hint (the disc's tessellation, the contact's main cost); against a rigid mesh wall it
     also makes the disc's backing pad compliant, with the wall's pressure stiffness.
 
-    The pad is the disc's collision cylinder (grinding/models/grinding_arm.urdf: disc and pad, 20 mm):
-    Drake's pressure field in a compliant cylinder rises as ``E * depth / (length / 2)``
+    The pad is the disc's collision cylinder (grinding/models/grinding_tool.urdf: disc and
+    pad, 20 mm): Drake's pressure field in a compliant cylinder rises as ``E * depth / (length / 2)``
     from its face, so ``E = pressure_stiffness * length / 2`` presses like the compliant
     box (tests/test_mesh_wall.py), and 10 mm of field leaves room for the 2.8 mm a 5 mm
     wave's crest sinks the pad at 90 N."""

@@ -125,7 +125,8 @@ class WallEstimator(LeafSystem):
         self._setback = number(setback, "setback", minimum=0.0, unit="m")
         yz = np.asarray(radar_yz, dtype=float)
         if yz.shape != (4, 2) or not np.all(np.isfinite(yz)):
-            raise ValueError(f"radar_yz must be a finite 4x2 array of (y, z) in m, got {radar_yz!r}")
+            raise ValueError(f"radar_yz must be a finite 4x2 array of (y, z) in m, "
+                             f"got {radar_yz!r}")
         self._yz = [tuple(p) for p in yz.tolist()]
         self._planes = set()  # subsets of radars whose returns span a plane
         for k in (3, 4):
