@@ -237,8 +237,13 @@ def _workers(text: str) -> int:
 
 
 def cmd_sweep(args) -> int:
-    from grinding.sweep import run_sweep_command
+    from grinding.sweep import check_sweep_command, run_sweep_command
 
+    if args.check:
+        return check_sweep_command(args.sweep)
+    if args.out is None:
+        raise ScenarioError("--out: a folder for the results is needed to run a sweep "
+                            "(--check only validates the file)")
     return run_sweep_command(args.sweep, args.out, workers=args.workers,
                              scheduler=args.scheduler)
 
@@ -370,9 +375,13 @@ def main(argv=None) -> int:
                                      "on a local process pool or a Dask cluster")
     p.add_argument("sweep", help="sweep YAML (see grinding/sweep.py; e.g. "
                                  "grinding/scenarios/sweeps/paper_robustness.yaml)")
-    p.add_argument("--out", required=True, help="folder for results.csv, summary.json, the "
-                                                "figures and the worst cases; the same folder "
-                                                "resumes a sweep")
+    p.add_argument("--out", default=None, help="folder for results.csv, summary.json, the "
+                                               "figures and the worst cases; the same folder "
+                                               "resumes a sweep (needed unless --check)")
+    p.add_argument("--check", action="store_true",
+                   help="only validate the file: expand every case and check each as a "
+                        "scenario against its arm, run nothing (exit 0, or 2 naming what is "
+                        "wrong)")
     p.add_argument("--workers", type=_workers, default=None, metavar="N",
                    help="local worker processes (default: one per core)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",

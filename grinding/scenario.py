@@ -585,11 +585,16 @@ def load_scenario(path=None, *, text=None, schema: type = Scenario):
 
 def _read_text(path: Path, source: str) -> str:
     """The file's text; ScenarioError saying why a file cannot be a scenario."""
-    if not path.exists():
+    try:
+        exists, is_dir, is_file = path.exists(), path.is_dir(), path.is_file()
+    except (OSError, ValueError) as error:  # a name too long, a NUL byte
+        reason = getattr(error, "strerror", None) or str(error)
+        raise ScenarioError(f"{source} cannot be read ({reason})") from None
+    if not exists:
         raise ScenarioError(f"{source} does not exist")
-    if path.is_dir():
+    if is_dir:
         raise ScenarioError(f"{source} is a directory, not a YAML file")
-    if not path.is_file():
+    if not is_file:
         raise ScenarioError(f"{source} is not a regular file")
     try:
         data = path.read_bytes()
@@ -632,9 +637,10 @@ _Loader.add_implicit_resolver(
     list("-+.0123456789"))
 
 
-def _parse_yaml(text: str, source: str):
+def _parse_yaml(text: str, source: str, kind: str = "scenario"):
     """The YAML document of ``text`` as plain data; ScenarioError with the line and column
-    of what does not parse, or saying the document is empty."""
+    of what does not parse, or saying the document is empty. ``kind``: what the document
+    is, in messages."""
     try:
         data = yaml.load(text, Loader=_Loader)
     except yaml.MarkedYAMLError as error:
@@ -643,7 +649,7 @@ def _parse_yaml(text: str, source: str):
         what = " ".join(str(error.problem or error.context).split())
         tag = re.match(r"could not determine a constructor for the tag '(.*)'$", what)
         if tag:
-            what = f"a tag ({tag[1]}) has no meaning in a scenario"
+            what = f"a tag ({tag[1]}) has no meaning in a {kind}"
         raise ScenarioError(f"{source} is not valid YAML{where}: {what}") from None
     except yaml.reader.ReaderError as error:  # a character YAML does not allow
         line = text.count("\n", 0, error.position) + 1
@@ -651,7 +657,7 @@ def _parse_yaml(text: str, source: str):
         raise ScenarioError(f"{source} is not valid YAML at line {line}, column {column}: "
                             f"character #x{error.character:04x} is not allowed") from None
     except RecursionError:
-        raise ScenarioError(f"{source} is nested too deeply to be a scenario") from None
+        raise ScenarioError(f"{source} is nested too deeply to be a {kind}") from None
     if data is None:
         raise ScenarioError(f"{source} is empty (no YAML document; {{}} gives the defaults)")
     return data

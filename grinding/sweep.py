@@ -29,8 +29,11 @@ are every combination of the grid axes times ``cases`` draws: the same draws at 
 draws from its own stream, ``numpy.random.default_rng([seed, axis, ...])``, so adding an axis
 leaves the others' draws as they were.
 
+The file is read as a scenario file is (UTF-8, no key twice, no tags, YAML 1.2's ``4e6``).
 Every case is a full scenario checked by ``grinding.scenario.load_scenario`` and against its
-arm's model (``grinding.checks.checked``) before anything runs (``expand``); a bad axis, field, distribution or value raises ``SweepError`` naming it.
+arm's model (``grinding.checks.checked``) before anything runs (``expand``); a bad key, axis,
+field, distribution or value raises ``SweepError`` naming it (``grinding sweep --check`` stops
+there: ``check_sweep_command``). A sweep has at most ``MAX_CASES`` cases.
 ``run_sweep`` runs the cases on a ``concurrent.futures`` executor: a spawned process pool, one
 worker per core, or a Dask cluster's ``Client.get_executor()``. Each task (``run_case``) gets
 the case's scenario as YAML and builds its own diagram (a Diagram does not pickle). Each row is
@@ -65,7 +68,8 @@ import numpy as np
 from pydrake.common.yaml import yaml_dump, yaml_dump_typed, yaml_load
 
 from grinding.checks import checked
-from grinding.scenario import Scenario, ScenarioError, load_scenario, writable_dir
+from grinding.scenario import (Scenario, ScenarioError, _parse_yaml, _read_text, _show,
+                               load_scenario, writable_dir)
 
 RESULTS = "results.csv"
 CONNECT_TIMEOUT_S = 10.0
@@ -74,6 +78,10 @@ DRAWS = ("uniform", "log_uniform", "normal", "count_from", "reciprocal_of")
 """Per-draw values a field can take (inside a variant too)."""
 KINDS = ("values", "choice") + DRAWS
 KEYS = ("base", "end_time", "seed", "cases", "keep_worst", "axes")
+MAX_CASES = 100_000
+"""Grid points times draws: more is a typo (``cases: 1000000``), not a sweep to run."""
+NUMBER_FIELDS = (float, typing.Optional[float])
+"""The fields a draw (``uniform``, ...) can set and ``reciprocal_of`` can read."""
 FIXED = ("case", "digest", "completed", "failure", "case_wall_time_s", "worker")
 """The first columns of results.csv; the swept fields and the flattened metrics follow."""
 
@@ -145,14 +153,37 @@ class Sweep:
 
 
 def _number(value) -> float | None:
-    """A YAML number (``4e6`` without a dot or sign reads as a string in YAML 1.1)."""
-    if isinstance(value, bool):
+    """A finite YAML number as a float (an int too big for a float is not one), else None."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
         return None
     try:
         number = float(value)
-    except (TypeError, ValueError):
+    except OverflowError:
         return None
     return number if math.isfinite(number) else None
+
+
+def _kind_of(hint) -> str:
+    """What a field of type ``hint`` holds, in words (for messages)."""
+    if typing.get_origin(hint) is typing.Union:
+        (item,) = [a for a in typing.get_args(hint) if a is not type(None)]
+        return f"{_kind_of(item)} or null"
+    if typing.get_origin(hint) is list:
+        return "a list"
+    return {float: "a number", int: "a whole number", str: "a string",
+            bool: "true or false"}.get(hint, getattr(hint, "__name__", str(hint)))
+
+
+def _plain(value, depth: int = 0) -> bool:
+    """Whether ``value`` is YAML's plain data, lists and mappings at most 16 deep: what a
+    scenario field can be given."""
+    if isinstance(value, (list, dict)) and depth >= 16:
+        return False
+    if isinstance(value, list):
+        return all(_plain(v, depth + 1) for v in value)
+    if isinstance(value, dict):
+        return all(isinstance(k, str) and _plain(v, depth + 1) for k, v in value.items())
+    return value is None or isinstance(value, (str, int, float, bool))
 
 
 def _leaf_type(field: str):
@@ -184,39 +215,47 @@ def _field_error(where: str, field) -> SweepError:
     return SweepError(f"{where}: {field!r} is not a scenario field{hint}")
 
 
+def _const(at: str, value) -> Draw:
+    if not _plain(value):
+        raise SweepError(f"{at}: {_show(value)} is not a plain YAML value (a number, a string, "
+                         "true/false, null, or lists and mappings of them, at most 16 deep)")
+    return Draw("const", value)
+
+
 def _parse_draw(where: str, field: str, spec) -> Draw:
     """A field's value in a variant: a constant, or a mapping naming one of ``DRAWS``."""
     hint = _leaf_type(field)
     if hint is None:
         raise _field_error(where, field)
     if not isinstance(spec, dict):
-        return Draw("const", spec)
+        return _const(f"{where}.{field}", spec)
     if len(spec) != 1 or next(iter(spec)) not in DRAWS:
-        raise SweepError(f"{where}.{field}: {spec!r} must be a value or one mapping with a key "
-                         f"among {', '.join(DRAWS)}")
+        raise SweepError(f"{where}.{field}: {_show(spec)} must be a value or one mapping with "
+                         f"a key among {', '.join(DRAWS)}")
     (kind, arg), = spec.items()
     at = f"{where}.{field}.{kind}"
     if kind == "count_from":
         if hint is not int or isinstance(arg, bool) or not isinstance(arg, int):
             raise SweepError(f"{at}: counts whole numbers: needs an int field and an int start "
-                             f"(got {field}, a {getattr(hint, '__name__', hint)}, from {arg!r})")
+                             f"(got {field}, {_kind_of(hint)}, from {_show(arg)})")
         return Draw(kind, arg)
-    if hint is not float:
-        raise SweepError(f"{at}: draws numbers, but {field} is a "
-                         f"{getattr(hint, '__name__', hint)} (use values or choice)")
+    if hint not in NUMBER_FIELDS:
+        raise SweepError(f"{at}: draws numbers, but {field} is {_kind_of(hint)} (use values "
+                         "or choice)")
     if kind == "reciprocal_of":
-        if _leaf_type(str(arg)) is not float:
-            raise SweepError(f"{at}: {arg!r} is not a float scenario field")
-        return Draw(kind, str(arg))
+        if not isinstance(arg, str) or _leaf_type(arg) not in NUMBER_FIELDS:
+            raise SweepError(f"{at}: {_show(arg)} is not a scenario field holding a number")
+        return Draw(kind, arg)
     pair = [_number(x) for x in arg] if isinstance(arg, list) and len(arg) == 2 else None
     if pair is None or None in pair:
-        raise SweepError(f"{at}: {arg!r} must be two finite numbers "
+        raise SweepError(f"{at}: {_show(arg)} must be two finite numbers "
                          + {"normal": "[mean, standard deviation]"}.get(kind, "[low, high]"))
     lo, hi = pair
-    ok = {"uniform": lo <= hi, "log_uniform": 0 < lo <= hi, "normal": hi >= 0}[kind]
+    ok = {"uniform": lo <= hi and math.isfinite(hi - lo), "log_uniform": 0 < lo <= hi,
+          "normal": hi >= 0}[kind]
     if not ok:
-        raise SweepError(f"{at}: {arg!r} must be " + {
-            "uniform": "[low, high] with low <= high",
+        raise SweepError(f"{at}: {_show(arg)} must be " + {
+            "uniform": "[low, high] with low <= high (and high - low a finite number)",
             "log_uniform": "[low, high] with 0 < low <= high",
             "normal": "[mean, standard deviation] with a standard deviation >= 0"}[kind])
     return Draw(kind, (lo, hi))
@@ -226,7 +265,7 @@ def _parse_axis(prefix: str, name: str, spec) -> Axis:
     """Axis ``name`` of ``axes`` (``prefix`` names the file and ``axes`` in messages)."""
     where = f"{prefix}.{name}"
     if not isinstance(spec, dict) or len(spec) != 1 or next(iter(spec)) not in KINDS:
-        raise SweepError(f"{where}: {spec!r} must be one mapping with a key among "
+        raise SweepError(f"{where}: {_show(spec)} must be one mapping with a key among "
                          + ", ".join(KINDS))
     (kind, arg), = spec.items()
     is_field = _leaf_type(name) is not None
@@ -235,15 +274,20 @@ def _parse_axis(prefix: str, name: str, spec) -> Axis:
             raise _field_error(where, name)
         return Axis(name, "fixed", ({name: _parse_draw(prefix, name, spec)},))
     if not isinstance(arg, list) or not arg:
-        raise SweepError(f"{where}.{kind}: {arg!r} must be a non-empty list")
+        raise SweepError(f"{where}.{kind}: {_show(arg)} must be a non-empty list")
     mode = "grid" if kind == "values" else "choice"
     if is_field:
-        return Axis(name, mode, tuple({name: Draw("const", v)} for v in arg))
+        return Axis(name, mode, tuple({name: _const(f"{where}.{kind}[{i}]", v)}
+                                      for i, v in enumerate(arg)))
     variants = []
     for i, variant in enumerate(arg):
-        if not isinstance(variant, dict):
-            raise _field_error(where, name)
         at = f"{where}.{kind}[{i}]"
+        if not isinstance(variant, dict):
+            close = difflib.get_close_matches(name, _all_fields(), n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            raise SweepError(f"{at}: {_show(variant)} is not a mapping of scenario fields to "
+                             f"values ({name!r} is not a scenario field, so its {kind} are "
+                             f"variants{hint})")
         if not variant:
             raise SweepError(f"{at}: an empty variant (a group's variants are mappings of "
                              "scenario fields)")
@@ -251,47 +295,55 @@ def _parse_axis(prefix: str, name: str, spec) -> Axis:
     return Axis(name, mode, tuple(variants))
 
 
-def _whole(where: str, value, low: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or value < low:
-        raise SweepError(f"{where} = {value!r}: must be a whole number >= {low}")
+def _whole(where: str, value, low: int, high: int | None = None) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < low \
+            or high is not None and value > high:
+        allowed = f">= {low}" + ("" if high is None else f" and <= {high}")
+        raise SweepError(f"{where} = {_show(value)}: must be a whole number {allowed}")
     return value
 
 
 def load_sweep(path) -> Sweep:
     """Reads and checks a sweep file (the module docstring); SweepError names what is wrong."""
     path = Path(path)
-    if not path.is_file():
-        raise SweepError(f"sweep file {str(path)!r} does not exist")
+    source = f"sweep file {str(path)!r}"
     try:
-        data = yaml_load(data=path.read_text()) or {}
-    except RuntimeError as error:
-        raise SweepError(f"{path}: not valid YAML: {error}") from None
+        data = _parse_yaml(_read_text(path, source), source, "sweep file")
+    except ScenarioError as error:
+        raise SweepError(str(error)) from None
     if not isinstance(data, dict):
-        raise SweepError(f"{path}: expected a mapping with keys {', '.join(KEYS)}")
+        raise SweepError(f"{path}: expected a mapping with keys {', '.join(KEYS)}, got "
+                         f"{_show(data)}")
     for key in data:
         if key not in KEYS:
             close = difflib.get_close_matches(str(key), KEYS, n=1)
             hint = f"; did you mean {close[0]!r}?" if close else ""
-            raise SweepError(f"{path}: {key!r}: unknown key{hint} (keys: {', '.join(KEYS)})")
+            raise SweepError(f"{path}: {_show(key)}: unknown key{hint} (keys: "
+                             f"{', '.join(KEYS)})")
     base = data.get("base")
     if base is None:
         scenario = Scenario()
     elif not isinstance(base, str):
-        raise SweepError(f"{path}: base = {base!r}: must be a scenario file's path")
+        raise SweepError(f"{path}: base = {_show(base)}: must be a scenario file's path")
     else:
         try:
             scenario = load_scenario((path.parent / base).resolve())
         except ScenarioError as error:
             raise SweepError(f"{path}: base: {error}") from None
+        except ValueError as error:  # a NUL byte in the path
+            raise SweepError(f"{path}: base = {_show(base)}: not a path ({error})") from None
     end_time = data.get("end_time")
     if end_time is not None:
         end_time = _number(end_time)
         if end_time is None or end_time <= 0:
-            raise SweepError(f"{path}: end_time = {data['end_time']!r}: must be a positive "
-                             "number of seconds (or omitted: each case's whole path)")
-    axes_data = data.get("axes") or {}
+            raise SweepError(f"{path}: end_time = {_show(data['end_time'])}: must be a "
+                             "positive number of seconds (or omitted: each case's whole path)")
+    axes_data = data.get("axes")
+    if axes_data is None:
+        axes_data = {}
     if not isinstance(axes_data, dict):
-        raise SweepError(f"{path}: axes: expected a mapping of axis names to specs")
+        raise SweepError(f"{path}: axes = {_show(axes_data)}: expected a mapping of axis names "
+                         "to specs")
     axes = tuple(_parse_axis(f"{path}: axes", str(name), spec)
                  for name, spec in axes_data.items())
     seen = {}
@@ -303,13 +355,18 @@ def load_sweep(path) -> Sweep:
             seen[field] = axis.name
     sweep = Sweep(path, scenario, axes, end_time,
                   seed=_whole(f"{path}: seed", data.get("seed", 0), 0),
-                  cases=_whole(f"{path}: cases", data.get("cases", 1), 1),
+                  cases=_whole(f"{path}: cases", data.get("cases", 1), 1, MAX_CASES),
                   keep_worst=_whole(f"{path}: keep_worst", data.get("keep_worst", 3), 0))
     random = any(a.mode == "choice" or any(d.kind in DRAWS for v in a.variants
                                            for d in v.values()) for a in axes)
     if sweep.cases > 1 and not random:
         raise SweepError(f"{path}: cases = {sweep.cases}: no axis draws anything, so the "
                          "cases would be identical (use a grid, or a draw)")
+    grid = [len(a.variants) for a in axes if a.mode == "grid"]
+    if math.prod(grid) * sweep.cases > MAX_CASES:
+        raise SweepError(f"{path}: axes: the grid ({' x '.join(map(str, grid))} points) times "
+                         f"cases = {sweep.cases} is {math.prod(grid) * sweep.cases} cases, more "
+                         f"than {MAX_CASES} (grinding.sweep.MAX_CASES)")
     return sweep
 
 
@@ -365,10 +422,10 @@ def _make_case(sweep: Sweep, index: int, base: dict, values: dict, derived: dict
         _set(tree, field, value)
     where = f"{sweep.path}: case {index}"
     for field, source in derived.items():
-        x = _number(values.get(source, _get(tree, source)))
-        if not x:
-            raise SweepError(f"{where}: {field}: reciprocal_of {source} = {x!r}, not a "
-                             "finite non-zero number")
+        x = values.get(source, _get(tree, source))
+        if not _number(x) or not math.isfinite(1.0 / x):
+            raise SweepError(f"{where}: {field}: reciprocal_of {source} = {_show(x)}, not a "
+                             "finite number whose reciprocal is finite")
         values[field] = 1.0 / x
         _set(tree, field, values[field])
     ordered = {f: values[f] for f in sweep.fields if f in values}
@@ -378,14 +435,14 @@ def _make_case(sweep: Sweep, index: int, base: dict, values: dict, derived: dict
         checked(scenario)  # against the arm's model too, before anything runs
     except ScenarioError as error:
         shown = ", ".join(f"{f} = {_short(v)}" for f, v in ordered.items())
-        raise SweepError(f"{where} ({shown}): {error}") from None
+        raise SweepError(f"{where}{f' ({shown})' if shown else ''}: {error}") from None
     text = yaml_dump_typed(scenario)
     digest = hashlib.sha256(text.encode()).hexdigest()[:16]
     return Case(index, ordered, scenario, text, digest)
 
 
 def _short(value) -> str:
-    return f"{value:.6g}" if isinstance(value, float) else repr(value)
+    return f"{value:.6g}" if isinstance(value, float) else _show(value, limit=40)
 
 
 # --- running ---------------------------------------------------------------------------
@@ -601,6 +658,19 @@ def run_sweep(sweep: Sweep, out, *, workers: int | None = None,
     rows = [results.rows[c.index] for c in cases]
     write_report(rows, cases, sweep, out)
     return rows
+
+
+def check_sweep_command(path) -> int:
+    """What ``grinding sweep --check`` runs: reads the sweep file and expands every case,
+    each checked as a scenario and against its arm as a run checks it (``expand``), runs
+    none; prints ``sweep ok: N cases ...`` and returns 0 (a bad file raises SweepError)."""
+    sweep = load_sweep(path)
+    cases = expand(sweep)
+    points = len(cases) // sweep.cases
+    print(f"sweep ok: {len(cases)} case{'s' * (len(cases) != 1)} ({points} grid "
+          f"point{'s' * (points != 1)} x {sweep.cases} draw{'s' * (sweep.cases != 1)}), "
+          "each a valid scenario for its arm; nothing run")
+    return 0
 
 
 def run_sweep_command(path, out, workers: int | None = None,

@@ -71,6 +71,18 @@ def sweep_of(tmp_path, text):
      ["controller.K_PF", "in [0, 1)"]),
     ("axes: {a: {values: [{wall.shape: flat}]}, b: {values: [{wall.shape: cylinder}]}}",
      ["'a' and 'b' both set wall.shape"]),
+    # Read as a scenario file is; numbers no float holds; more cases than MAX_CASES.
+    ("", ["is empty"]),
+    ("42", ["expected a mapping", "got 42"]),
+    ("seed: 1\nseed: 2", ["line 2", "'seed' given twice"]),
+    ("axes: {wall: {values: [1, 2]}}", ["axes.wall.values[0]", "not a mapping of scenario"]),
+    ("axes: {task.force: {uniform: [-1.0e308, 1.0e308]}}", ["task.force.uniform", "finite"]),
+    ("axes: {task.force: {uniform: [0, 1" + "0" * 400 + "]}}", ["task.force.uniform",
+                                                                "two finite numbers"]),
+    ("end_time: 1" + "0" * 400, ["end_time = 1000", "positive number"]),
+    ("cases: 1000000\naxes: {seed: {count_from: 0}}", ["cases = 1000000", "<= 100000"]),
+    ("cases: 1000\naxes: {seed: {count_from: 0}, task.force: {values: [%s]}}"
+     % ", ".join(["90.0"] * 200), ["axes: the grid (200 points)", "200000 cases"]),
 ])
 def test_bad_sweeps_name_what_is_wrong(tmp_path, text, names):
     with pytest.raises(SweepError) as error:
@@ -101,6 +113,17 @@ def test_draws_follow_their_distributions():
     z = np.array(Draw("normal", (90.0, 5.0)).sample(rng, n))
     assert abs(z.mean() - 90) < 4 * 5 / math.sqrt(n) and abs(z.std() - 5) < 0.3
     assert Draw("count_from", 7).sample(rng, 3) == [7, 8, 9]
+
+
+def test_check_validates_every_case_and_runs_nothing(tmp_path, capsys):
+    path = write(tmp_path, COUPLED)
+    assert main(["sweep", str(path), "--check"]) == 0
+    out, err = capsys.readouterr()
+    assert out.startswith("sweep ok: 8 cases (2 grid points x 4 draws)") and not err
+    assert [p.name for p in tmp_path.iterdir()] == ["sweep.yaml"]
+    assert main(["sweep", str(path)]) == 2  # a run needs --out
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("grinding: --out")
 
 
 # seed 2 draws the variants cylinder, flat, flat, cylinder.

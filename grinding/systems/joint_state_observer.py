@@ -28,7 +28,10 @@ def observer_gain(position_std, velocity_std, acceleration_std, period):
     R = np.diag([max(position_std, 1e-12)**2, max(velocity_std, 1e-12)**2])
     P = solve_discrete_are(A.T, np.eye(2), acceleration_std**2 * G @ G.T, R)
     L = P @ np.linalg.inv(P + R)
-    return L, (np.eye(2) - L) @ P
+    P = (np.eye(2) - L) @ P
+    # An exact measurement (a zero std) leaves variances of ~1e-26 whose roundoff can be < 0.
+    P[np.diag_indices(2)] = np.maximum(P.diagonal(), 0.0)
+    return L, P
 
 
 def along_tool_axis(plant, q, joint_std):
