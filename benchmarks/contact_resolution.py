@@ -12,7 +12,7 @@ impact overshoot, force error max / RMS in the steady window, centre of pressure
 import argparse
 import dataclasses as dc
 
-
+from grinding.checks import checked
 from grinding.metrics import compute_metrics
 from grinding.scenario import Scenario
 from grinding.simulate import simulate
@@ -34,7 +34,7 @@ def main():
     print(f"{'hint (m)':>9s} {'floor ms/step':>14s} {'loop ms/step':>13s} {'overshoot N':>12s} "
           f"{'F err max N':>12s} {'F err rms N':>12s} {'CoP mm':>7s}")
     for hint in args.hints:
-        scenario = with_hint(Scenario(), hint)
+        scenario = checked(with_hint(Scenario(), hint))
         loop, q = realtime.closed_loop(scenario)
         floor, _, _ = realtime.held(realtime.floor_diagram, scenario, q)
         costs = realtime.take_turns({"floor": floor, "loop": loop}, 1.0)
