@@ -333,22 +333,35 @@ def modes(lin: Linearization, count: int = 6, top: int = 4) -> dict:
 # --- The stability map ------------------------------------------------------------------
 
 def gain_family(op: Operating, gains=("K_PF", "K_Dn"), relative=0.25):
-    """(A0, {gain: dA/dgain}, base) at ``op``. A is affine in K_PF, K_IF and K_Dn: each
+    """(A0, {gain: dA/dgain}, base) at ``op`` (A0 on the states every linearization kept:
+    ``base.states`` less at most the few that nothing reads). A is affine in K_PF, K_IF and K_Dn: each
     multiplies one term of the command the hybrid law computes within a tick (F_cmd of
     eq. 7, its integral, the normal damping), and nothing else in the tick depends on it.
     So A at any gains is A0 + sum dA/dK (K - K0), from one linearization per gain at
     K0 (1 + ``relative``) (``relative`` if K0 = 0); a real linearization at K_PF = 1.5, 3,
     246 and 300 agrees with it to 6e-8 (relative)."""
     base = linear_model(op)
-    slopes = {}
+    others = {}
     for gain in gains:
         k0 = getattr(op.scenario.controller, gain)
         dk = relative * k0 if k0 > 0 else relative
-        other = linear_model(with_gains(op, **{gain: k0 + dk}))
-        if [str(e) for e in other.states] != [str(e) for e in base.states]:
-            raise RuntimeError(f"{gain}: the linearized states differ between the two gains")
-        slopes[gain] = (other.A - base.A) / dk
-    return base.A, slopes, base
+        others[gain] = (linear_model(with_gains(op, **{gain: k0 + dk})), dk)
+    # An entry that nothing reads (the filtered force along the disc axis, which points
+    # through the wrist's centre) is dropped or kept by roundoff about the drop threshold,
+    # so one linearization can keep it and another not: all are taken on the states that
+    # every one kept (a dropped entry cannot act on the loop).
+    names = [str(e) for e in base.states]
+    kept = set(names).intersection(*({str(e) for e in lin.states} for lin, _ in
+                                     others.values()))
+
+    def on_kept(lin):
+        index = {str(e): i for i, e in enumerate(lin.states)}
+        keep = [index[name] for name in names if name in kept]
+        return lin.A[np.ix_(keep, keep)]
+
+    A0 = on_kept(base)
+    slopes = {gain: (on_kept(lin) - A0) / dk for gain, (lin, dk) in others.items()}
+    return A0, slopes, base
 
 
 def spectral_radius(A) -> float:
