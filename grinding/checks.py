@@ -274,7 +274,7 @@ def start_problems(scenario: Scenario, model, q0) -> list:
     return problems
 
 
-def derived_gains(scenario: Scenario, model, q0) -> tuple:
+def derived_gains(scenario: Scenario, model, q0, *, check: bool = True) -> tuple:
     """(K_Dn (1/s), omega_i (rad/s)): the scenario's where given, else from the model at
     the start ``q0``, as the README derives them. K_Dn = 2 zeta_f omega_f - d / Lambda_nn
     with omega_f = sqrt((1 + K_PF) k / Lambda_nn), Lambda_nn the operational inertia of
@@ -282,8 +282,9 @@ def derived_gains(scenario: Scenario, model, q0) -> tuple:
     sqrt(K_i / M_i) with M_i the admittance inertia at which the wrist's feedthrough
     (``feedthrough_gain``, largest over joints 4-6, each joint's own inertia H_ii at q0,
     the stiffness ``wrist_admittance_gains``') is ``controller.wrist.feedthrough_gain``.
-    ScenarioError if K_Dn would be negative or a given omega_i feeds back with a gain of 1
-    or more."""
+    ScenarioError if K_Dn would be negative or, with ``check``, a given omega_i feeds back
+    with a gain of 1 or more (``checked`` checks; ``build_controller`` builds what it is
+    given, so that ``grinding.margins`` can explore past the check)."""
     c, w = scenario.controller, scenario.controller.wrist
     state = ArmModel(model).evaluate(q0, np.zeros(6))
     K_Dn = c.K_Dn
@@ -317,7 +318,7 @@ def derived_gains(scenario: Scenario, model, q0) -> tuple:
         omega_i = w.omega_i
         M_i = w.K_i / omega_i**2
         g = gain(M_i)
-        if g >= 1.0:
+        if check and g >= 1.0:
             joint = int(np.argmax(inertia))
             raise ScenarioError(
                 f"controller.wrist.K_i = {w.K_i!r}: above about {g * w.K_i:.0f} N m/rad with "

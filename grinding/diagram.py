@@ -168,7 +168,7 @@ def build_controller(scenario: Scenario, *, open_signals=(),
     period = c.control_period
     model = make_arm_model(scenario.arm)
     q0 = start_configuration(scenario, model)
-    K_Dn, omega_i = derived_gains(scenario, model, q0)
+    K_Dn, omega_i = derived_gains(scenario, model, q0, check=False)
     roles = wrist_roles(model, q0)
     builder = DiagramBuilder()
     add = _adder(builder, replace)
