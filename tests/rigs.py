@@ -1,6 +1,9 @@
 """Test rigs shared by several test files."""
 
+import contextlib
 import functools
+import io
+import warnings
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -10,6 +13,7 @@ from pydrake.systems.controllers import InverseDynamicsController
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import ConstantVectorSource
 
+from grinding.cli import main
 from grinding.plant.arm import TCP_FRAME, make_arm_model
 from grinding.plant.world import build_world, world_plant
 from grinding.systems.arm_model import ArmModel
@@ -124,3 +128,15 @@ def tool_weight_S(world, world_context):
     m, p = tool.default_mass(), tool.default_com()
     g_S = R_WS.inverse().matrix() @ plant.gravity_field().gravity_vector()
     return np.r_[np.cross(p, m * g_S), m * g_S]
+
+
+def cli(argv):
+    """(exit code, stdout, stderr) of ``grinding argv``, in-process. A warning (numpy's
+    overflow, say) would be one more line on a user's terminal: it counts as stderr."""
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err), \
+            warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        code = main(argv)
+    shown = "".join(f"{w.category.__name__}: {w.message}\n" for w in caught)
+    return code, out.getvalue(), shown + err.getvalue()

@@ -11,23 +11,20 @@ only the scenarios that load are built and stepped. Derandomized: the suite sees
 examples every time (``FUZZ_SEED`` changes them, ``FUZZ_EXAMPLES`` their number).
 """
 
-import contextlib
 import copy
 import dataclasses as dc
-import io
 import os
 import re
 import typing
-import warnings
 
 import yaml
 from hypothesis import HealthCheck, given, seed, settings
 from hypothesis import strategies as st
 from pydrake.common.yaml import yaml_dump_typed
 
-from grinding.cli import main
 from grinding.faults import SCENARIOS_DIR
 from grinding.scenario import Scenario, load_scenario
+from rigs import cli
 
 EXAMPLES = int(os.environ.get("FUZZ_EXAMPLES", 300))
 STEPS = 3
@@ -197,18 +194,6 @@ def scenario_file(draw):
     return raw, paths, damage
 
 
-def _cli(argv):
-    """(exit code, stdout, stderr) of ``grinding argv``, in-process. A warning (numpy's
-    overflow, say) would be one more line on a user's terminal: it counts as stderr."""
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err), \
-            warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        code = main(argv)
-    shown = "".join(f"{w.category.__name__}: {w.message}\n" for w in caught)
-    return code, out.getvalue(), shown + err.getvalue()
-
-
 TOP_LEVEL = {f.name for f in dc.fields(Scenario)}
 NAMED = re.compile(r"^grinding: (?P<where>the scenario|(?:[^:=\[]|\[[^\]]*\])+?)(?::| =) ")
 
@@ -239,7 +224,7 @@ def test_fuzzed_scenarios_load_and_run_or_exit_2_naming_the_field(tmp_path):
     def check(example):
         raw, paths, damage = example
         path.write_bytes(raw)
-        code, out, err = _cli(["check", str(path), "--steps", str(STEPS)])
+        code, out, err = cli(["check", str(path), "--steps", str(STEPS)])
         assert "Traceback" not in err
         if code == 0:
             seen["loaded"] += 1

@@ -18,21 +18,20 @@ empty file. The CLI's ``main`` runs in-process. Derandomized: the suite sees the
 examples every time (``FUZZ_SEED`` changes them, ``FUZZ_EXAMPLES`` their number).
 """
 
-import contextlib
 import copy
+import dataclasses as dc
 import datetime
-import io
 import os
 import re
-import warnings
 
 import yaml
 from hypothesis import HealthCheck, given, seed, settings
 from hypothesis import strategies as st
 
-from grinding.cli import main
 from grinding.faults import SCENARIOS_DIR
+from grinding.scenario import Scenario
 from grinding.sweep import DRAWS, KEYS, KINDS
+from rigs import cli
 
 EXAMPLES = int(os.environ.get("FUZZ_EXAMPLES", 300))
 SWEEPS = SCENARIOS_DIR / "sweeps"
@@ -342,20 +341,7 @@ def sweep_file(draw):
     return raw, done, damage, data
 
 
-def _cli(argv):
-    """(exit code, stdout, stderr) of ``grinding argv``, in-process. A warning (numpy's
-    overflow, say) would be one more line on a user's terminal: it counts as stderr."""
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err), \
-            warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        code = main(argv)
-    shown = "".join(f"{w.category.__name__}: {w.message}\n" for w in caught)
-    return code, out.getvalue(), shown + err.getvalue()
-
-
-SCENARIO_TOP = ("plant", "wall", "contact", "sensors", "arm", "task", "controller",
-                "disturbance", "removal", "faults", "safety", "bridge", "seed")
+SCENARIO_TOP = tuple(f.name for f in dc.fields(Scenario))
 SCENARIO_FIELD = re.compile(r"(?:the scenario|arm\.urdf = |(?:%s)\b)" % "|".join(SCENARIO_TOP))
 WHERE = re.compile(
     r"(?P<key>base|end_time|seed|cases|keep_worst)(?::| =) "
@@ -400,7 +386,7 @@ def test_fuzzed_sweeps_validate_or_exit_2_naming_what_is_wrong(tmp_path):
     def check(example):
         raw, done, damage, data = example
         path.write_bytes(raw)
-        code, out, err = _cli(["sweep", str(path), "--check"])
+        code, out, err = cli(["sweep", str(path), "--check"])
         assert "Traceback" not in err
         if code == 0:
             seen["loaded"] += 1
