@@ -299,6 +299,12 @@ def cmd_margins(args) -> int:
     return 0
 
 
+
+def _scenario_argument(parser, more: str = "", what: str = "scenario YAML") -> None:
+    """The optional positional SCENARIO file every command that runs one takes."""
+    parser.add_argument("scenario", nargs="?", default=None,
+                        help=f"{what} (default: the paper's scenario{more})")
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(
         prog="grinding",
@@ -308,8 +314,7 @@ def main(argv=None) -> int:
     for name, helptext in (("run", "simulate one scenario: figures, metrics and logs"),
                            ("compare", "the same scenario with smooth and direct switching")):
         p = sub.add_parser(name, help=helptext)
-        p.add_argument("scenario", nargs="?", default=None,
-                       help="scenario YAML (default: the paper's scenario)")
+        _scenario_argument(p)
         p.add_argument("--out", required=True, help="folder for the results")
         p.add_argument("--end-time", type=_positive_seconds, default=None, metavar="S",
                        help="simulate only S seconds (default: the whole path, then settle)")
@@ -328,9 +333,7 @@ def main(argv=None) -> int:
     for name, helptext in (("robot", "the simulated world as a robot on an LCM bus"),
                            ("control", "the controller driving a robot over LCM")):
         p = sub.add_parser(name, help=helptext)
-        p.add_argument("scenario", nargs="?", default=None,
-                       help="scenario YAML (default: the paper's scenario; give both sides "
-                            "the same)")
+        _scenario_argument(p, "; give both sides the same")
         p.add_argument("--lcm", required=True, metavar="URL",
                        help="zmq://127.0.0.1:PORT (two processes on this machine: the robot "
                             "binds PORT and PORT + 1) or udpm://GROUP:PORT?ttl=N (LCM "
@@ -348,8 +351,7 @@ def main(argv=None) -> int:
                             "waiting for it (default 1)")
         p.set_defaults(func=functools.partial(_bridge_command, side=name))
     p = sub.add_parser("graph", help="draw the block diagram (the paper's Figs. 2 and 3)")
-    p.add_argument("scenario", nargs="?", default=None,
-                   help="scenario YAML (default: the paper's scenario)")
+    _scenario_argument(p)
     p.add_argument("--out", required=True, metavar="FILE",
                    help="FILE.svg or FILE.png (the suffix chooses the format)")
     p.add_argument("--system", default=None, metavar="NAME",
@@ -360,8 +362,7 @@ def main(argv=None) -> int:
     p.set_defaults(func=cmd_graph)
     p = sub.add_parser("faults", help="run the fault matrix: each fault against the "
                                       "requirements (faults.md, faults.json)")
-    p.add_argument("scenario", nargs="?", default=None,
-                   help="base scenario YAML (default: the paper's scenario)")
+    _scenario_argument(p, what="base scenario YAML")
     p.add_argument("--out", required=True, help="folder for faults.md and faults.json")
     p.add_argument("--only", nargs="+", default=None, metavar="FAULT",
                    help="run only these faults (names as in grinding/faults.py)")
@@ -391,8 +392,7 @@ def main(argv=None) -> int:
 
     p = sub.add_parser("margins", help="linearize the closed loop in contact: eigenvalues, "
                                        "loop margins, stability boundaries (margins.json)")
-    p.add_argument("scenario", nargs="?", default=None,
-                   help="scenario YAML (default: the paper's scenario)")
+    _scenario_argument(p)
     p.add_argument("--out", required=True, help="folder for margins.json and the figures")
     p.add_argument("--map", action="store_true",
                    help="also the stability map against wall stiffness, F/T filter and "
@@ -401,8 +401,7 @@ def main(argv=None) -> int:
 
     p = sub.add_parser("check", help="check a scenario file: load it, build the closed loop "
                                      "and run a few control periods")
-    p.add_argument("scenario", nargs="?", default=None,
-                   help="scenario YAML (default: the paper's scenario)")
+    _scenario_argument(p)
     p.add_argument("--steps", type=_steps, default=10, metavar="N",
                    help="control periods to simulate (default 10)")
     p.set_defaults(func=cmd_check)
