@@ -11,7 +11,7 @@ from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.controllers import InverseDynamicsController
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
-from pydrake.systems.primitives import ConstantVectorSource
+from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
 from grinding.cli import main
 from grinding.plant.arm import TCP_FRAME, make_arm_model
@@ -34,6 +34,21 @@ def add_held_arm(builder, scenario, disc_torque=0.0):
     builder.Connect(torque.get_output_port(), world.GetInputPort("disc_torque"))
     return world
 
+
+def held_logs(scenario, ports, end):
+    """The arm held at ``arm.q0`` (``add_held_arm``) simulated to ``end`` (s), the world's
+    output ``ports`` logged at 1 kHz: (t (s), {port: samples x size}, world, world context)."""
+    builder = DiagramBuilder()
+    world = add_held_arm(builder, scenario)
+    logs = {name: LogVectorOutput(world.GetOutputPort(name), builder, 1e-3) for name in ports}
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    plant = world_plant(world)
+    plant.SetPositions(plant.GetMyMutableContextFromRoot(context), scenario.arm.q0)
+    Simulator(diagram, context).AdvanceTo(end)
+    data = {name: log.FindLog(context).data().T for name, log in logs.items()}
+    t = logs[ports[0]].FindLog(context).sample_times()
+    return t, data, world, world.GetMyContextFromRoot(context)
 
 def with_arm_model(block, model=None, roles=None):
     """A Diagram of ``block`` fed by an ArmModel of ``model`` (default: a new
@@ -140,3 +155,23 @@ def cli(argv):
         code = main(argv)
     shown = "".join(f"{w.category.__name__}: {w.message}\n" for w in caught)
     return code, out.getvalue(), shown + err.getvalue()
+
+
+PAPER_BOUNDS = {
+    # metric: its largest allowed value and where it comes from
+    "impact_force_overshoot_N": (5.0, "Sec. III, Fig. 11b: 'negligible'; 5 N is the "
+                                      "project's reading"),
+    "force_error_max_N": (2.0, "Sec. III, Fig. 12b: 'an error less than 2 N'"),
+    "position_error_free_max_mm": (1.0, "Fig. 8: 0 mm before contact; 1 mm is the "
+                                        "project's tolerance on it"),
+    "position_error_contact_max_mm": (5.0, "Fig. 8: '5 mm after contact'"),
+    "cop_offset_max_mm": (10.0, "Fig. 15, 'near the disc centre'; the project's target"),
+    "tool_tilt_error_max_deg": (2.0, "the project's target (the disc flat on the wall)"),
+}
+"""The bounds a closed-loop run of the paper's task is held to, with their sources."""
+
+
+def assert_papers_bounds(metrics: dict) -> None:
+    """Every metric of ``metrics`` (metrics.json's) within its PAPER_BOUNDS."""
+    for name, (bound, source) in PAPER_BOUNDS.items():
+        assert metrics[name] <= bound, f"{name} = {metrics[name]} > {bound} ({source})"

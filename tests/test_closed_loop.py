@@ -21,6 +21,7 @@ from grinding.plant.contact_monitor import SIGNALS
 from grinding.plant.world import world_plant
 from grinding.scenario import Scenario, load_scenario
 from grinding.simulate import simulate
+from rigs import assert_papers_bounds
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / "grinding" / "scenarios"
@@ -85,12 +86,7 @@ def test_direct_switching_impact_is_large(shortened):
 def test_smooth_bounds_on_tilted_and_curved_walls(shortened, name):
     m = shortened(name)
     assert m["steady_window_s"] >= 2.0
-    assert m["impact_force_overshoot_N"] <= 5.0
-    assert m["force_error_max_N"] <= 2.0
-    assert m["position_error_free_max_mm"] <= 1.0
-    assert m["position_error_contact_max_mm"] <= 5.0
-    assert m["cop_offset_max_mm"] <= 10.0
-    assert m["tool_tilt_error_max_deg"] <= 2.0
+    assert_papers_bounds(m)
 
 
 def test_readme_results_table_contact_and_impact(smooth, shortened):

@@ -8,7 +8,7 @@ import pytest
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
-from rigs import add_held_arm, pressed_world, tool_weight_S
+from rigs import add_held_arm, held_logs, pressed_world, tool_weight_S
 
 from grinding.plant.grinding_process import disc_patches
 from grinding.plant.world import disc_geometry_id, world_plant
@@ -57,20 +57,10 @@ def test_disc_torque_reaches_the_tool_and_the_ft_sensor():
 
 def _held_wrench(force_torque, end=0.05):
     """The F/T reading (samples x 6) of the arm held at q0 in free space, at 1 kHz."""
-    from pydrake.systems.primitives import LogVectorOutput
-
     scenario = Scenario()
     scenario = dc.replace(scenario, sensors=dc.replace(scenario.sensors,
                                                        force_torque=force_torque))
-    builder = DiagramBuilder()
-    world = add_held_arm(builder, scenario)
-    log = LogVectorOutput(world.GetOutputPort("wrench"), builder, 1e-3)
-    diagram = builder.Build()
-    context = diagram.CreateDefaultContext()
-    plant = world_plant(world)
-    plant.SetPositions(plant.GetMyMutableContextFromRoot(context), scenario.arm.q0)
-    Simulator(diagram, context).AdvanceTo(end)
-    return log.FindLog(context).data().T
+    return held_logs(scenario, ["wrench"], end)[1]["wrench"]
 
 
 def test_ft_resolution_rounds_each_component_to_its_step():

@@ -11,7 +11,7 @@ import pytest
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
-from rigs import add_held_arm, tool_weight_S
+from rigs import add_held_arm, held_logs, tool_weight_S
 
 import grinding.faults
 from grinding.faults import (FAULTS, FAULTS_BY_NAME, HOLD_S, RECOVERY_DEADLINE_S, Fault,
@@ -38,19 +38,9 @@ def held_readings(faults: Faults, *, seed=0, end=0.4, ft_noise=None):
         sensors = scenario.sensors
         scenario = dc.replace(scenario, sensors=dc.replace(sensors, force_torque=dc.replace(
             sensors.force_torque, noise_std=list(ft_noise))))
-    builder = DiagramBuilder()
-    world = add_held_arm(builder, scenario)
-    wrench_log = LogVectorOutput(world.GetOutputPort("wrench"), builder, 1e-3)
-    ranges_log = LogVectorOutput(world.GetOutputPort("ranges"), builder, 1e-3)
-    diagram = builder.Build()
-    context = diagram.CreateDefaultContext()
-    plant = world_plant(world)
-    plant.SetPositions(plant.GetMyMutableContextFromRoot(context), scenario.arm.q0)
-    Simulator(diagram, context).AdvanceTo(end)
-    t = wrench_log.FindLog(context).sample_times()
-    weight = tool_weight_S(world, world.GetMyContextFromRoot(context))  # held still
-    return (t, wrench_log.FindLog(context).data().T - weight,
-            ranges_log.FindLog(context).data().T)
+    t, logs, world, world_context = held_logs(scenario, ["wrench", "ranges"], end)
+    weight = tool_weight_S(world, world_context)  # held still
+    return t, logs["wrench"] - weight, logs["ranges"]
 
 
 def window(t):

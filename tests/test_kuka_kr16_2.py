@@ -17,6 +17,7 @@ from grinding.faults import Fault, apply_fault
 from grinding.metrics import compute_metrics
 from grinding.scenario import load_scenario
 from grinding.simulate import simulate
+from rigs import assert_papers_bounds
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "grinding" / "scenarios"
 WALLS = {"flat": ("", 4.5), "tilted": ("tilted_wall.yaml", 5.5),
@@ -41,12 +42,7 @@ def test_the_papers_bounds_on_the_kuka(wall):
     run, m = _run(wall)
     assert run.failure is None
     assert m["steady_window_s"] >= 1.0
-    assert m["impact_force_overshoot_N"] <= 5.0
-    assert m["force_error_max_N"] <= 2.0
-    assert m["position_error_free_max_mm"] <= 1.0
-    assert m["position_error_contact_max_mm"] <= 5.0
-    assert m["cop_offset_max_mm"] <= 10.0
-    assert m["tool_tilt_error_max_deg"] <= 2.0
+    assert_papers_bounds(m)
     assert not any(m["limits"][k] for k in ("normal_force_limit_tripped",
                                             "joint_torque_limit_tripped",
                                             "joint_velocity_limit_tripped",
