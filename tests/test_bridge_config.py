@@ -38,6 +38,8 @@ def test_over_lcm_the_rates_must_fit_the_robots_cycle(text, words):
 
 @pytest.mark.parametrize("argv, words", [
     (["robot", "--lcm", "zmq://10.0.0.1:7000"], ["loopback"]),
+    (["robot", "--lcm", "zmq://[::1]:7000"], ["not ::1"]),
+    (["control", "--lcm", "zmq://127.0.0.1:7000?bind=0.0.0.0"], ["reads no options"]),
     (["control", "--lcm", "memq://"], ["memq://", "one process"]),
     (["robot", "--lcm", "tcpq://127.0.0.1:7700"], ["Java hub"]),
     (["run", "--lcm", "zmq://127.0.0.1:7000", "--out", "OUT"], ["memq:// only"]),

@@ -1,6 +1,7 @@
 """The buses: LCM's in-process queue and ZeroMQ on the loopback interface only."""
 
 import ipaddress
+import re
 import time
 
 import pytest
@@ -63,13 +64,30 @@ address outside 127.0.0.0/8, before a socket is made."""
     ("zmq://10.1.2.3:7000", "loopback"), (f"zmq://{EVERY_INTERFACE}:7000", "loopback"),
     ("zmq://localhost:7000", "loopback"), ("zmq://127.0.0.1", "port"),
     ("zmq://127.0.0.1:65535", "below 65535"),
+    # IPv6's loopback, and 127.0.0.1 written as an IPv6 address, are not 127.0.0.0/8 IPv4
+    ("zmq://[::1]:7000", "not ::1"), ("zmq://[::ffff:127.0.0.1]:7000", "IPv4 loopback"),
+    ("zmq://127.1:7000", "dotted decimal"), ("zmq://user@127.0.0.1:7000", "loopback"),
+    ("zmq://127.0.0.1:7000/x", "loopback"), ("zmq://[::1:7000", "not a URL"),
+    # an option the bus does not read is refused, not ignored
+    ("zmq://127.0.0.1:7000?bind=0.0.0.0", "reads no options; remove '?bind=0.0.0.0'"),
+    ("zmq://127.0.0.1:7000?", "reads no options"), ("memq://?x=1", "reads no options"),
+    ("zmq://127.0.0.1:7000#x", "fragment"),
+    ("udpm://239.255.76.67:7667?ttl=1&bind=0.0.0.0", "'bind' is not one udpm:// reads"),
+    ("udpm://239.255.76.67:7667?ttl=256", "ttl must be a whole number in [0, 255]"),
+    ("udpm://239.255.76.67:7667?ttl=0&ttl=1", "given twice"),
+    ("udpm://10.0.0.1:7667", "multicast"),
     ("tcpq://127.0.0.1:7700", "Java hub"), ("http://127.0.0.1:80", "memq://"),
     ("memq://null", "direct wiring"),
 ])
 def test_unusable_urls_are_refused_in_one_line(url, words):
-    with pytest.raises(BusError, match=words) as error:
+    with pytest.raises(BusError, match=re.escape(words)) as error:
         open_bus(url, "robot")
     assert "\n" not in str(error.value)
+
+
+def test_any_loopback_address_is_usable():
+    bus = open_bus(f"zmq://127.0.0.2:{free_port_pair()}", "robot")
+    bus.close()
 
 
 def test_a_port_in_use_is_named():

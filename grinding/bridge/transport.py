@@ -3,10 +3,11 @@
 - ``memq://``: LCM's in-process queue. Both sides in one process and one Simulator
   (``build_diagram(scenario, lcm="memq://")``): deterministic, nothing leaves the process.
 - ``zmq://127.0.0.1:PORT``: two processes on this machine, over ZeroMQ's TCP on the loopback
-  interface only (any 127.0.0.0/8 address). The robot publishes its status on PORT, the
+  interface only (an IPv4 address in 127.0.0.0/8: not ``::1``, not a name). The robot publishes its status on PORT, the
   controller its commands on PORT + 1; each binds its own port and connects to the
   other's. A ZeroMQ message is two frames, the channel name and the LCM-encoded message.
-- ``udpm://GROUP:PORT?ttl=N``: LCM's UDP multicast, what a robot network uses. Not used on
+- ``udpm://GROUP:PORT?ttl=N``: LCM's UDP multicast, what a robot network uses (GROUP an IPv4
+  multicast address; the options LCM reads, ``ttl`` and ``recv_buf_size``). Not used on
   this machine (tests and benchmarks send to 127.0.0.0/8 only).
 
 Why ZeroMQ and not LCM's ``tcpq://``: the lcm wheel ships the tcpq client, but its hub is
@@ -21,7 +22,9 @@ side waits for its peer (``Bus.wait_for_peer``) before it sends anything, and th
 nothing.
 
 ``open_bus(url, side)`` returns a ``Bus``; ``side`` ("robot" or "controller") decides who
-binds on zmq. A URL that cannot be used raises ``BusError`` (the CLI exits 2).
+binds on zmq. A URL that cannot be used raises ``BusError`` (the CLI exits 2), and so does
+any option a bus would not read (``zmq://127.0.0.1:7000?bind=0.0.0.0``): an option ignored
+in silence would be a setting the user believes in and does not have.
 """
 
 import ipaddress
@@ -145,24 +148,86 @@ def open_bus(url: str, side: str) -> Bus:
     """The bus named by ``url`` for ``side`` ("robot" or "controller")."""
     if side not in SIDES:
         raise ValueError(f"side must be one of {SIDES}, got {side!r}")
-    parts = urllib.parse.urlsplit(url)
     if url == NULL_URL:
         raise BusError(f"--lcm {url!r} is direct wiring, not a bus")
-    if parts.scheme in ("memq", "udpm"):
+    try:
+        parts = urllib.parse.urlsplit(url)
+    except ValueError as error:  # an unclosed '[' of an IPv6 host, say
+        raise BusError(f"--lcm {url!r}: not a URL ({error})") from None
+    if parts.scheme == "memq":
+        _refuse_options(url, parts, ())
+        return LcmBus(url)
+    if parts.scheme == "udpm":
+        _refuse_options(url, parts, UDPM_OPTIONS)
+        _multicast_group(url, parts)
         return LcmBus(url)
     if parts.scheme == "zmq":
-        try:
-            host, port = parts.hostname, parts.port
-            loopback = ipaddress.ip_address(host).is_loopback
-        except (TypeError, ValueError):
-            host = port = loopback = None
-        if not (loopback and port and 0 < port < 65535 and parts.path in ("", "/")):
-            raise BusError(f"--lcm {url!r}: must be zmq://127.0.0.1:PORT (a loopback address "
-                           "and a port below 65535; the robot binds PORT, the controller "
-                           "PORT + 1)")
-        return ZmqBus(host, port, side)
+        _refuse_options(url, parts, ())
+        return ZmqBus(*_loopback_host_and_port(url, parts), side)
     if parts.scheme == "tcpq":
         raise BusError(f"--lcm {url!r}: tcpq:// needs LCM's Java hub, which listens on every "
                        "interface; use zmq://127.0.0.1:PORT between two processes here")
     raise BusError(f"--lcm {url!r}: must be memq:// (one process), zmq://127.0.0.1:PORT "
                    "(two processes on this machine) or udpm://GROUP:PORT (a robot network)")
+
+
+UDPM_OPTIONS = {"ttl": (0, 255), "recv_buf_size": (1, 2**31 - 1)}
+"""The query options LCM's udpm:// reads, each an integer in [low, high]: the multicast
+time-to-live (0: the packets stay on this host, 1: on the local network) and the kernel's
+receive buffer in bytes."""
+LOOPBACK = ipaddress.IPv4Network("127.0.0.0/8")
+
+
+def _refuse_options(url: str, parts, allowed: dict) -> None:
+    """BusError unless every query option of ``url`` is one of ``allowed`` (name: integer
+    range), once, with a whole number in its range; and no fragment."""
+    if "#" in url:
+        raise BusError(f"--lcm {url!r}: a '#' fragment means nothing to a bus")
+    query = url.partition("?")[2] if "?" in url else None
+    if query is None:
+        return
+    if not allowed:
+        raise BusError(f"--lcm {url!r}: {parts.scheme}:// reads no options; remove "
+                       f"'?{query}'")
+    names = [item.partition("=")[0] for item in query.split("&")]
+    for item in query.split("&"):
+        name, _, value = item.partition("=")
+        if name not in allowed or names.count(name) > 1:
+            raise BusError(f"--lcm {url!r}: option {name!r} " + (
+                "given twice" if name in allowed else
+                f"is not one {parts.scheme}:// reads ({', '.join(sorted(allowed))})"))
+        low, high = allowed[name]
+        if not (value.isdigit() and low <= int(value) <= high):
+            raise BusError(f"--lcm {url!r}: option {name} must be a whole number in "
+                           f"[{low}, {high}], got {value!r}")
+
+
+def _address(parts):
+    """(IPv4 address, port) of a URL's HOST:PORT, or None unless the host is an IPv4 address
+    in dotted decimal, the port a number, and there is no user and no path."""
+    try:
+        host, port = ipaddress.IPv4Address(parts.hostname or ""), parts.port
+    except ValueError:
+        return None
+    if not port or parts.netloc != f"{host}:{port}" or parts.path not in ("", "/"):
+        return None
+    return host, port
+
+
+def _loopback_host_and_port(url: str, parts) -> tuple:
+    """(host, port) of a zmq:// URL: an IPv4 loopback address (127.0.0.0/8) and a port p
+    with p + 1 a port too, or BusError."""
+    address = _address(parts)
+    if address is None or address[0] not in LOOPBACK or not 0 < address[1] < 65535:
+        raise BusError(f"--lcm {url!r}: must be zmq://127.0.0.1:PORT, an IPv4 loopback "
+                       "address (127.0.0.0/8 in dotted decimal: not ::1, not a name) and a "
+                       "port below 65535 (the robot binds PORT, the controller PORT + 1)")
+    return str(address[0]), address[1]
+
+
+def _multicast_group(url: str, parts) -> None:
+    """BusError unless a udpm:// URL names an IPv4 multicast group (224.0.0.0/4)."""
+    address = _address(parts)
+    if address is None or not address[0].is_multicast:
+        raise BusError(f"--lcm {url!r}: must be udpm://GROUP:PORT, GROUP an IPv4 multicast "
+                       "address (224.0.0.0/4 in dotted decimal) and PORT a number")
