@@ -69,6 +69,30 @@ def test_no_return_beyond_max_range():
     assert np.all(ranges == NO_RETURN)
 
 
+def test_noise_never_reads_past_the_maximum_range():
+    # The wall 0.12 m down every beam (the unactuated arm sags by a few mm over the ten
+    # samples), the range 0.1205 m, 1 mm of noise: many readings would land past the range;
+    # they read no return instead.
+    limit = 0.1205
+    scenario = Scenario(wall=Wall(surface_point=[1.5, 0.0, 1.2]),
+                        sensors=Sensors(radars=Radars(max_range=limit, noise_std=1e-3)))
+    world = build_world(scenario)
+    simulator = Simulator(world)
+    context = simulator.get_mutable_context()
+    plant = world_plant(world)
+    plant.SetPositions(plant.GetMyMutableContextFromRoot(context), scenario.arm.q0)
+    world.GetInputPort("actuation").FixValue(context, np.zeros(6))
+    world.GetInputPort("disc_torque").FixValue(context, [0.0])
+    readings = []
+    for k in range(10):  # the first ten samples, 10 ms apart
+        simulator.AdvanceTo(k * scenario.sensors.radars.sample_period + 1e-4)
+        readings.append(world.GetOutputPort("ranges").Eval(context).copy())
+    readings = np.array(readings)
+    finite = np.isfinite(readings)
+    assert np.all(readings[finite] <= limit) and np.all(readings[~finite] == NO_RETURN)
+    assert 0 < np.sum(~finite) < readings.size  # both kinds were drawn
+
+
 def test_no_return_when_beam_misses_the_wall():
     # A 0.2 m wide wall centred 0.185 m to the side: beams at y = +0.085 hit it, beams at
     # y = -0.085 pass beside it.

@@ -30,7 +30,9 @@ class Radars(LeafSystem):
     ``NO_RETURN`` (+inf).
 
     Ranges are sampled every ``sample_period`` (a zero-order hold, as a real radar's bus),
-    with Gaussian noise of ``noise_std`` from a stream seeded by ``seed``.
+    with Gaussian noise of ``noise_std`` from a stream seeded by ``seed``. A reading beyond
+    ``max_range`` (a return near it pushed past by the noise or a spike) reads ``NO_RETURN``
+    too: a radar reports nothing past its range.
 
     ``faults`` (a ``grinding.scenario.Faults``, or None) injects faults into the samples
     taken inside its window: extra Gaussian noise (``radar_noise_std``, m), spikes (each
@@ -124,7 +126,7 @@ class Radars(LeafSystem):
             ranges = ranges + self._noise_std * normal
         if self._faults is not None:
             ranges = self._inject(ranges, context.get_time(), fault_normal, uniform)
-        state.set_value(self._ranges, ranges)
+        state.set_value(self._ranges, np.where(ranges > self._max_range, NO_RETURN, ranges))
         state.set_value(self._counter, [k + 1])
 
     def _inject(self, ranges, t, normal, uniform):
