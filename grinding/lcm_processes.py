@@ -160,10 +160,13 @@ def _write_scenario(scenario, out) -> None:
         (Path(out) / "scenario.yaml").write_text(yaml_dump_typed(scenario))
 
 
-def _received(receiver, t: float):
-    """Whether ``receiver`` holds a message answering or stamped at or after ``t`` (s)."""
+def _received(receiver, root_context, t: float):
+    """Whether ``receiver`` has a message answering or stamped at or after ``t`` (s), in
+    its context of ``root_context`` or on its bus."""
+    context = receiver.GetMyContextFromRoot(root_context)
+
     def arrived():
-        newest = receiver.newest_utime()
+        newest = receiver.newest_utime(context)
         return newest is not None and newest >= utime(t)
     return arrived
 
@@ -226,7 +229,7 @@ def run_robot(scenario: Scenario, url: str, *, end_time: float, lockstep: bool =
         # The first step holds the arm (no command is due yet); done before the clock starts.
         # An AdvanceTo to the time the simulator is at would take the command due there.
         simulator.AdvanceTo(h / 2)
-        if not peer.wait(_received(receiver, 0.0)):
+        if not peer.wait(_received(receiver, context, 0.0)):
             log.warning("robot: no command within %.0f s", connect_timeout_s)
             return 1
         peer.timeout_s = peer_timeout_s
@@ -240,7 +243,7 @@ def run_robot(scenario: Scenario, url: str, *, end_time: float, lockstep: bool =
             if lockstep:
                 if k > 0:  # (at k = 0 the first step is done: at h/2 already)
                     simulator.AdvanceTo(k * h + h / 2)
-                peer.wait(_received(receiver, k * h))
+                peer.wait(_received(receiver, context, k * h))
             simulator.AdvanceTo(t)
             if not lockstep:
                 pacing.check(t)
@@ -266,12 +269,14 @@ def run_control(scenario: Scenario, url: str, *, end_time: float, lockstep: bool
     peer = _Peer(bus, connect_timeout_s, "the robot")
 
     def cycles() -> int:
-        if not bus.wait_for_peer(connect_timeout_s) or not peer.wait(_received(receiver, 0.0)):
+        if not (bus.wait_for_peer(connect_timeout_s)
+                and peer.wait(_received(receiver, context, 0.0))):
             log.warning("control: no robot status within %.0f s", connect_timeout_s)
             return 1
-        if receiver.newest_utime() != 0:
+        first = receiver.newest_utime(receiver.GetMyContextFromRoot(context))
+        if first != 0:
             log.warning("control: the robot's clock is at t = %.3f s, not 0: the plan starts "
-                        "with the robot (restart it)", 1e-6 * receiver.newest_utime())
+                        "with the robot (restart it)", 1e-6 * first)
             return 1
         peer.timeout_s = peer_timeout_s
         simulator.Initialize()
@@ -282,7 +287,7 @@ def run_control(scenario: Scenario, url: str, *, end_time: float, lockstep: bool
             # In real time the status of t_k is due at the robot's pace since the newest one
             # came, and is waited for until a cycle later.
             deadline = None if lockstep else anchor[1] + (k * h - anchor[0]) + h
-            if peer.wait(_received(receiver, k * h), deadline):
+            if peer.wait(_received(receiver, context, k * h), deadline):
                 anchor = (k * h, time.monotonic())
             simulator.AdvanceTo((k + 1) * h)
             _report(progress, k, steps, h)

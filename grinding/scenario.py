@@ -531,6 +531,12 @@ class Bridge:
     """s: the damped hold of both watchdogs, tau = g(q) - H(q) v / T: every joint's speed
     decays with time constant T whatever the pose; from the task's 0.1 m/s feed the tool
     coasts 0.1 m/s x T = 1 mm."""
+    rejected_in_a_row: int = 10
+    """messages: a run of this many messages in a row on one channel that are not its
+    messages (not decodable, bytes after one, a command's torques not finite) trips that
+    side's watchdog, even when valid messages still come in between shorter runs (extra
+    messages, not replacements, keep a channel fresh). 10 is the command timeout (0.01 s)
+    in robot cycles (1 ms): as many commands as the robot's watchdog waits for."""
 
 
 @dc.dataclass
@@ -1102,6 +1108,8 @@ def _check_bridge(s: Scenario) -> None:
     _require(finite(b.status_timeout_s) and period <= b.status_timeout_s <= 0.1,
              "bridge.status_timeout_s", b.status_timeout_s,
              f"in [controller.control_period = {period:g}, 0.1] s")
+    _require(b.rejected_in_a_row >= 1, "bridge.rejected_in_a_row", b.rejected_in_a_row,
+             ">= 1 message")
     _require(finite(b.hold_time_constant_s) and step <= b.hold_time_constant_s <= 1.0,
              "bridge.hold_time_constant_s", b.hold_time_constant_s,
              f"in [plant.time_step = {step:g}, 1] s (per step the hold scales the joint speeds "

@@ -13,6 +13,8 @@ from grinding.scenario import ScenarioError, load_scenario
     ("bridge: {status_timeout_s: .nan}", ["bridge.status_timeout_s", "nan"]),
     ("bridge: {hold_time_constant_s: 0.0}", ["bridge.hold_time_constant_s", "1 - time_step"]),
     ("bridge: {watchdog: 1}", ["bridge.watchdog", "unknown field"]),
+    ("bridge: {rejected_in_a_row: 0}", ["bridge.rejected_in_a_row", ">= 1"]),
+    ("bridge: {rejected_in_a_row: 2.5}", ["bridge.rejected_in_a_row", "whole number"]),
 ])
 def test_bad_bridge_fields_are_named(text, words):
     with pytest.raises(ScenarioError) as error:
@@ -21,8 +23,11 @@ def test_bad_bridge_fields_are_named(text, words):
 
 
 def test_defaults_are_the_issues():
-    b = load_scenario().bridge
+    s = load_scenario()
+    b = s.bridge
     assert (b.command_timeout_s, b.status_timeout_s) == (0.01, 0.005)
+    # as many rejected messages in a row as commands the robot's watchdog waits for
+    assert b.rejected_in_a_row == round(b.command_timeout_s / s.plant.time_step) == 10
 
 
 @pytest.mark.parametrize("text, words", [

@@ -14,15 +14,17 @@ from grinding.plant.world import build_world, world_plant
 from grinding.scenario import Scenario
 
 T_HOLD = 0.01
+LIMIT = 10  # rejected messages in a row
 Q0 = np.array(Scenario().arm.q0)
 
 
-def _watchdog(t, command_time, x):
-    watchdog = RobotWatchdog(make_arm_model(), 0.01, T_HOLD, 1e-3)
+def _watchdog(t, command_time, x, rejected_run=0):
+    watchdog = RobotWatchdog(make_arm_model(), 0.01, T_HOLD, 1e-3, LIMIT)
     context = watchdog.CreateDefaultContext()
     context.SetTime(t)
     watchdog.GetInputPort("command").FixValue(context, np.arange(1.0, 7.0))
     watchdog.GetInputPort("command_time").FixValue(context, [command_time])
+    watchdog.GetInputPort("rejected_run").FixValue(context, [rejected_run])
     watchdog.GetInputPort("measured_state").FixValue(context, x)
     return watchdog, context
 
@@ -75,6 +77,20 @@ def test_a_command_10_ms_old_trips_the_hold_for_good(caplog):
     np.testing.assert_allclose(torque, _hold_by_inverse_dynamics(x), rtol=1e-9, atol=1e-9)
 
 
+def test_a_run_of_rejected_commands_trips_the_hold_at_once(caplog):
+    x = np.r_[Q0, 0.1, -0.2, 0.3, 0.5, -0.4, 0.2]
+    torque, tripped = _out(*_watchdog(1.001, 1.0, x, rejected_run=LIMIT - 1))
+    assert tripped == 0  # 9 in a row: the fresh command passes
+    np.testing.assert_array_equal(torque, np.arange(1.0, 7.0))
+    watchdog, context = _watchdog(1.001, 1.0, x, rejected_run=LIMIT)
+    torque, tripped = _out(watchdog, context)
+    assert tripped == 1  # the command is 1 ms old, but the link garbles what comes
+    np.testing.assert_allclose(torque, _hold_by_inverse_dynamics(x), rtol=1e-9, atol=1e-9)
+    context.SetDiscreteState(watchdog.EvalUniquePeriodicDiscreteUpdate(context).value())
+    assert "10 messages in a row were not valid commands (limit 10)" in caplog.text
+    assert _out(watchdog, context)[1] == 1  # latched
+
+
 def test_the_hold_keeps_the_arm_still_and_stops_it_within_v_T():
     """On the world's plant (1 ms SAP steps), the hold alone: at rest the arm stays (gravity
     compensated from the model); moving, every joint slows by 1 - h/T a step (and the URDF's
@@ -82,8 +98,9 @@ def test_the_hold_keeps_the_arm_still_and_stops_it_within_v_T():
     scenario = Scenario()
     builder = DiagramBuilder()
     world = builder.AddSystem(build_world(scenario))
-    watchdog = builder.AddSystem(RobotWatchdog(make_arm_model(), 0.01, T_HOLD, 1e-3))
-    for name, value in (("command", np.zeros(6)), ("command_time", [-np.inf])):
+    watchdog = builder.AddSystem(RobotWatchdog(make_arm_model(), 0.01, T_HOLD, 1e-3, LIMIT))
+    for name, value in (("command", np.zeros(6)), ("command_time", [-np.inf]),
+                        ("rejected_run", [0.0])):
         source = builder.AddSystem(ConstantVectorSource(value))
         builder.Connect(source.get_output_port(), watchdog.GetInputPort(name))
     builder.Connect(world.GetOutputPort("measured_state"), watchdog.GetInputPort("measured_state"))
@@ -108,6 +125,8 @@ def test_the_hold_keeps_the_arm_still_and_stops_it_within_v_T():
 
 def test_bad_arguments_are_named():
     with pytest.raises(ValueError, match="timeout_s must be a finite number > 0"):
-        RobotWatchdog(make_arm_model(), 0.0, T_HOLD, 1e-3)
+        RobotWatchdog(make_arm_model(), 0.0, T_HOLD, 1e-3, LIMIT)
     with pytest.raises(ValueError, match="time_constant_s must be a finite number > 0"):
-        RobotWatchdog(make_arm_model(), 0.01, -1.0, 1e-3)
+        RobotWatchdog(make_arm_model(), 0.01, -1.0, 1e-3, LIMIT)
+    with pytest.raises(ValueError, match="rejected_limit must be a finite number >= 1"):
+        RobotWatchdog(make_arm_model(), 0.01, T_HOLD, 1e-3, 0)

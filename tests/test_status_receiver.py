@@ -25,7 +25,7 @@ def _outputs(receiver, simulator):
     context = simulator.get_context()
     return {name: receiver.GetOutputPort(name).Eval(context).copy() for name in (
         "measured_state", "wrench", "ranges", "sample_times", "sequence_numbers",
-        "sequence_gaps", "rejected")}
+        "sequence_gaps", "rejected", "rejected_runs")}
 
 
 def test_before_any_sample_everything_is_missing():
@@ -65,7 +65,7 @@ def test_samples_wait_for_their_time_and_gaps_are_counted():
     np.testing.assert_array_equal(out["measured_state"], np.full(12, 1.0))
     np.testing.assert_array_equal(out["sample_times"][:2], [1e-3, 1e-3])
     np.testing.assert_array_equal(out["sequence_gaps"], [0, 0, 0])
-    assert receiver.newest_utime() == 3000  # waits for t = 3 ms
+    assert receiver.newest_utime(simulator.get_context()) == 3000  # waits for t = 3 ms
     simulator.AdvanceTo(3.5e-3)
     out = _outputs(receiver, simulator)
     np.testing.assert_array_equal(out["measured_state"], np.full(12, 3.0))
@@ -84,3 +84,36 @@ def test_an_older_sample_is_dropped_and_garbage_counted():
     out = _outputs(receiver, simulator)
     np.testing.assert_array_equal(out["measured_state"], np.full(12, 2.0))
     assert out["rejected"][0] == 1
+
+
+def test_runs_of_rejected_messages_are_counted_per_channel():
+    bus, receiver, simulator = _receiver()
+    simulator.Initialize()
+    wrench = m.encode_wrench(0, 0, np.zeros(6))
+    for data in (wrench + b"\0", wrench[:-1], b"", wrench, b"x", b"y", b"z"):
+        bus.publish(m.WRENCH, data)  # trailing bytes, truncated, empty: rejected
+    bus.publish(m.STATUS, m.encode_status(0, -1, np.zeros(12), np.zeros(6)))  # seq < 0
+    bus.publish(m.RANGES, m.encode_ranges(0, 0, [0.1] * 4))
+    simulator.AdvanceTo(0.5e-3)
+    out = _outputs(receiver, simulator)
+    assert out["rejected"][0] == 7
+    np.testing.assert_array_equal(out["rejected_runs"], [1, 3, 0])  # wrench: 3, then 3
+    assert out["sequence_numbers"][0] == -1  # the status of seq -1 is not taken
+
+
+def test_two_simulators_of_one_receiver_keep_what_each_took():
+    bus = open_bus("memq://", "controller")
+    receiver = StatusReceiver(bus, H)
+    first, second = Simulator(receiver), Simulator(receiver)
+    first.Initialize()
+    second.Initialize()
+    for k in (0, 1, 3):
+        _status(bus, k)
+    first.AdvanceTo(1.5e-3)  # takes all three off the bus: shows 1, keeps 3 waiting
+    second.AdvanceTo(3.5e-3)  # never received them, and takes nothing of the first's
+    assert np.all(np.isnan(_outputs(receiver, second)["measured_state"]))
+    assert receiver.newest_utime(second.get_context()) is None
+    first.AdvanceTo(3.5e-3)
+    out = _outputs(receiver, first)
+    np.testing.assert_array_equal(out["measured_state"], np.full(12, 3.0))
+    np.testing.assert_array_equal(out["sequence_gaps"], [1, 0, 0])

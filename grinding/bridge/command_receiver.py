@@ -3,13 +3,26 @@
 import math
 
 import numpy as np
+from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import EventStatus, LeafSystem
 
 from grinding.bridge import messages
 from grinding.bridge.state_ports import declare_state_slice
+from grinding.bridge.transport import Inbox
 from grinding.systems.arguments import number
 
 _N = messages.NUM_JOINTS
+_TIME, _REJECTED, _RUN, _LONGEST = _N, _N + 1, _N + 2, _N + 3
+
+
+def valid_command(data: bytes):
+    """The command in ``data`` (a ``messages.Sample``) if it is a valid one, else None:
+    an ``lcmt_arm_command`` of six finite torques, nothing after it, seq >= 0."""
+    try:
+        sample = messages.decode_command(data)
+    except ValueError:
+        return None
+    return sample if sample.seq >= 0 and np.all(np.isfinite(sample.values)) else None
 
 
 class CommandReceiver(LeafSystem):
@@ -23,11 +36,14 @@ class CommandReceiver(LeafSystem):
         - command
         - command_time
         - rejected
+        - rejected_run
 
     - ``command`` (6, N m): the joint torques of the command held (0 before the first).
     - ``command_time`` (1, s): the sample time of the status that command answers, on the
       robot's clock; -inf before the first (the RobotWatchdog reads its age).
     - ``rejected`` (1): how many messages were not valid commands so far.
+    - ``rejected_run`` (1): the longest run of messages in a row that were not valid
+      commands, so far (the RobotWatchdog trips on it).
 
     A periodic unrestricted update every robot cycle h at mid-cycle, t_k + h/2, handles the
     bus and takes, of the valid commands received, the newest one answering a status sampled
@@ -38,56 +54,60 @@ class CommandReceiver(LeafSystem):
     Drake's discrete MultibodyPlant steps in an unrestricted update, which sees the context
     as it was before the other updates of the same time.) A command answering a later status
     waits for its cycle; one older than the command held is dropped. Valid: an
-    ``lcmt_arm_command`` of six finite torques.
+    ``lcmt_arm_command`` of six finite torques and nothing after it, seq >= 0
+    (``valid_command``); the messages count in the order they arrived, a valid one ending a
+    run of rejected ones.
 
-    The messages received wait in a buffer on the system between updates, as in Drake's
-    ``LcmSubscriberSystem`` (the bus is outside the simulation); what the drives apply is
-    in the context. ``newest_utime()`` tells a lockstep loop what has arrived.
+    Everything of a simulation is in its context: the command held, the counts, and the
+    commands taken off the bus that wait for their cycle (abstract state), so two
+    simulators of one diagram never see each other's. Until an update takes them the
+    messages are the transport's (``grinding.bridge.transport.Inbox``).
+    ``newest_utime(context)`` tells a lockstep loop what has arrived.
 
     Arguments: ``bus`` (a ``grinding.bridge.transport.Bus``), ``cycle_s`` h (s, > 0).
     """
 
     def __init__(self, bus, cycle_s):
         super().__init__()
-        self._bus = bus
         self._h = number(cycle_s, "cycle_s", above=0.0, unit="s")
-        self._pending = []  # decoded commands (messages.Sample) or None for a rejected one
-        bus.subscribe(messages.COMMAND, self._receive)
-        # [torque (6), command_time (s), rejected]
-        self._state = self.DeclareDiscreteState(np.r_[np.zeros(_N), -math.inf, 0.0])
+        self._inbox = Inbox(bus, [messages.COMMAND])
+        # [torque (6), command_time (s), rejected, rejected run now, longest rejected run]
+        self._state = self.DeclareDiscreteState(np.r_[np.zeros(_N), -math.inf, 0.0, 0.0, 0.0])
+        self._waiting = self.DeclareAbstractState(AbstractValue.Make(messages.Samples()))
         self.DeclarePeriodicUnrestrictedUpdateEvent(self._h, self._h / 2, self._update)
-        for name, start, stop in (("command", 0, _N), ("command_time", _N, _N + 1),
-                                  ("rejected", _N + 1, _N + 2)):
+        for name, start, stop in (("command", 0, _N), ("command_time", _TIME, _TIME + 1),
+                                  ("rejected", _REJECTED, _REJECTED + 1),
+                                  ("rejected_run", _LONGEST, _LONGEST + 1)):
             declare_state_slice(self, name, self._state, start, stop)
 
-    def _receive(self, data: bytes):
-        try:
-            sample = messages.decode_command(data)
-        except ValueError:
-            sample = None
-        if sample is not None and not np.all(np.isfinite(sample.values)):
-            sample = None
-        self._pending.append(sample)
-
-    def newest_utime(self):
+    def newest_utime(self, context):
         """The newest status time (us) a valid command received and not yet applied
-        answers, or None."""
-        stamps = [s.utime for s in self._pending if s is not None]
+        answers (waiting in ``context`` or on the bus), or None."""
+        waiting = context.get_abstract_state(self._waiting).get_value()
+        arrived = (valid_command(data) for _, data in self._inbox.waiting())
+        stamps = [s.utime for s in waiting] + [s.utime for s in arrived if s is not None]
         return max(stamps, default=None)
 
     def _update(self, context, state):
-        self._bus.handle(0.0)
         x = context.get_discrete_state(self._state).get_value().copy()
-        held = messages.utime(x[_N]) if math.isfinite(x[_N]) else None
+        received = list(context.get_abstract_state(self._waiting).get_value())
+        for _, data in self._inbox.take():
+            sample = valid_command(data)
+            if sample is None:
+                x[_REJECTED] += 1
+                x[_RUN] += 1
+                x[_LONGEST] = max(x[_LONGEST], x[_RUN])
+            else:
+                x[_RUN] = 0.0
+                received.append(sample)
+        held = messages.utime(x[_TIME]) if math.isfinite(x[_TIME]) else None
         limit = messages.utime(context.get_time() - self._h / 2)
         waiting = []
-        for sample in self._pending:
-            if sample is None:
-                x[_N + 1] += 1
-            elif sample.utime > limit:
+        for sample in received:
+            if sample.utime > limit:
                 waiting.append(sample)
             elif held is None or sample.utime >= held:
-                x[:_N], x[_N], held = sample.values, sample.utime * 1e-6, sample.utime
-        self._pending[:] = waiting
+                x[:_N], x[_TIME], held = sample.values, sample.utime * 1e-6, sample.utime
         state.get_mutable_discrete_state(self._state).SetFromVector(x)
+        state.get_mutable_abstract_state(self._waiting).set_value(messages.Samples(waiting))
         return EventStatus.Succeeded()

@@ -28,51 +28,62 @@ class ControllerWatchdog(LeafSystem):
         - ranges
         - sample_times
         - sequence_gaps
+        - rejected_runs
         output_ports:
         - actuation
         - faults
         - tripped
 
     - ``actuation`` in (6, N m): the controller's (``build_controller``), unchanged.
-    - ``measured_state``, ``wrench``, ``ranges``, ``sample_times``, ``sequence_gaps``: the
-      StatusReceiver's, what the controller computed from (channel order of
-      ``status_receiver.CHANNELS``: arm status, wrench, ranges).
-    - ``actuation`` out (6, N m): to the CommandSender.
-    - ``faults`` (3): 1 while [a channel is stale, a channel has skipped a sample, a value is
-      not finite]; ``tripped`` (1): 1 from the cycle any of them first showed.
+    - ``measured_state``, ``wrench``, ``ranges``, ``sample_times``, ``sequence_gaps``,
+      ``rejected_runs``: the StatusReceiver's, what the controller computed from (channel
+      order of ``status_receiver.CHANNELS``: arm status, wrench, ranges).
+    - ``actuation`` out (6, N m): to the CommandSender; always finite.
+    - ``faults`` (4): 1 while [a channel is stale, a channel has skipped a sample, a value is
+      not usable, a channel has had ``rejected_limit`` messages rejected in a row];
+      ``tripped`` (1): 1 from the cycle any of them first showed.
 
     At time t channel c is *stale* when its newest sample is older than ``timeout_s``
     beyond the age it has in normal operation, a_c (``normal_ages_s``): t - t_c > a_c +
     ``timeout_s``. In lockstep the arm status and a 1 kHz wrench of t are there at t
     (a_c = 0: stale when older than 5 ms); a range sample shows one cycle after the radars
     take it and the next one a radar period T_r later (a_c = T_r: stale when older than
-    15 ms at 100 Hz). A *gap* is any skipped sequence number; *not finite*: a NaN or
-    infinite joint state or wrench, or a range that is NaN or negative (+inf is a valid "no
-    return"). Any of these and the watchdog trips, logs why, and from then on sends the hold
-    instead of the controller's torques: the controller's own state (its force integral,
-    its trajectory clock) has run on samples it should not have trusted, so only a restart
+    15 ms at 100 Hz). A *gap* is any skipped sequence number. A value *not usable*: a NaN or
+    infinite joint state or wrench; a range that is NaN, negative or finite beyond the
+    radar's ``max_range_m`` (what no radar reads: a driver's "maximum" sentinel such as
+    1.8e308; +inf is a valid "no return"); or controller torques that are not finite. A
+    *rejected run*: ``rejected_limit`` messages in a row on one channel that were not its
+    samples (a garbling link, even when valid samples still come in between shorter runs).
+    Any of these and the watchdog trips, logs why, and from then on sends the hold instead
+    of the controller's torques: the controller's own state (its force integral, its
+    trajectory clock) has run on samples it should not have trusted, so only a restart
     resumes.
 
     The hold is computed at the newest valid arm status: the present one while it is finite
     and fresh (the damping acts on the arm's measured speed), else the last valid one with
     v = 0, gravity compensation alone (damping a speed that old would push the arm at a
     constant torque). The commands then answer that old status, so the robot's own watchdog
-    stops the arm within its timeout of it (RobotWatchdog).
+    stops the arm within its timeout of it (RobotWatchdog). A status so far out of range
+    that the hold at it is not finite (joint speeds of 1e300 rad/s) is passed over for the
+    last valid one at rest; with none, the torque is zero: never a non-finite command.
 
     The output is direct feedthrough; a periodic discrete update every ``control_period_s``
     latches the trip and keeps the last valid arm status.
 
     Arguments: ``model`` (the arm's finalized model), ``normal_ages_s`` (3, s, >= 0: arm
     status, wrench, ranges; ``grinding.bridge.wiring.normal_ages``), ``timeout_s`` (s, > 0),
-    ``hold_time_constant_s`` (s, > 0), ``control_period_s`` (s, > 0).
+    ``hold_time_constant_s`` (s, > 0), ``control_period_s`` (s, > 0), ``max_range_m`` (m,
+    > 0: the radars' maximum range), ``rejected_limit`` (messages, >= 1).
     """
 
     def __init__(self, model, normal_ages_s, timeout_s, hold_time_constant_s,
-                 control_period_s):
+                 control_period_s, max_range_m, rejected_limit):
         super().__init__()
         ages = vector(normal_ages_s, "normal_ages_s", len(CHANNELS), allow_zero=True, unit="s")
         timeout = number(timeout_s, "timeout_s", above=0.0, unit="s")
         h = number(control_period_s, "control_period_s", above=0.0, unit="s")
+        self._max_range = number(max_range_m, "max_range_m", above=0.0, unit="m")
+        self._rejected_limit = number(rejected_limit, "rejected_limit", minimum=1.0)
         self._limits_us = np.array([messages.utime(timeout + a) for a in ages])
         self._hold = DampedHold(self, model, hold_time_constant_s)
         self._actuation = self.DeclareVectorInputPort("actuation", _N)
@@ -80,11 +91,12 @@ class ControllerWatchdog(LeafSystem):
                         for _, name, size in CHANNELS}
         self._times = self.DeclareVectorInputPort("sample_times", len(CHANNELS))
         self._gaps = self.DeclareVectorInputPort("sequence_gaps", len(CHANNELS))
+        self._runs = self.DeclareVectorInputPort("rejected_runs", len(CHANNELS))
         # [tripped, last valid arm status (12, NaN before one)]
         self._state = self.DeclareDiscreteState(np.r_[0.0, np.full(2 * _N, np.nan)])
         self.DeclarePeriodicDiscreteUpdateEvent(h, 0.0, self._latch)
         self.DeclareVectorOutputPort("actuation", _N, self._output)
-        self.DeclareVectorOutputPort("faults", 3, lambda context, out: out.SetFromVector(
+        self.DeclareVectorOutputPort("faults", 4, lambda context, out: out.SetFromVector(
             self._faults(context)[0]))
         self.DeclareVectorOutputPort("tripped", 1, lambda context, out: out.SetFromVector(
             [float(self._tripped(context))]))
@@ -95,23 +107,40 @@ class ControllerWatchdog(LeafSystem):
         return np.array([now - messages.utime(t) if np.isfinite(t) else np.inf
                          for t in self._times.Eval(context)])
 
+    def _unusable(self, context) -> list:
+        """What is not usable (class docstring), one description each."""
+        x, wrench, ranges = (self._inputs[name].Eval(context) for _, name, _ in CHANNELS)
+        bad = [f"non-finite {name}" for name, value in (("measured_state", x),
+                                                        ("wrench", wrench))
+               if not np.all(np.isfinite(value))]
+        beyond = np.isfinite(ranges) & (ranges > self._max_range)
+        if np.any(np.isnan(ranges) | (ranges < 0) | beyond):
+            bad.append(f"ranges {np.array2string(ranges, precision=4)} m (a radar reads 0 to "
+                       f"{self._max_range:g} m or +inf)")
+        if not np.all(np.isfinite(self._actuation.Eval(context))):
+            bad.append("non-finite controller torques")
+        return bad
+
     def _faults(self, context):
-        """([stale, gap, not finite] as 0/1, causes: a list of strings for the log)."""
+        """([stale, gap, unusable value, rejected run] as 0/1, causes: a list of strings for
+        the log)."""
         ages = self._ages_us(context)
         stale = ages > self._limits_us
-        gaps = self._gaps.Eval(context)
-        x, wrench, ranges = (self._inputs[name].Eval(context) for _, name, _ in CHANNELS)
-        bad = {"measured_state": not np.all(np.isfinite(x)),
-               "wrench": not np.all(np.isfinite(wrench)),
-               "ranges": bool(np.any(np.isnan(ranges) | (ranges < 0)))}
+        gaps, runs = self._gaps.Eval(context), self._runs.Eval(context)
+        garbled = runs >= self._rejected_limit
+        bad = self._unusable(context)
         causes = [f"{channel} sample {1e-3 * age:.1f} ms old (limit {1e-3 * limit:.1f} ms)"
                   if np.isfinite(age) else f"no {channel} sample yet"
                   for (channel, _, _), age, limit, s in zip(CHANNELS, ages, self._limits_us,
                                                             stale) if s]
         causes += [f"{channel} skipped {int(g)} sample(s)"
                    for (channel, _, _), g in zip(CHANNELS, gaps) if g > 0]
-        causes += [f"non-finite {name}" for name, b in bad.items() if b]
-        return np.array([stale.any(), np.any(gaps > 0), any(bad.values())], float), causes
+        causes += bad
+        causes += [f"{channel}: {int(n)} messages in a row rejected (limit "
+                   f"{self._rejected_limit:g})"
+                   for (channel, _, _), n, g in zip(CHANNELS, runs, garbled) if g]
+        return np.array([stale.any(), np.any(gaps > 0), bool(bad), garbled.any()],
+                        float), causes
 
     def _tripped(self, context) -> bool:
         return (context.get_discrete_state(self._state).get_value()[0] > 0.5
@@ -127,12 +156,16 @@ class ControllerWatchdog(LeafSystem):
         if not self._tripped(context):
             output.SetFromVector(self._actuation.Eval(context))
             return
-        x = self._valid_status(context)
-        if x is None:
-            x = context.get_discrete_state(self._state).get_value()[1:].copy()
-            x[_N:] = 0.0
-        output.SetFromVector(self._hold.torque(context, x) if np.all(np.isfinite(x))
-                             else np.zeros(_N))
+        at_rest = context.get_discrete_state(self._state).get_value()[1:].copy()
+        at_rest[_N:] = 0.0
+        for x in (self._valid_status(context), at_rest):
+            if x is not None and np.all(np.isfinite(x)):
+                with np.errstate(over="ignore", invalid="ignore"):  # judged just below
+                    torque = self._hold.torque(context, x)
+                if np.all(np.isfinite(torque)):
+                    output.SetFromVector(torque)
+                    return
+        output.SetFromVector(np.zeros(_N))
 
     def _latch(self, context, state):
         s = context.get_discrete_state(self._state).get_value().copy()

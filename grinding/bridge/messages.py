@@ -20,6 +20,7 @@ A command's header repeats the utime and seq of the status it was computed from.
 """
 
 import dataclasses as dc
+import io
 import struct
 
 import drake
@@ -45,6 +46,15 @@ class Sample:
     values: np.ndarray
 
 
+class Samples(tuple):
+    """Samples (or tuples of them), never changed once made: a copy of a context shares
+    them (``deepcopy`` returns the same object), so abstract state holding them costs no
+    copy at each update."""
+
+    def __deepcopy__(self, memo):
+        return self
+
+
 def utime(t: float) -> int:
     """A time in s as integer microseconds (the headers' unit)."""
     return round(t * 1e6)
@@ -57,11 +67,18 @@ def _header(t_us: int, seq: int, frame: str = "") -> drake.lcmt_header:
 
 
 def _decode(cls, data: bytes, channel: str):
-    """``cls.decode(data)``; ValueError for bytes that are not one (fingerprint, length)."""
+    """``cls.decode(data)``; ValueError for bytes that are not exactly one: another type's
+    fingerprint, too short, an array length that is negative or longer than the bytes, or
+    bytes left over after the message."""
+    buffer = io.BytesIO(data)
     try:
-        return cls.decode(data)
-    except (ValueError, struct.error) as error:
+        message = cls.decode(buffer)
+    except (ValueError, struct.error, OverflowError, MemoryError) as error:
         raise ValueError(f"{channel}: not an {cls.__name__} ({error})") from None
+    if buffer.tell() != len(data):
+        raise ValueError(f"{channel}: {len(data) - buffer.tell()} bytes after an "
+                         f"{cls.__name__}")
+    return message
 
 
 def _sized(values, size: int, what: str) -> list:

@@ -3,10 +3,12 @@
 import math
 
 import numpy as np
+from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import EventStatus, LeafSystem
 
 from grinding.bridge import messages
 from grinding.bridge.state_ports import declare_state_slice
+from grinding.bridge.transport import Inbox
 from grinding.systems.arguments import number
 
 CHANNELS = (  # (channel, output port, size): entry i of sample_times, sequence_* is channel i
@@ -14,6 +16,18 @@ CHANNELS = (  # (channel, output port, size): entry i of sample_times, sequence_
     (messages.WRENCH, "wrench", 6),
     (messages.RANGES, "ranges", 4),
 )
+_INDEX = {channel: i for i, (channel, _, _) in enumerate(CHANNELS)}
+
+
+def valid_sample(channel: str, data: bytes):
+    """The sample in ``data`` (a ``messages.Sample``) if it decodes as ``channel``'s type,
+    nothing after it, with seq >= 0; else None. Its values may be anything (NaN, huge): the
+    ControllerWatchdog judges them."""
+    try:
+        sample = messages.DECODERS[channel](data)
+    except ValueError:
+        return None
+    return sample if sample.seq >= 0 else None
 
 
 class StatusReceiver(LeafSystem):
@@ -31,6 +45,7 @@ class StatusReceiver(LeafSystem):
         - sequence_numbers
         - sequence_gaps
         - rejected
+        - rejected_runs
 
     - ``measured_state`` (12: [q (rad); v (rad/s)]), ``wrench`` (6: [torque (N m);
       force (N)] on the tool at So in S), ``ranges`` (4, m): the values of the newest sample
@@ -39,7 +54,11 @@ class StatusReceiver(LeafSystem):
     - ``sample_times`` (3, s: the robot's clock; -inf before one), ``sequence_numbers`` (3;
       -1 before one) of those samples, and ``sequence_gaps`` (3): how many samples each
       channel has skipped so far (a sequence number more than one past the previous).
-    - ``rejected`` (1): messages that did not decode as their channel's type.
+    - ``rejected`` (1): messages that were not a sample of their channel
+      (``valid_sample``: not its type, bytes after it, seq < 0), so far.
+    - ``rejected_runs`` (3): per channel, the longest run of such messages in a row so far,
+      in the order they arrived (a valid sample ends a run; the ControllerWatchdog trips on
+      it).
 
     A periodic unrestricted update every ``control_period_s`` h (offset 0, so before the
     controller's discrete updates at the same time, which read it) handles the bus and
@@ -51,28 +70,32 @@ class StatusReceiver(LeafSystem):
     lockstep the loop has waited for the status of t, so the controller computes from the
     samples the robot published at t (StatusSender).
 
-    Samples received wait in a buffer on the system between updates, as in Drake's
-    ``LcmSubscriberSystem`` (the bus is outside the simulation); the values used are in the
-    context. ``newest_utime()`` tells a loop what has arrived.
+    Everything of a simulation is in its context: the values shown, the counts, and the
+    samples taken off the bus that wait for their time (abstract state), so two simulators
+    of one diagram never see each other's. Until an update takes them the messages are the
+    transport's (``grinding.bridge.transport.Inbox``). ``newest_utime(context)`` tells a
+    loop what has arrived.
 
     Arguments: ``bus`` (a ``grinding.bridge.transport.Bus``), ``control_period_s`` h (s, > 0).
     """
 
     def __init__(self, bus, control_period_s):
         super().__init__()
-        self._bus = bus
         h = number(control_period_s, "control_period_s", above=0.0, unit="s")
-        self._pending = {channel: [] for channel, _, _ in CHANNELS}
-        self._rejected = []
-        for channel, _, _ in CHANNELS:
-            bus.subscribe(channel, lambda data, channel=channel: self._receive(channel, data))
+        self._inbox = Inbox(bus, [channel for channel, _, _ in CHANNELS])
         sizes = [size for _, _, size in CHANNELS]
         self._offsets = np.cumsum([0] + sizes)
         n, c = self._offsets[-1], len(CHANNELS)
         self._times, self._seqs, self._gaps = n, n + c, n + 2 * c
-        # [values (22), sample times (3), sequence numbers (3), gaps (3), rejected]
+        self._rejected, self._runs, self._longest = n + 3 * c, n + 3 * c + 1, n + 4 * c + 1
+        # [values (22), sample times (3), sequence numbers (3), gaps (3), rejected,
+        #  rejected run now (3), longest rejected run (3)]
         self._state = self.DeclareDiscreteState(np.r_[
-            np.full(n, np.nan), np.full(c, -math.inf), np.full(c, -1.0), np.zeros(c), 0.0])
+            np.full(n, np.nan), np.full(c, -math.inf), np.full(c, -1.0), np.zeros(c), 0.0,
+            np.zeros(2 * c)])
+        # per channel, the samples taken off the bus that wait for their time
+        self._waiting = self.DeclareAbstractState(AbstractValue.Make(
+            messages.Samples((messages.Samples(),) * c)))
         self.DeclarePeriodicUnrestrictedUpdateEvent(h, 0.0, self._update)
         self.DeclareInitializationUnrestrictedUpdateEvent(
             lambda context, state: self._update(context, state, initial=True))
@@ -81,24 +104,39 @@ class StatusReceiver(LeafSystem):
         for name, start in (("sample_times", self._times), ("sequence_numbers", self._seqs),
                             ("sequence_gaps", self._gaps)):
             declare_state_slice(self, name, self._state, start, start + c)
-        declare_state_slice(self, "rejected", self._state, n + 3 * c, n + 3 * c + 1)
+        declare_state_slice(self, "rejected", self._state, self._rejected, self._rejected + 1)
+        declare_state_slice(self, "rejected_runs", self._state, self._longest,
+                            self._longest + c)
 
-    def _receive(self, channel, data):
-        try:
-            self._pending[channel].append(messages.DECODERS[channel](data))
-        except ValueError:
-            self._rejected.append(channel)
+    def newest_utime(self, context, channel=messages.STATUS):
+        """The newest sample time (us) received on ``channel`` and not yet taken (waiting in
+        ``context`` or on the bus), or None."""
+        waiting = context.get_abstract_state(self._waiting).get_value()[_INDEX[channel]]
+        arrived = (valid_sample(channel, data) for c, data in self._inbox.waiting()
+                   if c == channel)
+        stamps = [s.utime for s in waiting] + [s.utime for s in arrived if s is not None]
+        return max(stamps, default=None)
 
-    def newest_utime(self, channel=messages.STATUS):
-        """The newest sample time (us) received on ``channel`` and not yet taken, or None."""
-        return max((s.utime for s in self._pending[channel]), default=None)
+    def _receive(self, x, received):
+        """Takes the bus's messages into ``received`` (per channel), counting the rejected
+        ones in ``x``."""
+        for channel, data in self._inbox.take():
+            i = _INDEX[channel]
+            sample = valid_sample(channel, data)
+            if sample is None:
+                x[self._rejected] += 1
+                x[self._runs + i] += 1
+                x[self._longest + i] = max(x[self._longest + i], x[self._runs + i])
+            else:
+                x[self._runs + i] = 0.0
+                received[i].append(sample)
 
     def _update(self, context, state, initial=False):
-        self._bus.handle(0.0)
         x = context.get_discrete_state(self._state).get_value().copy()
+        received = [list(w) for w in context.get_abstract_state(self._waiting).get_value()]
+        self._receive(x, received)
         now = messages.utime(context.get_time())
-        for i, (channel, _, _) in enumerate(CHANNELS):
-            pending = self._pending[channel]
+        for i, pending in enumerate(received):
             if initial:
                 first = next((s for s in pending if s.utime <= now), None)
                 due = [] if first is None else [first]
@@ -115,7 +153,7 @@ class StatusReceiver(LeafSystem):
                     x[self._gaps + i] += sample.seq - last - 1
                 x[self._offsets[i]:self._offsets[i + 1]] = sample.values
                 x[self._times + i], x[self._seqs + i] = sample.utime * 1e-6, sample.seq
-        x[-1] += len(self._rejected)
-        self._rejected.clear()
         state.get_mutable_discrete_state(self._state).SetFromVector(x)
+        state.get_mutable_abstract_state(self._waiting).set_value(
+            messages.Samples(map(messages.Samples, received)))
         return EventStatus.Succeeded()

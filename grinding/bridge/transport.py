@@ -65,14 +65,52 @@ class Bus:
         pass
 
 
+class Inbox:
+    """What ``bus`` has delivered on ``channels`` and no one has taken yet, in arrival order:
+    (channel, bytes) pairs. The transport's queue, like a socket's, outside any simulation:
+    a bus hands each message over once, to the handler of whoever handles the bus (on one
+    memq:// bus both receivers' channels), and the Inbox keeps it for its reader. A
+    receiver takes its Inbox's messages in its context's update, and from then on they are
+    that context's (two simulators of one diagram on one bus are two robots on one network:
+    each message goes to the first that takes it)."""
+
+    def __init__(self, bus: Bus, channels):
+        self._bus = bus
+        # The handlers hold the queue, not the Inbox: the bus (LCM's object) holds its
+        # handlers, and a cycle through it would never be freed, nor its file descriptors.
+        queue = self._queue = []
+        for channel in channels:
+            bus.subscribe(channel, lambda data, channel=channel: queue.append((channel, data)))
+
+    def take(self) -> list:
+        """Handles the bus and returns, and forgets, every message waiting."""
+        self._bus.handle(0.0)
+        taken = self._queue[:]
+        self._queue.clear()
+        return taken
+
+    def waiting(self) -> list:
+        """The messages waiting, left in place (the bus is not handled)."""
+        return list(self._queue)
+
+
 class LcmBus(Bus):
-    """LCM itself (``lcm.LCM(url)``): memq:// or udpm://."""
+    """LCM itself (``lcm.LCM(url)``): memq:// or udpm://.
+
+    Each LCM object holds two file descriptors until it is freed, and a Python system
+    holding its bus is never freed (pydrake keeps a system with callbacks bound to it
+    alive), so a process that builds many diagrams holds many: the bus waits with
+    ``poll``, which any descriptor number works with, never with ``select`` (LCM's own
+    ``handle_timeout`` selects, and crashes on a descriptor above 1023). ``close`` lets the
+    LCM object go."""
 
     def __init__(self, url: str):
         import lcm
 
         self.url = url
         self._lcm = lcm.LCM(url)
+        self._poller = select.poll()
+        self._poller.register(self._lcm.fileno(), select.POLLIN)
 
     def publish(self, channel, data):
         self._lcm.publish(channel, data)
@@ -82,13 +120,14 @@ class LcmBus(Bus):
 
     def handle(self, timeout_s=0.0):
         count = 0
-        if timeout_s > 0:
-            ready, _, _ = select.select([self._lcm.fileno()], [], [], timeout_s)
-            if not ready:
-                return 0
-        while self._lcm.handle_timeout(0) > 0:
+        wait_ms = math.ceil(timeout_s * 1e3) if timeout_s > 0 else 0
+        while self._poller.poll(0 if count else wait_ms):
+            self._lcm.handle()
             count += 1
         return count
+
+    def close(self):
+        self._poller = self._lcm = None
 
 
 class ZmqBus(Bus):

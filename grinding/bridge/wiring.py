@@ -59,11 +59,12 @@ def add_robot_side(builder, scenario: Scenario, world, bus) -> dict:
         bus, cycle, wrench_period, ranges_period))
     receiver = builder.AddNamedSystem("command_receiver", CommandReceiver(bus, cycle))
     watchdog = builder.AddNamedSystem("robot_watchdog", RobotWatchdog(
-        make_arm_model(scenario.arm), b.command_timeout_s, b.hold_time_constant_s, cycle))
+        make_arm_model(scenario.arm), b.command_timeout_s, b.hold_time_constant_s, cycle,
+        b.rejected_in_a_row))
     for name in SENSORS:
         builder.Connect(world.GetOutputPort(name), sender.GetInputPort(name))
     builder.Connect(world.GetOutputPort("measured_state"), watchdog.GetInputPort("measured_state"))
-    for name in ("command", "command_time"):
+    for name in ("command", "command_time", "rejected_run"):
         builder.Connect(receiver.GetOutputPort(name), watchdog.GetInputPort(name))
     builder.Connect(watchdog.GetOutputPort("actuation"), world.GetInputPort("actuation"))
     builder.Connect(watchdog.GetOutputPort("actuation"), sender.GetInputPort("torque"))
@@ -81,12 +82,12 @@ def add_controller_side(builder, scenario: Scenario, controller, bus) -> dict:
     receiver = builder.AddNamedSystem("status_receiver", StatusReceiver(bus, h))
     watchdog = builder.AddNamedSystem("controller_watchdog", ControllerWatchdog(
         make_arm_model(scenario.arm), normal_ages(scenario), b.status_timeout_s,
-        b.hold_time_constant_s, h))
+        b.hold_time_constant_s, h, scenario.sensors.radars.max_range, b.rejected_in_a_row))
     sender = builder.AddNamedSystem("command_sender", CommandSender(bus, h))
     for name in SENSORS:
         builder.Connect(receiver.GetOutputPort(name), controller.GetInputPort(name))
         builder.Connect(receiver.GetOutputPort(name), watchdog.GetInputPort(name))
-    for name in ("sample_times", "sequence_gaps"):
+    for name in ("sample_times", "sequence_gaps", "rejected_runs"):
         builder.Connect(receiver.GetOutputPort(name), watchdog.GetInputPort(name))
     for name in ("sample_times", "sequence_numbers"):
         builder.Connect(receiver.GetOutputPort(name), sender.GetInputPort(name))
