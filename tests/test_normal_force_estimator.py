@@ -131,11 +131,21 @@ def test_a_hole_under_the_disc_restarts_at_the_reading():
 
 
 def test_never_nan_on_dropped_samples():
+    # Pressed at 50 N, moving into the wall at 0.1 mm/s, two samples in three dropped: a
+    # dropped one is the prediction alone, F + k h v = F + 2e5 N/m 1 ms 0.1 mm/s = F + 0.02 N;
+    # the reading pulls it back within the reading's 0.1 N. The tool's position does not
+    # move (x = 0), so no secant forms: the stiffness stays k_0.
     rig = Rig(force_std=0.1, speed_std=6e-4)
+    previous = None
     for k in range(100):
         f, k_hat = rig.step(math.nan if k % 3 else 50.0, 1e-4)
         assert math.isfinite(f) and math.isfinite(k_hat)
-    assert k_hat == NOMINAL_STIFFNESS or math.isfinite(k_hat)
+        if k % 3:
+            assert f - previous == pytest.approx(NOMINAL_STIFFNESS * H * 1e-4, rel=1e-9)
+        else:
+            assert abs(f - 50.0) < 0.1
+        previous = f
+    assert k_hat == NOMINAL_STIFFNESS
 
 
 def test_bad_arguments_name_themselves():

@@ -88,11 +88,14 @@ BAD_NUMBERS = st.one_of(
     st.integers(-(10**20), 10**20))
 
 
+MUTATIONS = ["type", "number", "scale", "scale", "length", "missing", "extra", "nesting",
+             "alias"]
+
+
 @st.composite
-def mutate(draw, data):
-    """Applies one mutation to ``data`` (in place); returns the path it touched."""
-    kind = draw(st.sampled_from(["type", "number", "scale", "scale", "length", "missing",
-                                 "extra", "nesting", "alias"]))
+def mutate(draw, data, kind):
+    """Applies the mutation ``kind`` (of ``MUTATIONS``) to ``data`` (in place); returns the
+    path it touched."""
     if kind == "type":
         path, _ = draw(st.sampled_from(LEAVES + [(s, None) for s in SECTIONS[1:]]))
         if _there(data, path):
@@ -166,9 +169,10 @@ TEXT_DAMAGE = ["none"] * 6 + ["truncate", "insert", "tag", "duplicate", "top-lev
 
 @st.composite
 def scenario_file(draw):
-    """(bytes of a scenario file, paths mutated, how its text was damaged)."""
+    """(bytes of a scenario file, [(mutation, path touched)], how its text was damaged)."""
     data = copy.deepcopy(draw(st.sampled_from(BASES)))
-    paths = [draw(mutate(data)) for _ in range(draw(st.integers(1, 3)))]
+    kinds = [draw(st.sampled_from(MUTATIONS)) for _ in range(draw(st.integers(1, 3)))]
+    paths = [(kind, draw(mutate(data, kind))) for kind in kinds]
     text = yaml.safe_dump(data, sort_keys=False, default_flow_style=None)
     damage = draw(st.sampled_from(TEXT_DAMAGE))
     if damage == "truncate":
@@ -216,6 +220,7 @@ def _names_what_is_wrong(message: str) -> bool:
 def test_fuzzed_scenarios_load_and_run_or_exit_2_naming_the_field(tmp_path):
     path = tmp_path / "fuzzed.yaml"
     seen = {"loaded": 0, "rejected": 0}
+    tried = set()
 
     @seed(int(os.environ.get("FUZZ_SEED", 15)))
     @settings(max_examples=EXAMPLES, deadline=None, database=None,
@@ -223,6 +228,8 @@ def test_fuzzed_scenarios_load_and_run_or_exit_2_naming_the_field(tmp_path):
     @given(scenario_file())
     def check(example):
         raw, paths, damage = example
+        tried.add(damage)
+        tried.update(kind for kind, _ in paths)
         path.write_bytes(raw)
         code, out, err = cli(["check", str(path), "--steps", str(STEPS)])
         assert "Traceback" not in err
@@ -238,7 +245,8 @@ def test_fuzzed_scenarios_load_and_run_or_exit_2_naming_the_field(tmp_path):
 
     check()
     print(seen)
-    assert seen["loaded"] + seen["rejected"] >= EXAMPLES
+    # Every mutation and every damage of the text the docstring lists was tried.
+    assert tried == set(MUTATIONS) | set(TEXT_DAMAGE), tried
     # Both outcomes are exercised: some mutations keep a valid scenario (a missing key takes
     # its default, a number within its range), most do not.
     assert seen["loaded"] >= EXAMPLES // 20 and seen["rejected"] >= EXAMPLES // 2, seen

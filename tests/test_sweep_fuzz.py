@@ -163,12 +163,15 @@ UNKNOWN_FIELDS = ["wall.radiu", "wall.yaw", "wall", "controller", "K_PF", "seed 
                   "task.force.value", "controller.wrist", "foo", "Wall.radius", "task.area"]
 
 
+MUTATIONS = ["top", "top", "distribution", "distribution", "list", "list", "variant", "axis",
+             "axis", "missing", "extra", "nesting", "alias", "scale"]
+
+
 @st.composite
 def mutate(draw, data):
-    """Applies one mutation to ``data`` (the sweep, in place); returns what it did."""
-    kind = draw(st.sampled_from(["top", "top", "distribution", "distribution", "list", "list",
-                                 "variant", "axis", "axis", "missing", "extra", "nesting",
-                                 "alias", "scale"]))
+    """Applies one of ``MUTATIONS`` to ``data`` (the sweep, in place); returns (the
+    mutation, the path it touched)."""
+    kind = draw(st.sampled_from(MUTATIONS))
     paths = list(_paths(data))
     if kind == "top":
         key = draw(st.sampled_from(sorted(BAD) + ["axes"] + UNKNOWN_KEYS[:4]))
@@ -378,6 +381,7 @@ def _names_what_is_wrong(message: str, path, damage: str, data) -> bool:
 def test_fuzzed_sweeps_validate_or_exit_2_naming_what_is_wrong(tmp_path):
     path = tmp_path / "fuzzed.yaml"
     seen = {"loaded": 0, "rejected": 0}
+    tried = {"damage": set(), "mutation": set()}
 
     @seed(int(os.environ.get("FUZZ_SEED", 15)))
     @settings(max_examples=EXAMPLES, deadline=None, database=None,
@@ -385,6 +389,8 @@ def test_fuzzed_sweeps_validate_or_exit_2_naming_what_is_wrong(tmp_path):
     @given(sweep_file())
     def check(example):
         raw, done, damage, data = example
+        tried["damage"].add(damage)
+        tried["mutation"].update(kind for kind, _ in done)
         path.write_bytes(raw)
         code, out, err = cli(["sweep", str(path), "--check"])
         assert "Traceback" not in err
@@ -400,7 +406,8 @@ def test_fuzzed_sweeps_validate_or_exit_2_naming_what_is_wrong(tmp_path):
 
     check()
     print(seen)
-    assert seen["loaded"] + seen["rejected"] >= EXAMPLES
+    # Every mutation and every damage of the text the docstring lists was tried.
+    assert tried["damage"] == set(TEXT_DAMAGE) and tried["mutation"] == set(MUTATIONS), tried
     # Both outcomes are exercised: some mutations keep a valid sweep (a missing key takes
     # its default, a number within its range), most do not.
     assert seen["loaded"] >= EXAMPLES // 20 and seen["rejected"] >= EXAMPLES // 2, seen
