@@ -369,25 +369,63 @@ def spectral_radius(A) -> float:
 
 
 def largest_stable(A0, dA, k0: float, k_max: float = 1e4, samples: int = 400) -> float:
-    """The largest K > k0 up to which A0 + (K - k0) dA stays stable (spectral radius < 1),
-    by a geometric scan to ``k_max`` and bisection; NaN if unstable at k0, inf if stable
-    to k_max."""
+    """The largest K > k0 up to which A0 + (K - k0) dA stays stable (spectral radius < 1);
+    NaN if unstable at k0, inf if stable to ``k_max``.
+
+    A geometric grid of ``samples`` points to ``k_max`` starts it: the boundary is the first
+    point where the radius reaches 1, found by bisection in the grid's interval before it,
+    unless an unstable band lies earlier between two stable grid points. Such a band shows
+    on the grid as a dome of the radius (a point above both neighbours, by more than
+    ``ROUNDOFF``); each dome's peak is found by golden-section search between the two
+    neighbours, and one that reaches 1 puts the boundary by bisection between the left
+    neighbour and the peak."""
     rho = lambda k: spectral_radius(A0 + (k - k0) * dA)  # noqa: E731
     if rho(k0) >= 1:
         return float("nan")
-    lo = k0
-    start = max(k0, 1e-3)
-    for k in np.geomspace(start * 1.001, k_max, samples):
-        if rho(k) >= 1:
-            hi = k
+    grid = np.r_[k0, np.geomspace(max(k0, 1e-3) * 1.001, k_max, samples)]
+    radii = [rho(k0)]
+    for i, k in enumerate(grid[1:], start=1):
+        radii.append(rho(k))
+        if radii[i] >= 1:
+            return _boundary(rho, grid[i - 1], k)
+        if i >= 2 and radii[i - 1] - max(radii[i - 2], radii[i]) > ROUNDOFF:
+            peak = _peak(rho, grid[i - 2], grid[i])
+            if rho(peak) >= 1:
+                return _boundary(rho, grid[i - 2], peak)
+    return float("inf")
+
+
+ROUNDOFF = 1e-12
+"""The spectral radius's rounding on the ~50-state loop (``largest_stable``: a dome lower
+than this over its neighbours is noise, not a band)."""
+
+
+def _boundary(rho, stable: float, unstable: float, steps: int = 40) -> float:
+    """The stable end of [stable, unstable] after ``steps`` bisections of rho = 1."""
+    for _ in range(steps):
+        mid = 0.5 * (stable + unstable)
+        stable, unstable = (mid, unstable) if rho(mid) < 1 else (stable, mid)
+    return stable
+
+
+def _peak(rho, low: float, high: float, steps: int = 60) -> float:
+    """Where rho peaks in [low, high] (golden-section search, rho unimodal there); stops at
+    the first point where rho reaches 1."""
+    g = (math.sqrt(5.0) - 1.0) / 2.0
+    a, b = low + (1 - g) * (high - low), low + g * (high - low)
+    ra, rb = rho(a), rho(b)
+    for _ in range(steps):
+        if max(ra, rb) >= 1:
             break
-        lo = k
-    else:
-        return float("inf")
-    for _ in range(40):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if rho(mid) < 1 else (lo, mid)
-    return lo
+        if ra >= rb:
+            high, b, rb = b, a, ra
+            a = low + (1 - g) * (high - low)
+            ra = rho(a)
+        else:
+            low, a, ra = a, b, rb
+            b = low + g * (high - low)
+            rb = rho(b)
+    return a if ra >= rb else b
 
 
 def boundaries(op: Operating) -> dict:
@@ -468,29 +506,29 @@ def stability_map(op: Operating, stiffness_factors=STIFFNESS_FACTORS, filter_hz=
 
 @dc.dataclass
 class Trial:
-    """A closed-loop run from a settled contact after a kick of the measured force."""
+    """A closed-loop run from a settled contact after a kick of the force command, against
+    the same loop's run without the kick."""
 
-    amplitude: float
-    """N: the largest oscillation of the true normal force (minus its moving mean over
-    ``TRIAL_MEAN_S``, which keeps what is above ~50 Hz) in the run's second half."""
+    middle: float
+    """N: the largest deviation of the true normal force from the run without the kick in
+    the run's second quarter."""
+    late: float
+    """N: the same in its last quarter."""
     kick: float
     """N: the kick."""
     failure: str | None = None
 
     @property
     def unstable(self) -> bool:
-        """The run failed, or the oscillation outgrew the kick that started it (a stable
-        loop's would have decayed)."""
-        return self.failure is not None or self.amplitude > self.kick
+        """The run failed, or the deviation did not decay from the second quarter to the
+        last, or it outgrew the kick that started it (a stable loop's decays, whatever its
+        frequency; a divergence that saturates into a steady oscillation keeps its size)."""
+        return self.failure is not None or self.late >= self.middle or self.late > self.kick
 
 
-TRIAL_MEAN_S = 0.02
-
-
-def trial(op: Operating, duration: float = 0.4, kick: float = 1.0) -> Trial:
-    """Runs ``op`` for ``duration`` s after a ``kick`` (N) of the force command (the force
-    loop's integral raised by kick / K_IF: F_cmd steps up by ``kick``, eq. 7) and measures
-    what of the normal force's oscillation (``Trial``) is left in the second half."""
+def kicked_context(op: Operating, kick: float):
+    """A Context of ``op`` with the force loop's integral raised by kick / K_IF (F_cmd
+    steps up by ``kick``, eq. 7)."""
     K_IF = op.scenario.controller.K_IF
     if not K_IF > 0:
         raise ValueError("trial: the kick goes through the force loop's integral, K_IF > 0")
@@ -502,20 +540,51 @@ def trial(op: Operating, duration: float = 0.4, kick: float = 1.0) -> Trial:
     x = sub.get_discrete_state(entry.group).CopyToVector()
     x[entry.index] += kick / K_IF
     sub.SetDiscreteState(entry.group, x)
+    return context
+
+
+def normal_force(op: Operating, context, duration: float):
+    """(t from the start (s), the true normal force (N)) of ``op``'s loop run from
+    ``context`` for ``duration``; RuntimeError if the simulation fails."""
     simulator = Simulator(op.diagram, context)
     simulator.Initialize(InitializeParams(suppress_initialization_events=True))
     t0 = context.get_time()
-    try:
-        simulator.AdvanceTo(t0 + duration)
-    except RuntimeError as error:
-        return Trial(float("inf"), kick, str(error).strip().splitlines()[0])
+    simulator.AdvanceTo(t0 + duration)
     times, logs = read_log(op.built.logger, op.built.signals, context)
     keep = times > t0 + 1e-9
-    t, force = times[keep] - t0, logs["f_norm"][keep, 0]
-    n = max(1, round(TRIAL_MEAN_S / op.period))
-    oscillation = force[n - 1:] - np.convolve(force, np.ones(n) / n, mode="valid")
-    late = oscillation[t[n - 1:] >= duration / 2]
-    return Trial(float(np.abs(late).max()), kick)
+    return times[keep] - t0, logs["f_norm"][keep, 0]
+
+
+def trial(op: Operating, duration: float = 0.4, kick: float = 1.0) -> Trial:
+    """Runs ``op`` for ``duration`` s after a ``kick`` (N) of the force command and
+    compares its true normal force with that of the same run without the kick: their
+    difference is the deviation from the operating point the kick causes, at every
+    frequency (``Trial``). A divergence at a growth rate sigma (1/s) shows over a duration
+    of a few 1 / sigma (``validation_duration``)."""
+    try:
+        t, force = normal_force(op, kicked_context(op, kick), duration)
+        _, settled = normal_force(op, op.context.Clone(), duration)
+    except RuntimeError as error:
+        return Trial(float("inf"), float("inf"), kick, str(error).strip().splitlines()[0])
+    deviation = np.abs(force - settled)
+    quarter = [deviation[(t > a * duration / 4) & (t <= (a + 1) * duration / 4)].max()
+               for a in (1, 3)]
+    return Trial(float(quarter[0]), float(quarter[1]), kick)
+
+
+def least_stable_mode(op: Operating) -> complex:
+    """The eigenvalue of largest modulus of the loop at ``op``."""
+    z = np.linalg.eigvals(linear_model(op).A)
+    return complex(z[np.argmax(np.abs(z))])
+
+
+def validation_duration(z_max: complex, period: float, shortest: float = 0.4,
+                        growth: float = 4.0) -> float:
+    """s: how long a ``trial`` runs to see a mode z_max (the least stable eigenvalue of the
+    loop the model calls unstable, per ``period`` h) grow by e^growth: growth h / ln|z|, at
+    least ``shortest``."""
+    rate = math.log(abs(z_max)) / period
+    return max(shortest, growth / rate) if rate > 0 else shortest
 
 
 VALIDATION = (("K_PF", 1.0, 0, None), ("K_Dn", 1.0, 0, None), ("K_PF", 1.0, 1, None),
@@ -527,7 +596,9 @@ VALIDATION = (("K_PF", 1.0, 0, None), ("K_Dn", 1.0, 0, None), ("K_PF", 1.0, 1, N
 def validate(table: dict, walls: dict, points=VALIDATION, margin: float = 0.15,
              progress=None) -> list:
     """At each of ``points`` on the map's predicted boundary K*, a ``trial`` at
-    (1 - margin) K*, which the model calls stable, and at (1 + margin) K*, unstable."""
+    (1 - margin) K*, which the model calls stable, and at (1 + margin) K*, unstable, both
+    as long as the model's growth at (1 + margin) K* needs to show
+    (``validation_duration``)."""
     say = progress or (lambda message: None)
     results = []
     for gain, factor, delay, hz in points:
@@ -549,19 +620,23 @@ def validate(table: dict, walls: dict, points=VALIDATION, margin: float = 0.15,
                  "wrench_filter_hz": base.scenario.controller.wrench_filter_hz,
                  "axis": "stiffness" if hz is None else "filter",
                  "boundary": k_star, "runs": []}
-        for side, f in (("inside", 1 - margin), ("outside", 1 + margin)):
-            v = with_gains(base, **{gain: f * k_star})
-            z = np.linalg.eigvals(linear_model(v).A)
-            z = z[np.argmax(np.abs(z))]  # the least stable mode
+        sides = {side: with_gains(base, **{gain: f * k_star})
+                 for side, f in (("inside", 1 - margin), ("outside", 1 + margin))}
+        modes = {side: least_stable_mode(v) for side, v in sides.items()}
+        duration = validation_duration(modes["outside"], base.period)
+        for side, v in sides.items():
+            z = modes[side]
             rho, hz = float(abs(z)), float(abs(np.angle(z)) / (2 * math.pi * v.period))
-            result = trial(v)
-            point["runs"].append({"side": side, gain: f * k_star, "spectral_radius": rho,
-                                  "mode_Hz": hz, "oscillation_N": result.amplitude,
+            result = trial(v, duration)
+            point["runs"].append({"side": side, gain: getattr(v.scenario.controller, gain),
+                                  "spectral_radius": rho, "mode_Hz": hz,
+                                  "duration_s": duration, "deviation_middle_N": result.middle,
+                                  "deviation_late_N": result.late,
                                   "failure": result.failure, "unstable": result.unstable})
-            say(f"{gain} = {f * k_star:.4g} on wall x{factor:g} (+{delay}, "
+            say(f"{gain} = {point['runs'][-1][gain]:.4g} on wall x{factor:g} (+{delay}, "
                 f"{point['wrench_filter_hz']:g} Hz): spectral radius {rho:.4f} ({hz:.0f} Hz), "
-                f"oscillation {result.amplitude:.3g} N -> "
-                f"{'unstable' if result.unstable else 'stable'}")
+                f"deviation {result.middle:.3g} -> {result.late:.3g} N over {duration:.2g} s "
+                f"-> {'unstable' if result.unstable else 'stable'}")
         inside, outside = point["runs"]
         point["agrees"] = (not inside["unstable"]) and outside["unstable"]
         results.append(point)
@@ -569,7 +644,8 @@ def validate(table: dict, walls: dict, points=VALIDATION, margin: float = 0.15,
 
 
 __all__ = ["FORCE_COMMAND", "LOOPS", "Operating", "Trial", "WRIST_TORQUE", "boundaries",
-           "gain_family", "largest_stable", "linear_model", "loop", "loop_diagram",
-           "loop_margins", "modes", "on_wall", "settle", "settle_time",
-           "smallest_stable_K_i", "spectral_radius", "stability_map", "trial", "validate",
-           "variant", "with_gains"]
+           "gain_family", "kicked_context", "largest_stable", "least_stable_mode",
+           "linear_model", "loop", "loop_diagram", "loop_margins", "modes", "normal_force",
+           "on_wall", "settle", "settle_time", "smallest_stable_K_i", "spectral_radius",
+           "stability_map", "trial", "validate", "validation_duration", "variant",
+           "with_gains"]

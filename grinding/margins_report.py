@@ -191,7 +191,7 @@ def write_table(table: dict, validation, path: Path) -> Path:
                      f"{_g(r['K_PF'])} |")
     if validation:
         lines += ["", "| gain | wall | delay | filter (Hz) | boundary | run | value | "
-                      "spectral radius | oscillation (N) | simulated |",
+                      "spectral radius | deviation, 2nd -> 4th quarter (N) | simulated |",
                   "|---|---|---|---|---|---|---|---|---|---|"]
         for p in validation:
             for run in p["runs"]:
@@ -199,7 +199,7 @@ def write_table(table: dict, validation, path: Path) -> Path:
                     f"| {p['gain']} | x{p['stiffness_factor']:g} | {p['extra_delay']} | "
                     f"{p['wrench_filter_hz']:g} | {_g(p['boundary'])} | {run['side']} | "
                     f"{_g(run[p['gain']])} | {run['spectral_radius']:.4f} | "
-                    f"{run['oscillation_N']:.3g} | "
+                    f"{run['deviation_middle_N']:.3g} -> {run['deviation_late_N']:.3g} | "
                     f"{'unstable' if run['unstable'] else 'stable'} |")
     Path(path).write_text("\n".join(lines) + "\n")
     return Path(path)

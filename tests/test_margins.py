@@ -70,6 +70,48 @@ def test_K_PF_past_the_predicted_boundary_is_unstable_in_simulation(settled):
     assert not M.trial(inside).unstable
 
 
+def test_a_slow_divergence_below_50_hz_is_unstable_in_simulation(settled):
+    """An undamped wrist admittance (zeta_i = 0) behind a 5 Hz F/T filter: the model's least
+    stable mode, at 4 Hz, grows at sigma = ln|z| / h (7.4 1/s); run as long as a growth of
+    e^4 needs (4 / sigma = 0.54 s), the kick's deviation grows from the second quarter to
+    the last. The paper's loop, run as long, decays. The kicked force's part above ~50 Hz
+    (minus its 20 ms moving mean) stays below the kick in the second half: a check on it
+    alone calls the divergence stable."""
+    undamped = M.with_gains(settled, wrench_filter_hz=5.0, wrist={"zeta_i": 0.0})
+    z = M.least_stable_mode(undamped)
+    assert abs(z) > 1 and abs(np.angle(z)) / (2 * np.pi * settled.period) < 50
+    duration = M.validation_duration(z, settled.period)
+    assert duration == pytest.approx(4 * settled.period / np.log(abs(z)))
+    diverging = M.trial(undamped, duration)
+    assert diverging.unstable and diverging.late > diverging.middle
+    assert not M.trial(settled, duration).unstable
+    t, force = M.normal_force(undamped, M.kicked_context(undamped, 1.0), duration)
+    n = round(0.02 / settled.period)
+    above_50_hz = force[n - 1:] - np.convolve(force, np.ones(n) / n, mode="valid")
+    assert np.abs(above_50_hz[t[n - 1:] >= duration / 2]).max() < diverging.kick
+
+
+def test_a_band_narrower_than_the_grid_is_found():
+    """A(K) = [[K - c, 1], [-(1 + eps), c - K]]: complex eigenvalues with |z|^2 = det =
+    1 + eps - (K - c)^2 while |K - c| < 1, so unstable only for |K - c| < sqrt(eps) = 1e-4
+    (a band 2e-4 wide at c = 10), stable on both sides up to |K - c| = sqrt(2 + eps)
+    (real eigenvalues +-sqrt((K - c)^2 - 1 - eps) then)."""
+    c, eps, k0 = 10.0, 1e-8, 9.0
+    A = lambda k: np.array([[k - c, 1.0], [-(1 + eps), c - k]])  # noqa: E731
+    dA = A(k0 + 1) - A(k0)
+    assert M.spectral_radius(A(c)) == pytest.approx(np.sqrt(1 + eps), rel=1e-15)
+    # the 400 geometric points from k0 to 1e4 step 1.8 % (0.18 at K = 10): none in the band
+    grid = np.geomspace(k0 * 1.001, 1e4, 400)
+    assert not np.any(np.abs(grid - c) < np.sqrt(eps))
+    assert all(M.spectral_radius(A(k)) < 1 for k in grid if k < c + np.sqrt(2))
+    assert M.largest_stable(A(k0), dA, k0) == pytest.approx(c - np.sqrt(eps), rel=1e-12)
+    # without the band (eps < 0: the dome stays below 1), the boundary where the real
+    # eigenvalue leaves the unit circle, |K - c| = sqrt(2 + eps)
+    stable_dome = lambda k: np.array([[k - c, 1.0], [-(1 - eps), c - k]])  # noqa: E731
+    assert M.largest_stable(stable_dome(k0), dA, k0) == pytest.approx(c + np.sqrt(2 - eps),
+                                                                        rel=1e-12)
+
+
 def test_margins_command_rejects_a_bad_scenario_in_one_line(tmp_path, capsys):
     bad = tmp_path / "bad.yaml"
     bad.write_text("controller: {K_PF: 1.5}\n")
