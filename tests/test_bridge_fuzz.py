@@ -1,23 +1,25 @@
 """Property-based fuzzing of the bridge's receivers and watchdogs: whatever arrives on the
 bus, never a traceback, never a non-finite torque, never a stale one, and the trip exactly
-at the cycle the watchdog's rules give; every rule trips first in some example.
+at the cycle the watchdog's rules give. Each rule trips, alone, a stream made for it (and
+one message short of its limit, not); among the random streams each rule is among the
+first to trip somewhere.
 
 Each example is a stream of cycles. At every cycle each channel sends its message, or not,
 damaged or not: dropped, sent twice, sent a cycle late (after the next one: reordered),
-followed by a copy of an older one,
-replaced or joined by bytes, one or a burst of them, that are no message of its type
-(truncated, bytes after it, an array of the wrong length, another channel's type, noise, a
-negative sequence number; for a command, torques that are NaN or infinite), values that are NaN, +-inf, huge (the largest
-double, 1.8e308) or negative, a stamp from long ago (stale) or, for a command, one answering
-a later status (early). A small reference model restates the rules of the class docstrings
-(the receiver's intake, the watchdog's limits) and says which cycle trips; the systems
-under test must agree, cycle by cycle, and pass exactly the torques the rules pass.
+followed by a copy of an older one, replaced or joined by bytes, one or a burst of them,
+that are no message of its type (truncated, bytes after it, an array of the wrong length,
+another channel's type, noise, a negative sequence number; for a command, torques that are
+NaN or infinite), values that are NaN, +-inf, huge (the largest double, 1.8e308) or
+negative, a stamp from long ago (stale) or, for a command, one answering a later status
+(early). A small reference model restates the rules of the class docstrings (the
+receiver's intake, the watchdog's limits) and says which cycle trips; the systems under
+test must agree, cycle by cycle, and pass exactly the torques the rules pass.
 
 The robot's side: CommandReceiver -> RobotWatchdog (the encoders fixed). The controller's
 side: StatusReceiver -> ControllerWatchdog, with a joint-space PD law (a MatrixGain on the
 received state) standing in for the controller, so that the torques follow what arrived.
-Derandomized: the suite sees the same examples every time (``FUZZ_SEED`` changes them,
-``FUZZ_EXAMPLES`` their number).
+Seeded: the examples repeat from run to run (``FUZZ_SEED`` changes them, ``FUZZ_EXAMPLES``
+their number; under pytest-xdist hypothesis draws others).
 """
 
 import contextlib
@@ -25,6 +27,7 @@ import math
 import os
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, given, seed, settings
 from hypothesis import strategies as st
 from pydrake.systems.analysis import Simulator
@@ -58,8 +61,7 @@ PD = np.hstack([50.0 * np.eye(6), 5.0 * np.eye(6)])  # N m/rad, N m s/rad
 HUGE = np.finfo(float).max  # 1.8e308: a driver's "maximum" sentinel
 SETTINGS = dict(max_examples=EXAMPLES, deadline=None, database=None,
                 suppress_health_check=list(HealthCheck))
-DEFAULT_SEED = 23
-FUZZ_SEED = int(os.environ.get("FUZZ_SEED", DEFAULT_SEED))
+FUZZ_SEED = int(os.environ.get("FUZZ_SEED", 23))
 TYPES = {m.STATUS: m.lcmt_arm_status, m.COMMAND: m.lcmt_arm_command, m.RANGES: m.lcmt_ranges,
          m.WRENCH: m.lcmt_wrench}
 BAD_BYTES = ("truncated", "trailing", "resized", "other_type", "noise", "negative_seq")
@@ -135,7 +137,8 @@ def _link(draw, damages):
     return st.sampled_from(kinds)
 
 
-ODD = {"odd": [math.nan, math.inf, -math.inf, -0.01], "huge": [HUGE, -HUGE, HUGE, -HUGE, 1e300]}
+ODD = {"odd": [math.nan, math.inf, -math.inf, -0.01],
+       "huge": [HUGE, -HUGE, HUGE, -HUGE, 1e300]}
 
 
 def _odd_values(draw, size: int, good, kind="odd") -> np.ndarray:
@@ -159,7 +162,7 @@ def command_stream(draw):
     cycles = [[] for _ in range(CYCLES + 1)]
     link = _link(draw, DAMAGE + ("early", "odd", "huge"))
     for k in range(CYCLES):
-        # the first commands sound (before the first the robot waits, not a trip), then the link
+        # the first commands sound (before one the robot waits, not a trip), then the link
         damage = draw(link) if k >= SOUND_CYCLES else "ok"
         answers, torque = k, TORQUE
         if damage == "stale":
@@ -219,38 +222,71 @@ def _robot_rig():
     return bus, watchdog, builder.Build()
 
 
+def _run_robot_side(cycles):
+    """Feeds ``cycles`` (``command_stream``'s form) to CommandReceiver -> RobotWatchdog and
+    checks every cycle against ``_robot_rules``; returns the rule that tripped first."""
+    rules, cause = _robot_rules(cycles)
+    bus, watchdog, diagram = _robot_rig()
+    with contextlib.closing(bus):
+        simulator = Simulator(diagram)
+        simulator.Initialize()
+        context = watchdog.GetMyContextFromRoot(simulator.get_context())
+        hold = watchdog.GetOutputPort("actuation").Eval(context).copy()  # before a command
+        for k, (arrived, (tripped, torque)) in enumerate(zip(cycles, rules)):
+            for data, _ in arrived:
+                bus.publish(m.COMMAND, data)
+            simulator.AdvanceTo((k + 1) * H)  # the intake at t_k + h/2; the plant's t_k+1
+            applied = watchdog.GetOutputPort("actuation").Eval(context)
+            assert np.all(np.isfinite(applied)), (k, applied)
+            assert watchdog.GetOutputPort("tripped").Eval(context)[0] == tripped, k
+            if torque is None:  # the hold, at the fixed encoders
+                np.testing.assert_allclose(applied, hold, rtol=1e-12, atol=1e-12)
+            else:  # the command held, fresh (the rules checked its age)
+                np.testing.assert_array_equal(applied, torque)
+    return cause
+
+
+def _sound_commands():
+    return [[(m.encode_command(k * 1000, k, TORQUE), (k * 1000, k, TORQUE))]
+            for k in range(CYCLES)]
+
+
+def _commands_stop_after(k: int):
+    cycles = _sound_commands()
+    return cycles[:k + 1] + [[] for _ in cycles[k + 1:]]
+
+
+def _burst_at(cycles, k: int, channel: str, count: int):
+    """``cycles`` with ``count`` garbage messages on ``channel`` after cycle k's own."""
+    cycles = [list(arrived) for arrived in cycles]
+    garbage = (b"garbage", None) if channel == m.COMMAND else (channel, b"garbage", None)
+    cycles[k] += [garbage] * count
+    return cycles
+
+
+@pytest.mark.parametrize("cycles, cause", [
+    (_sound_commands(), None),
+    (_commands_stop_after(5), "stale"),  # the command answering t = 5 ms, 10 ms old at 15
+    (_burst_at(_sound_commands(), 5, m.COMMAND, LIMIT), "rejected run"),
+    (_burst_at(_sound_commands(), 5, m.COMMAND, LIMIT - 1), None),
+])
+def test_each_rule_of_the_robot_side_trips_where_it_says(cycles, cause):
+    assert _run_robot_side(cycles) == cause
+
+
 def test_the_robot_side_takes_any_command_stream():
-    hold = None
     seen = {}
 
     @seed(FUZZ_SEED)
     @settings(**SETTINGS)
     @given(command_stream())
     def check(cycles):
-        nonlocal hold
-        bus, watchdog, diagram = _robot_rig()
-        with contextlib.closing(bus):
-            simulator = Simulator(diagram)
-            simulator.Initialize()
-            context = watchdog.GetMyContextFromRoot(simulator.get_context())
-            hold = watchdog.GetOutputPort("actuation").Eval(context).copy()  # no command yet
-            rules, cause = _robot_rules(cycles)
-            for k, (arrived, (tripped, torque)) in enumerate(zip(cycles, rules)):
-                for data, _ in arrived:
-                    bus.publish(m.COMMAND, data)
-                simulator.AdvanceTo((k + 1) * H)  # the intake at t_k + h/2; the plant's t_k+1
-                applied = watchdog.GetOutputPort("actuation").Eval(context)
-                assert np.all(np.isfinite(applied)), (k, applied)
-                assert watchdog.GetOutputPort("tripped").Eval(context)[0] == tripped, k
-                if torque is None:  # the hold, at the fixed encoders
-                    np.testing.assert_allclose(applied, hold, rtol=1e-12, atol=1e-12)
-                else:  # the command held, fresh (the rules checked its age)
-                    np.testing.assert_array_equal(applied, torque)
+        cause = _run_robot_side(cycles)
         seen[cause] = seen.get(cause, 0) + 1
 
     check()
     print(seen)
-    # Every rule is exercised, each tripping first somewhere; and streams that do not trip.
+    # Every rule is exercised, among the ones that trip first; and streams that do not trip.
     assert set(seen) == {None, "stale", "rejected run"}, seen
 
 
@@ -330,7 +366,8 @@ def _controller_rules(cycles):
             if valid is not None:
                 waiting[channel].append(valid)
         for c in names:
-            due = sorted((s for s in waiting[c] if s[0] <= k * 1000), key=lambda s: (s[1], s[0]))
+            due = sorted((s for s in waiting[c] if s[0] <= k * 1000),
+                         key=lambda s: (s[1], s[0]))
             waiting[c] = [s for s in waiting[c] if s[0] > k * 1000]
             if k == 0:  # initialization: the first sample of each channel
                 due = due[:1]
@@ -371,44 +408,83 @@ def _controller_rig():
     return bus, receiver, watchdog, builder.Build()
 
 
+LIMITS_US = np.array([round(B.status_timeout_s * 1e6) + a for a in NORMAL_AGES_US])
+
+
+def _run_controller_side(cycles):
+    """Feeds ``cycles`` (``status_stream``'s form) to StatusReceiver -> ControllerWatchdog
+    (the PD law between) and checks every cycle against ``_controller_rules``; returns the
+    rules that tripped first ("a + b"), or None."""
+    rules, cause = _controller_rules(cycles)
+    bus, receiver, watchdog, diagram = _controller_rig()
+    with contextlib.closing(bus):
+        simulator = Simulator(diagram)
+        root = simulator.get_context()
+        context = watchdog.GetMyContextFromRoot(root)
+        times = receiver.GetOutputPort("sample_times")
+        for k, (arrived, (tripped, torque)) in enumerate(zip(cycles, rules)):
+            for channel, data, _ in arrived:
+                bus.publish(channel, data)
+            if k == 0:
+                simulator.Initialize()
+            simulator.AdvanceTo(k * H + 1e-7)  # just after the intake and the latch at t_k
+            sent = watchdog.GetOutputPort("actuation").Eval(context)
+            assert np.all(np.isfinite(sent)), (k, sent)
+            assert watchdog.GetOutputPort("tripped").Eval(context)[0] == tripped, k
+            if torque is not None:  # the controller's, computed from fresh samples only
+                np.testing.assert_array_equal(sent, torque)
+                shown = times.Eval(receiver.GetMyContextFromRoot(root))
+                assert np.all(k * 1000 - np.round(shown * 1e6) <= LIMITS_US), k
+    return cause
+
+
+def _sound_status(change=None):
+    """The robot's messages, cycle by cycle (``status_stream``'s form); ``change(channel,
+    k, values)`` may return other values for one, or None to leave it out."""
+    cycles = [[(c, ENCODE[c](0, 0, GOOD[c]), (0, 0, GOOD[c])) for c in GOOD]]
+    for k in range(1, CYCLES):
+        cycles.append([])
+        for channel, t_us, seq in _samples_due(k):
+            values = GOOD[channel] if change is None else change(channel, k, GOOD[channel])
+            if values is not None:
+                cycles[k].append((channel, ENCODE[channel](t_us, seq, values),
+                                  (t_us, seq, values)))
+    return cycles
+
+
+@pytest.mark.parametrize("change, cause", [
+    (None, None),
+    # the status stops after 2 ms: older than 5 ms at 8 ms
+    (lambda c, k, v: None if c == m.STATUS and k > 2 else v, "stale"),
+    (lambda c, k, v: None if c == m.STATUS and k == 3 else v, "gap"),  # seen at 4 ms
+    (lambda c, k, v: np.r_[v[:3], HUGE] if c == m.RANGES and k == 11 else v,
+     "unusable value"),  # the 1.8e308 sentinel
+    # finite, but 50 N m/rad x 1.8e308 rad is not: the torques alone trip
+    (lambda c, k, v: np.r_[HUGE, v[1:]] if c == m.STATUS and k == 3 else v,
+     "non-finite torque"),
+])
+def test_each_rule_of_the_controller_side_trips_where_it_says(change, cause):
+    assert _run_controller_side(_sound_status(change)) == cause
+
+
+@pytest.mark.parametrize("count, cause", [(LIMIT, "rejected run"), (LIMIT - 1, None)])
+def test_a_run_of_rejected_status_messages_trips_at_the_limit(count, cause):
+    assert _run_controller_side(_burst_at(_sound_status(), 3, m.WRENCH, count)) == cause
+
+
 def test_the_controller_side_takes_any_status_stream():
     seen = {}
-    limits_us = np.array([round(B.status_timeout_s * 1e6) + a for a in NORMAL_AGES_US])
 
     @seed(FUZZ_SEED)
     @settings(**SETTINGS)
     @given(status_stream())
     def check(cycles):
-        bus, receiver, watchdog, diagram = _controller_rig()
-        with contextlib.closing(bus):
-            simulator = Simulator(diagram)
-            root = simulator.get_context()
-            context = watchdog.GetMyContextFromRoot(root)
-            times = receiver.GetOutputPort("sample_times")
-            rules, cause = _controller_rules(cycles)
-            for k, (arrived, (tripped, torque)) in enumerate(zip(cycles, rules)):
-                for channel, data, _ in arrived:
-                    bus.publish(channel, data)
-                if k == 0:
-                    simulator.Initialize()
-                simulator.AdvanceTo(k * H + 1e-7)  # just after the intake and latch at t_k
-                sent = watchdog.GetOutputPort("actuation").Eval(context)
-                assert np.all(np.isfinite(sent)), (k, sent)
-                assert watchdog.GetOutputPort("tripped").Eval(context)[0] == tripped, k
-                if torque is not None:  # the controller's, computed from fresh samples only
-                    np.testing.assert_array_equal(sent, torque)
-                    shown = times.Eval(receiver.GetMyContextFromRoot(root))
-                    age = k * 1000 - np.round(shown * 1e6)
-                    assert np.all(age <= limits_us), (k, age)
+        cause = _run_controller_side(cycles)
         seen[cause] = seen.get(cause, 0) + 1
 
     check()
     print(seen)
-    # Every rule is exercised, among those that trip first somewhere (with the default
-    # seed each alone somewhere: a huge but finite status caught by its torques alone);
-    # and streams that do not trip.
+    # Every rule is exercised, among the ones that trip first; and streams that do not trip.
     first = {rule for cause in seen if cause for rule in cause.split(" + ")}
     assert None in seen and first == {"stale", "gap", "rejected run", "unusable value",
                                       "non-finite torque"}, seen
-    if FUZZ_SEED == DEFAULT_SEED:
-        assert first <= set(seen), seen
