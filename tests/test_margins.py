@@ -74,9 +74,9 @@ def test_a_slow_divergence_below_50_hz_is_unstable_in_simulation(settled):
     """An undamped wrist admittance (zeta_i = 0) behind a 5 Hz F/T filter: the model's least
     stable mode, at 4 Hz, grows at sigma = ln|z| / h (7.4 1/s); run as long as a growth of
     e^4 needs (4 / sigma = 0.54 s), the kick's deviation grows from the second quarter to
-    the last. The paper's loop, run as long, decays. The kicked force's part above ~50 Hz
-    (minus its 20 ms moving mean) stays below the kick in the second half: a check on it
-    alone calls the divergence stable."""
+    the last (a stable loop's decays, as at 0.85 K* of K_PF above). The kicked force's part
+    above ~50 Hz (minus its 20 ms moving mean) stays below the kick in the second half: a
+    check on it alone calls the divergence stable."""
     undamped = M.with_gains(settled, wrench_filter_hz=5.0, wrist={"zeta_i": 0.0})
     z = M.least_stable_mode(undamped)
     assert abs(z) > 1 and abs(np.angle(z)) / (2 * np.pi * settled.period) < 50
@@ -84,7 +84,6 @@ def test_a_slow_divergence_below_50_hz_is_unstable_in_simulation(settled):
     assert duration == pytest.approx(4 * settled.period / np.log(abs(z)))
     diverging = M.trial(undamped, duration)
     assert diverging.unstable and diverging.late > diverging.middle
-    assert not M.trial(settled, duration).unstable
     t, force = M.normal_force(undamped, M.kicked_context(undamped, 1.0), duration)
     n = round(0.02 / settled.period)
     above_50_hz = force[n - 1:] - np.convolve(force, np.ones(n) / n, mode="valid")
