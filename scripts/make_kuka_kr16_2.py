@@ -1,4 +1,4 @@
-"""Writes grinding/models/kuka_kr16_2.urdf: the KUKA KR 16-2 (16 kg class, roll-bend-roll wrist).
+"""Writes urdf/kuka_kr16_2.urdf: the KUKA KR 16-2 (16 kg class, roll-bend-roll wrist).
 
 Run: PYTHONPATH=. python scripts/make_kuka_kr16_2.py   (rewrites the file; the numbers are
 below)
@@ -31,7 +31,7 @@ import math
 
 import numpy as np
 
-from grinding.plant.arm import MODELS_DIR
+from grinding.model.robot import MODELS_DIR
 
 OUT = MODELS_DIR / "kuka_kr16_2.urdf"
 RATED_PAYLOAD_KG = 16.0

@@ -40,7 +40,7 @@ from grinding.bridge.controller_watchdog import ControllerWatchdog
 from grinding.bridge.robot_watchdog import RobotWatchdog
 from grinding.bridge.status_receiver import CHANNELS, StatusReceiver
 from grinding.bridge.transport import open_bus
-from grinding.plant.arm import make_arm_model
+from grinding.model.robot import make_arm_model
 from grinding.scenario import Scenario
 
 EXAMPLES = int(os.environ.get("FUZZ_EXAMPLES", 100))

@@ -1,11 +1,12 @@
-"""The paper's closed loop linearized in contact (grinding.margins): stable, its loops
-where the physics puts them, and a gain past the predicted boundary unstable in the
-simulation too. One settled contact is shared by the module (~3.3 s simulated)."""
+"""The paper's closed loop linearized in contact (grinding.analysis.margins, stability_map):
+stable, its loops where the physics puts them, and a gain past the predicted boundary
+unstable in the simulation too. One settled contact is shared by the module (~3.3 s simulated)."""
 
 import numpy as np
 import pytest
 
-from grinding import margins as M
+from grinding.analysis import margins as M
+from grinding.analysis import stability_map as S
 from grinding.cli import main
 from grinding.scenario import Scenario
 
@@ -60,14 +61,14 @@ def test_the_force_loop_at_low_frequency_is_its_integral_action(settled, lin):
 def test_K_PF_past_the_predicted_boundary_is_unstable_in_simulation(settled):
     """The loader refuses K_PF >= 1; built in Python, K_PF 15 % above the model's largest
     stable value diverges in the simulation, 15 % below it does not."""
-    A0, slopes, _ = M.gain_family(settled, gains=("K_PF",))
-    k_star = M.largest_stable(A0, slopes["K_PF"], settled.scenario.controller.K_PF)
+    A0, slopes, _ = S.gain_family(settled, gains=("K_PF",))
+    k_star = S.largest_stable(A0, slopes["K_PF"], settled.scenario.controller.K_PF)
     assert k_star > 1
     inside, outside = (M.with_gains(settled, K_PF=f * k_star) for f in (0.85, 1.15))
     assert M.spectral_radius(M.linear_model(outside).A) > 1
-    assert M.trial(outside).unstable
+    assert S.trial(outside).unstable
     assert M.spectral_radius(M.linear_model(inside).A) < 1
-    assert not M.trial(inside).unstable
+    assert not S.trial(inside).unstable
 
 
 def test_a_slow_divergence_below_50_hz_is_unstable_in_simulation(settled):
@@ -78,13 +79,13 @@ def test_a_slow_divergence_below_50_hz_is_unstable_in_simulation(settled):
     above ~50 Hz (minus its 20 ms moving mean) stays below the kick in the second half: a
     check on it alone calls the divergence stable."""
     undamped = M.with_gains(settled, wrench_filter_hz=5.0, wrist={"zeta_i": 0.0})
-    z = M.least_stable_mode(undamped)
+    z = S.least_stable_mode(undamped)
     assert abs(z) > 1 and abs(np.angle(z)) / (2 * np.pi * settled.period) < 50
-    duration = M.validation_duration(z, settled.period)
+    duration = S.validation_duration(z, settled.period)
     assert duration == pytest.approx(4 * settled.period / np.log(abs(z)))
-    diverging = M.trial(undamped, duration)
+    diverging = S.trial(undamped, duration)
     assert diverging.unstable and diverging.late > diverging.middle
-    t, force = M.normal_force(undamped, M.kicked_context(undamped, 1.0), duration)
+    t, force = S.normal_force(undamped, S.kicked_context(undamped, 1.0), duration)
     n = round(0.02 / settled.period)
     above_50_hz = force[n - 1:] - np.convolve(force, np.ones(n) / n, mode="valid")
     assert np.abs(above_50_hz[t[n - 1:] >= duration / 2]).max() < diverging.kick
@@ -103,11 +104,11 @@ def test_a_band_narrower_than_the_grid_is_found():
     grid = np.geomspace(k0 * 1.001, 1e4, 400)
     assert not np.any(np.abs(grid - c) < np.sqrt(eps))
     assert all(M.spectral_radius(A(k)) < 1 for k in grid if k < c + np.sqrt(2))
-    assert M.largest_stable(A(k0), dA, k0) == pytest.approx(c - np.sqrt(eps), rel=1e-12)
+    assert S.largest_stable(A(k0), dA, k0) == pytest.approx(c - np.sqrt(eps), rel=1e-12)
     # without the band (eps < 0: the dome stays below 1), the boundary where the real
     # eigenvalue leaves the unit circle, |K - c| = sqrt(2 + eps)
     stable_dome = lambda k: np.array([[k - c, 1.0], [-(1 - eps), c - k]])  # noqa: E731
-    assert M.largest_stable(stable_dome(k0), dA, k0) == pytest.approx(c + np.sqrt(2 - eps),
+    assert S.largest_stable(stable_dome(k0), dA, k0) == pytest.approx(c + np.sqrt(2 - eps),
                                                                         rel=1e-12)
 
 

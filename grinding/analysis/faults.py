@@ -1,0 +1,304 @@
+"""The fault matrix: one run per named fault, judged against requirements.
+
+Each fault in ``FAULTS`` is a small scenario override, YAML merged onto a base scenario
+(``apply_fault``), optionally on another wall first (``Fault.base``, a file of
+``grinding/scenarios/``): sensor faults through ``Scenario.faults`` (radars dead, spiking or
+noisy, during the approach or while sliding, on the flat, the tilted and the curved wall;
+the F/T sensor biased, noisy, dropping samples or saturating; the grinding impacts scaled)
+and the wall features of ``Scenario.wall`` (a hole, a step, the wall's edge, a change of
+stiffness). ``run_matrix`` simulates each for its ``Fault.end_s`` and
+``grinding.analysis.fault_judging.evaluate`` judges the run against the requirements, the
+same for every fault to ride through; ``fault_report`` writes the tables.
+
+Apart from the requirements, each fault keeps a *regression snapshot*: the largest force
+error from the onset and the time from the onset until the error stays in the band,
+measured at seed 0 with ~30 % margin (``Fault.snapshot_error_N``,
+``Fault.snapshot_recovery_s``). It flags a change of behaviour; it says nothing about
+whether a fault is handled well enough.
+
+**Sustained faults** (``Fault.safe_stop``, the cause the supervisor must name: the F/T sensor
+non-finite or frozen, the encoders frozen, the radars dark in contact, from
+``SUSTAINED_ONSET_S`` to the end) are judged by the safe state they must reach instead.
+"""
+
+import dataclasses as dc
+import math
+from pathlib import Path
+
+from pydrake.common.yaml import yaml_dump, yaml_dump_typed, yaml_load
+
+from grinding.analysis.fault_judging import (HOLD_S, RECOVERY_DEADLINE_S, REQUIREMENTS,
+                                             SAFE_STOP_REQUIREMENTS, detection_s, evaluate,
+                                             safe_state_s)
+from grinding.analysis.metrics import compute_metrics
+from grinding.model.operating_point import operating_point
+from grinding.scenario import Scenario, ScenarioError, load_scenario
+from grinding.simulate import save_logs, simulate
+from grinding.systems.safety.supervisor import CAUSES
+
+SCENARIOS_DIR = Path(__file__).resolve().parents[1] / "scenarios"
+"""The scenario files a fault's ``base`` names (shipped with the package)."""
+APPROACH = (0.7, 1.0)
+"""s: (start, duration) of the approach window: from 2.1 cm before the wall (the tool at
+0.1 m/s) until 0.46 s after the fault-free contact at ~1.24 s."""
+SLIDING = (2.5, 1.0)
+"""s: (start, duration) of the sliding window (the default of ``Scenario.faults``): the tool
+90 N on the wall, moving along +y at up to 0.1 m/s."""
+END_S = 4.5
+"""s: how long a wall feature or a whole-run fault runs: contact at ~1.24 s, the force ramp
+done by ~1.75 s, sliding along +y from ~2.24 s; the disc's first pass ends at ~3.9 s with
+its centre 5 cm past ``feature_y`` (the features' onsets are at ~1.2-2.3 s), then
+``HOLD_S``."""
+
+
+@dc.dataclass(frozen=True)
+class Fault:
+    """One entry of the matrix: a name, what it does, the YAML merged onto the base, how
+    long it runs, its regression snapshot and, if it fails a requirement, why."""
+
+    name: str
+    description: str
+    override: str
+    """YAML, merged key by key onto the base scenario (``apply_fault``)."""
+    snapshot_error_N: float
+    """N: regression snapshot of ``force_error_max_from_onset_N`` (measured + ~30 %)."""
+    snapshot_recovery_s: float
+    """s: regression snapshot of ``recovery_from_onset_s`` (measured + ~30 %)."""
+    base: str = ""
+    """A file of ``grinding/scenarios/`` (``tilted_wall.yaml``) merged onto the base
+    scenario before ``override``: the fault on that wall. Empty: the base as given."""
+    end_s: float = END_S
+    """s: how long the fault runs: ``HOLD_S`` past its recovery deadline at the least."""
+    failing: dict = dc.field(default_factory=dict, hash=False)
+    """Requirement key -> the investigated cause, for each requirement this fault is known
+    to fail (tests/test_faults.py expects those to fail, and only those)."""
+    safe_stop: str = ""
+    """A sustained fault: the cause (``grinding.systems.safety.supervisor.CAUSES``) the supervisor
+    must trip on; it is judged against ``SAFE_STOP_REQUIREMENTS`` and has no snapshot.
+    Empty: a fault to ride through (``REQUIREMENTS``)."""
+
+    @property
+    def requirements(self) -> dict:
+        """The requirements this fault is judged against."""
+        return SAFE_STOP_REQUIREMENTS if self.safe_stop else REQUIREMENTS
+
+    def __post_init__(self):
+        if self.base and not (SCENARIOS_DIR / self.base).is_file():
+            raise ScenarioError(f"fault {self.name}: base = {self.base!r}: no such file in "
+                                f"{SCENARIOS_DIR}")
+        for field in ("snapshot_error_N", "snapshot_recovery_s", "end_s"):
+            value = getattr(self, field)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+                raise ScenarioError(f"fault {self.name}: {field} = {value!r}: must be a "
+                                    "finite number >= 0")
+        if self.safe_stop and self.safe_stop not in CAUSES:
+            raise ScenarioError(f"fault {self.name}: safe_stop = {self.safe_stop!r}: not a "
+                                f"cause (known: {', '.join(CAUSES)})")
+        unknown = sorted(set(self.failing) - set(self.requirements))
+        if unknown:
+            raise ScenarioError(f"fault {self.name}: failing = {unknown}: not requirements "
+                                f"(known: {', '.join(self.requirements)})")
+
+
+def _sensor_fault(name, description, faults, window=SLIDING, base="", **kwargs):
+    """A sensor fault acting in ``window`` (``APPROACH`` or ``SLIDING``); ``faults`` is the
+    YAML of its ``Scenario.faults`` keys. It runs ``HOLD_S`` past its recovery deadline."""
+    start, duration = window
+    return Fault(name, description,
+                 f"faults: {{{faults}, start_s: {start}, duration_s: {duration}}}", base=base,
+                 end_s=start + duration + RECOVERY_DEADLINE_S + HOLD_S, **kwargs)
+
+
+SUSTAINED_ONSET_S = 2.5
+"""s: when a sustained fault starts: the tool 90 N on the wall, sliding (``SLIDING``)."""
+
+
+def _sustained_fault(name, description, faults, cause):
+    """A sensor fault from ``SUSTAINED_ONSET_S`` to the end, which the supervisor must turn
+    into the safe state; it runs until ``HOLD_S`` into the hold (the default scenario's
+    times)."""
+    op = operating_point(Scenario())
+    return Fault(name, description,
+                 f"faults: {{{faults}, start_s: {SUSTAINED_ONSET_S}, duration_s: 1000.0}}",
+                 snapshot_error_N=0.0, snapshot_recovery_s=0.0, safe_stop=cause,
+                 end_s=round(SUSTAINED_ONSET_S + detection_s(op, cause) + safe_state_s(op)
+                             + HOLD_S + 0.1, 1))
+
+
+_DEAD_ALL = "radars_dead: [1, 2, 3, 4]"
+_SPIKES = "radar_spike_m: 0.05, radar_spike_probability: 0.1"
+_NOISE = "radar_noise_std: 0.005"
+_TILTED, _CURVED = "tilted_wall.yaml", "curved_wall.yaml"
+
+FAULTS = [
+    Fault("none", "no fault (the base scenario)", "",
+          snapshot_error_N=2.8, snapshot_recovery_s=0.0),
+    # Radars during the approach (0.7-1.7 s; contact at ~1.24 s without faults).
+    _sensor_fault("approach_radar_1_dead", "radar 1 gives no return 0.7-1.7 s, approaching",
+                  "radars_dead: [1]", APPROACH, snapshot_error_N=2.8, snapshot_recovery_s=0.0),
+    _sensor_fault("approach_radars_1_2_dead", "radars 1 and 2 give no return 0.7-1.7 s, "
+                  "approaching: no wall plane, the approach holds", "radars_dead: [1, 2]",
+                  APPROACH, snapshot_error_N=2.8, snapshot_recovery_s=0.0),
+    _sensor_fault("approach_radars_all_dead", "all four radars give no return 0.7-1.7 s, "
+                  "approaching: blind, the approach holds", _DEAD_ALL, APPROACH,
+                  snapshot_error_N=2.8, snapshot_recovery_s=0.0),
+    _sensor_fault("approach_radar_spikes", "each radar sample +50 mm with probability 0.1, "
+                  "0.7-1.7 s, approaching", _SPIKES, APPROACH,
+                  snapshot_error_N=9.1, snapshot_recovery_s=0.99),
+    # The noise leaves the tool tilted 0.47 deg at contact (1.69 s): the rim touches first
+    # (CoP 80 mm off centre) and the force lags the ramp by 16 N until the face squares up;
+    # back in band 1.14 s after the onset.
+    _sensor_fault("approach_radar_noise", "radar noise burst, 5 mm std, 0.7-1.7 s, "
+                  "approaching", _NOISE, APPROACH, snapshot_error_N=21.0,
+                  snapshot_recovery_s=1.5),
+    # On the 10 degree wall and the 1 m column, approaching and sliding (2.5-3.5 s).
+    _sensor_fault("tilted_approach_radars_2_3_dead", "10 deg wall: radars 2 and 3 (the near "
+                  "side) dark 0.7-1.7 s while the tool turns to the wall",
+                  "radars_dead: [2, 3]", APPROACH, _TILTED,
+                  snapshot_error_N=3.7, snapshot_recovery_s=0.0),
+    _sensor_fault("tilted_sliding_radars_all_dead", "10 deg wall: all four radars dark "
+                  "2.5-3.5 s, sliding", _DEAD_ALL, SLIDING, _TILTED,
+                  snapshot_error_N=0.7, snapshot_recovery_s=0.0),
+    _sensor_fault("curved_approach_radars_all_dead", "1 m column: all four radars dark "
+                  "0.7-1.7 s, approaching", _DEAD_ALL, APPROACH, _CURVED,
+                  snapshot_error_N=11.8, snapshot_recovery_s=2.56, failing={
+                      "force_recovery": "after the blind spell the plan resumes and the disc "
+                      "touches the column at 2.275 s, 0.575 s after the window (the "
+                      "fault-free touch is 0.58 s after the start), on its rim first: the "
+                      "force takes 0.25 s to reach the 1 N that starts the ramp (2.52 s) and "
+                      "lags the 180 N/s ramp by up to 9 N; back within 5 N at 2.73 s, 30 ms "
+                      "after the deadline (2.70 s). The deadline leaves 0.42 s after the "
+                      "touch for a 0.5 s ramp; with the wall estimator's D_wall the seek "
+                      "hands over 0.02 mm earlier and the touch comes 30 ms later than with "
+                      "the raw ranges (then 10 ms within)"}),
+    _sensor_fault("curved_sliding_radars_all_dead", "1 m column: all four radars dark "
+                  "2.5-3.5 s, sliding: the orientation holds while the wall's normal turns "
+                  "by 0.1 rad", _DEAD_ALL, SLIDING, _CURVED,
+                  snapshot_error_N=6.7, snapshot_recovery_s=1.36),
+    _sensor_fault("curved_sliding_radar_spikes", "1 m column: radar samples +50 mm with "
+                  "probability 0.1, 2.5-3.5 s, sliding", _SPIKES, SLIDING, _CURVED,
+                  snapshot_error_N=3.6, snapshot_recovery_s=0.0),
+    _sensor_fault("curved_sliding_radar_noise", "1 m column: radar noise burst, 5 mm std, "
+                  "2.5-3.5 s, sliding", _NOISE, SLIDING, _CURVED,
+                  snapshot_error_N=4.0, snapshot_recovery_s=0.0),
+    # The F/T sensor while sliding, the disturbance, the wall.
+    _sensor_fault("ft_bias_x_5N", "F/T bias of +5 N along x_S (reads 5 N less push), "
+                  "appearing in contact, 2.5-3.5 s", "ft_bias: [0, 0, 0, 5, 0, 0]",
+                  snapshot_error_N=6.7, snapshot_recovery_s=1.31),
+    Fault("ft_bias_x_5N_from_start", "F/T bias of +5 N along x_S from the start (tared "
+          "away in free space), whole run",
+          "sensors: {force_torque: {bias: [0, 0, 0, 5, 0, 0]}}",
+          snapshot_error_N=2.8, snapshot_recovery_s=0.0),
+    _sensor_fault("ft_noise", "F/T noise burst, 5 N and 0.5 N m std, 2.5-3.5 s",
+                  "ft_noise_std: [0.5, 0.5, 0.5, 5, 5, 5]",
+                  snapshot_error_N=2.7, snapshot_recovery_s=0.0),
+    _sensor_fault("ft_dropout", "F/T samples dropped (NaN) with probability 0.2, 2.5-3.5 s",
+                  "ft_dropout_probability: 0.2", snapshot_error_N=0.6, snapshot_recovery_s=0.0),
+    # Clipped below F_final the reading never reaches 90 N: the force loop pushes on and only
+    # the safety layer's ceiling (f_trip = 126 N) holds the true force (36.5 N over F_d).
+    _sensor_fault("ft_saturation_80N", "F/T clips at 80 N and 8 N m (below F_final), "
+                  "2.5-3.5 s", "ft_saturation_N: 80",
+                  snapshot_error_N=40.0, snapshot_recovery_s=1.5),
+    Fault("impacts_x5", "grinding impacts 5 times stronger (10 N m), whole run",
+          "faults: {impact_factor: 5}", snapshot_error_N=2.8, snapshot_recovery_s=0.0),
+    Fault("wall_hole", "a 0.1 m square hole centred at y = 0.1 m (under the disc's rim from "
+          "the first contact on)",
+          "wall: {feature: hole, feature_y: 0.1}", snapshot_error_N=3.7,
+          snapshot_recovery_s=0.0),
+    Fault("wall_step_5mm", "the surface steps 5 mm back past y = 0.1 m",
+          "wall: {feature: step, feature_y: 0.1, step_depth: 0.005}",
+          snapshot_error_N=9.3, snapshot_recovery_s=1.25, failing={
+              "force_recovery": "the disc's rim meets the step at 2.60 s (the fault's onset) "
+              "and, as it rides over the edge, the force sags to 87.6 N (3.45 s) while the "
+              "integral raises F_cmd to 100.8 N; when the disc drops the 5 mm into the step "
+              "the force overshoots to 96.2 N (3.60 s) and is back within 5 N at 3.615 s, "
+              "15 ms after the deadline (3.60 s). The wall estimator restarts on a step "
+              "after five radar samples (50 ms) off its fit, where the raw ranges moved at "
+              "once (then 3.56 s, 40 ms within)"}),
+    Fault("wall_edge", "the wall ends at y = 0.1 m",
+          "wall: {feature: edge, feature_y: 0.1}",
+          snapshot_error_N=25.0, snapshot_recovery_s=2.27, failing={
+              "force_recovery": "the disc runs on to 5 cm past the edge, pressed at its centre "
+              "and borne by the segment still on the wall (the centre of pressure 64 mm off "
+              "the axis); the wrist admittance yields to that moment as it would to lay the "
+              "disc flat, so the disc pivots about the edge (its axis 14 deg off the wall "
+              "normal at 4.5 s; the monitor's tilt, against the patch's normal, reads 3.3 "
+              "deg) and its centre advances along the axis at up to 16 mm/s; the normal "
+              "damping (Lambda K_Dn v_n = 26 kg x 150/s x 16 mm/s = 63 N) takes that off "
+              "the push, the integral raises F_cmd to 150 N, the ForceLimiter clips it at "
+              "126 N from 3.75 s, and the true force falls to 71 N (19 N under F_d); back "
+              "within 5 N at 4.41 s, 0.81 s after the deadline (3.60 s)"}),
+    Fault("wall_stiffness_x10", "the wall 10 times stiffer past y = 0.1 m",
+          "wall: {feature: stiffness_change, feature_y: 0.1, stiffness_factor: 10}",
+          snapshot_error_N=10.5, snapshot_recovery_s=0.98),
+    # Sustained: the safe state (SAFE_STOP_REQUIREMENTS).
+    _sustained_fault("ft_nonfinite_sustained", "F/T reads NaN from 2.5 s on, sliding",
+                     "ft_dropout_probability: 1.0", "ft_nonfinite"),
+    _sustained_fault("ft_frozen_sustained", "F/T repeats one reading from 2.5 s on, sliding",
+                     "ft_frozen: true", "ft_frozen"),
+    _sustained_fault("encoders_frozen_sustained", "the encoders repeat one reading from "
+                     "2.5 s on, sliding", "encoders_frozen: true", "encoders_frozen"),
+    _sustained_fault("radars_dark_in_contact", "all four radars dark from 2.5 s on, in "
+                     "contact", _DEAD_ALL, "radars_dark"),
+]
+"""The fault matrix, in the order it is run and reported."""
+
+FAULTS_BY_NAME = {f.name: f for f in FAULTS}
+
+
+def _merge(base: dict, override: dict) -> dict:
+    out = dict(base)
+    for key, value in override.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = _merge(out[key], value)
+        else:
+            out[key] = value
+    return out
+
+
+def apply_fault(base: Scenario, fault: Fault | str) -> Scenario:
+    """``base`` with the fault's ``base`` file, then its override, merged onto it (checked as
+    ``load_scenario`` does)."""
+    fault = FAULTS_BY_NAME[fault] if isinstance(fault, str) else fault
+    texts = ([(SCENARIOS_DIR / fault.base).read_text()] if fault.base else []) \
+        + [fault.override]
+    # A text of comments only loads as None: nothing to merge.
+    layers = [layer for layer in (yaml_load(data=t) for t in texts if t.strip()) if layer]
+    if not layers:
+        return base
+    merged = yaml_load(data=yaml_dump_typed(base))
+    for layer in layers:
+        merged = _merge(merged, layer)
+    return load_scenario(text=yaml_dump(merged))
+
+
+def run_fault(base: Scenario, fault: Fault, end_time: float | None = None, progress=None):
+    """Simulates ``base`` with ``fault`` to ``end_time`` (s; default ``fault.end_s``) and
+    returns (run, metrics, row). ``progress(t, end_time)`` is called while it runs."""
+    run = simulate(apply_fault(base, fault), progress=progress,
+                   end_time=fault.end_s if end_time is None else end_time)
+    metrics = compute_metrics(run)
+    row = evaluate(fault, run, metrics)
+    row["description"] = fault.description
+    return run, metrics, row
+
+
+def run_matrix(base: Scenario, names=None, end_time: float | None = None,
+               progress=None, logs_dir=None) -> list:
+    """Runs ``base`` with each fault of ``names`` (default: all of ``FAULTS``), each to its
+    ``end_s`` or to ``end_time`` (s) if given, and returns one row (a dict, see
+    ``evaluate``) per fault. ``progress(name, t, end_time)`` is called while each one runs;
+    with ``logs_dir`` each run's logs are written there as ``<fault>.npz``."""
+    names = [f.name for f in FAULTS] if names is None else list(names)
+    unknown = [n for n in names if n not in FAULTS_BY_NAME]
+    if unknown:
+        raise ScenarioError(f"faults {unknown}: unknown (known: {', '.join(FAULTS_BY_NAME)})")
+    rows = []
+    for name in names:
+        report = None if progress is None else (
+            lambda t, end, name=name: progress(name, t, end))
+        run, _, row = run_fault(base, FAULTS_BY_NAME[name], end_time, report)
+        if logs_dir is not None:
+            save_logs(run, Path(logs_dir) / f"{name}.npz")
+        rows.append(row)
+    return rows
