@@ -195,10 +195,17 @@ class Bridge:
     status_timeout_s: float = 0.005
     """s: the controller's watchdog. A sensor channel whose newest sample is older than
     this beyond the age its rate gives it (the arm status older than 5 ms, the 100 Hz
-    ranges older than 15 ms), a gap in a channel's sequence numbers or a non-finite value
-    (a range may be +inf, no return) and the controller's torques give way to the damped
+    ranges older than 15 ms), a gap in a channel's sequence numbers, a value not usable (not
+    finite, or a range past ``sensors.radars.max_range``; +inf is a valid no return) or
+    controller torques not finite, and the controller's torques give way to the damped
     hold: no force command."""
     hold_time_constant_s: float = 0.01
     """s: the damped hold of both watchdogs, tau = g(q) - H(q) v / T: every joint's speed
     decays with time constant T whatever the pose; from the task's 0.1 m/s feed the tool
     coasts 0.1 m/s x T = 1 mm."""
+    rejected_in_a_row: int = 10
+    """messages: a run of this many messages in a row on one channel that are not its
+    messages (not decodable, bytes after one, a command's torques not finite) trips that
+    side's watchdog, even when valid messages still come in between shorter runs (extra
+    messages, not replacements, keep a channel fresh). 10 is the command timeout (0.01 s)
+    in robot cycles (1 ms): as many commands as the robot's watchdog waits for."""

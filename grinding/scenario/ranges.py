@@ -385,7 +385,7 @@ def check_supervisor(s: Scenario) -> None:
 
 
 def check_bridge(s: Scenario) -> None:
-    """The LCM bridge's watchdog timeouts and hold."""
+    """The LCM bridge's watchdog timeouts, rejected-message limit and hold."""
     finite = math.isfinite
     b, step, period = s.bridge, s.plant.time_step, s.controller.control_period
     require(finite(b.command_timeout_s) and 2 * step <= b.command_timeout_s <= 0.1,
@@ -395,6 +395,8 @@ def check_bridge(s: Scenario) -> None:
     require(finite(b.status_timeout_s) and period <= b.status_timeout_s <= 0.1,
             "bridge.status_timeout_s", b.status_timeout_s,
             f"in [controller.control_period = {period:g}, 0.1] s")
+    require(b.rejected_in_a_row >= 1, "bridge.rejected_in_a_row", b.rejected_in_a_row,
+            ">= 1 message")
     require(finite(b.hold_time_constant_s) and step <= b.hold_time_constant_s <= 1.0,
             "bridge.hold_time_constant_s", b.hold_time_constant_s,
             f"in [plant.time_step = {step:g}, 1] s (per step the hold scales the joint speeds "
