@@ -45,6 +45,24 @@ def test_rasterize_samples_each_cell_centre_once_and_interpolates():
     np.testing.assert_allclose(sampled, 2.0 + 100.0 * points[:, 1] - 30.0 * points[:, 2])
 
 
+def test_rasterize_finds_a_centre_in_the_crack_between_two_polygons():
+    # Two triangles of a compliant pad's contact surface on a compliant wall (Drake writes
+    # each polygon's vertices apart: their shared edge twice, 2e-16 m apart), cell (27, 52)
+    # of the grid below centred on that edge: its barycentric coordinates in the second
+    # are (-1.1e-11, 0.76), in the first (0.24, 0.76) with a sum of 1 + 1e-11. It counts
+    # once, in either.
+    grid = Grid(np.array([1.4305, -0.2, 1.4]), np.array([0.0, 1.0, 0.0]),
+                np.array([0.0, 0.0, -1.0]), 0.005, (80, 80))
+    p_W = np.array([[1.4305003582440006, -0.06094790003678255, 1.1390621307952271],
+                    [1.4305003582440012, -0.06094274875157849, 1.1390572512484218],
+                    [1.4305003582443192, -0.06298963253888869, 1.1370103674611116],
+                    [1.4305003582440012, -0.06094274875157829, 1.1390572512484218],
+                    [1.43050035824432, -0.06298448125342093, 1.1370054879056246],
+                    [1.4305003582443192, -0.06298963253888862, 1.1370103674611114]])
+    cells, _, _ = rasterize(grid, p_W, np.ones(6), np.array([[0, 1, 2], [3, 4, 5]]))
+    assert cells.tolist() == [27 * 80 + 52]
+
+
 def test_a_held_centred_disc_removes_the_preston_integral():
     # The disc pressed flat on the box wall at 90 N, held still: p = F / (pi R^2) and
     # v_rel = omega r, so each cell r from the axis sinks k_p p omega r per second and the

@@ -88,7 +88,8 @@ def rasterize(grid: Grid, p_W: np.ndarray, values: np.ndarray, triangles: np.nda
     r0, r1 = i - a[k, 0], j - a[k, 1]
     l1 = (r0 * e[k, 1] - r1 * e[k, 0]) / det[k]
     l2 = (d[k, 0] * r1 - d[k, 1] * r0) / det[k]
-    inside = (l1 >= 0) & (l2 >= 0) & (l1 + l2 <= 1)
+    eps = 1e-9  # a centre on a shared edge is in one triangle at least (roundoff)
+    inside = (l1 >= -eps) & (l2 >= -eps) & (l1 + l2 <= 1 + eps)
     cells, first = np.unique((i * n_v + j)[inside], return_index=True)
     k, l1, l2 = k[inside][first], l1[inside][first], l2[inside][first]
     weights = np.stack([1.0 - l1 - l2, l1, l2], axis=1)
