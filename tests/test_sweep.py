@@ -312,6 +312,17 @@ def _stop(process: subprocess.Popen) -> None:
             process.wait(timeout=10)
 
 
+def _scheduler_address(file, deadline):
+    """The address a dask scheduler wrote to ``file``: it creates the file before it has
+    written it, so a read may see it empty (or half written) for a moment."""
+    while time.monotonic() < deadline:
+        try:
+            return json.loads(file.read_text())["address"]
+        except (FileNotFoundError, json.JSONDecodeError, KeyError):
+            time.sleep(0.1)
+    raise AssertionError(f"the scheduler wrote no address to {file} within 30 s")
+
+
 def test_dask_scheduler_and_worker_processes_run_the_same_tasks(tmp_path, reference):
     file = tmp_path / "scheduler.json"
     env = dict(os.environ, PYTHONPATH=str(ROOT))
@@ -323,10 +334,7 @@ def test_dask_scheduler_and_worker_processes_run_the_same_tasks(tmp_path, refere
                     "--scheduler-file", str(file)],
             env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
             start_new_session=True))
-        deadline = time.monotonic() + 30
-        while not file.exists() and time.monotonic() < deadline:
-            time.sleep(0.1)
-        address = json.loads(file.read_text())["address"]
+        address = _scheduler_address(file, deadline=time.monotonic() + 30)
         assert address.startswith("tcp://127.0.0.1:")
         started.append(subprocess.Popen(
             dask + ["worker", address, "--host", "127.0.0.1", "--nthreads", "1",
