@@ -34,7 +34,7 @@ PAPER_BOUNDS = {
     "impact_force_overshoot_N": (
         5.0, "Mohy El Dine et al. 2017, Sec. III and Fig. 11b: 'negligible impact force' with "
              "the smooth transition; 5 N is the project's reading of 'negligible' "
-             "(tests/test_closed_loop.py, issue 11)"),
+             "(tests/test_closed_loop.py)"),
     "force_error_max_N": (
         2.0, "Mohy El Dine et al. 2017, Sec. III and Fig. 12b: the force 'is maintained along "
              "the path with an error less than 2 N'"),

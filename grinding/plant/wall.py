@@ -1,4 +1,4 @@
-"""The wall: its shapes, pose and hydroelastic contact (DESIGN.md section 4).
+"""The wall: its shapes, pose and hydroelastic contact.
 
 An analytic shape is a function ``wall -> [Piece]`` of compliant geometries; Drake's
 pressure field inside a compliant shape rises as ``E * depth / depth_scale`` (half the

@@ -1,4 +1,4 @@
-# A long run (issue 15): the paper's wall, ground over 0.6 x 0.54 m in ten passes 60 mm
+# A long run: the paper's wall, ground over 0.6 x 0.54 m in ten passes 60 mm
 # apart, ~80 s at the paper's 0.1 m/s feed. scripts/long_run.py runs it window by window
 # and prints what drifts and what memory does.
 task:

@@ -1,7 +1,7 @@
-# Issue 17's cases with the realistic sensors, whole path each (~10 s simulated):
+# The realistic sensors' cases, whole path each (~10 s simulated):
 #   grinding sweep grinding/scenarios/sweeps/sensor_cases.yaml --out out/sensor_cases --workers 1
 # The flat wall at seeds 0, 1, 2; a 5 x stiffer wall yawed 12 deg; a 0.6 m column; a 0.5 x
-# softer wall pitched -10 deg (seed 0). The README's "Realistic sensors" table.
+# softer wall pitched -10 deg (seed 0). The "Realistic sensors" table of the docs' results page.
 base: ../realistic_sensors.yaml
 keep_worst: 0
 axes:

@@ -43,7 +43,7 @@ class ForceLoop(LeafSystem):
     - ``force_error_integral`` (1, N s): the anti-windup-clamped integral of
       F_d - F_res since contact (0 before), i.e. the rest of the discrete state.
 
-    **Contact** (t_impact of eq. 14). DESIGN.md section 2 asks which criterion: we use
+    **Contact** (t_impact of eq. 14). The paper leaves the criterion open: we use
     *either*: t_impact is latched to the current time at the first periodic update at
     which ``s_f >= s_f_contact`` (the paper's "when S_f reaches 1"; with the smooth
     blender this is the radar saying the disc is at the wall) **or** the measured force
@@ -67,7 +67,7 @@ class ForceLoop(LeafSystem):
         F_cmd = F_d + K_PF (F_d - F_res) + K_IF * I,    I = integral of (F_d - F_res) dt
 
     K_IF = 0 (the default) is the paper's proportional law. The integral term is our
-    addition (DESIGN.md 4b: friction while sliding leaks into the normal axis and the
+    addition (friction while sliding leaks into the normal axis and the
     proportional law leaves a steady error). I accumulates only once the ramp is over
     (t >= t_impact + w: the ramp's tracking lag, ~2 N with K_PF = 0.8, stored in I came back
     as a 2.4 N overshoot at its end) and while the measured force is at least
@@ -75,7 +75,7 @@ class ForceLoop(LeafSystem):
     update, I <- clip(I + h (F_final - F_res(t_k)), -integral_limit, +integral_limit) with
     h = ``control_period_s`` (a backward rectangle rule); the clamp is the anti-windup.
     Before contact F_cmd = 0: in free space F_res = 0 and F_cmd = (1 + K_PF) F_d would
-    drive the tool into the wall (DESIGN.md 4b), which is why the ramp starts only at
+    drive the tool into the wall, which is why the ramp starts only at
     contact.
 
     **Losing the wall.** When the measured force stays below ``force_threshold`` for
@@ -234,7 +234,7 @@ class ForceLoop(LeafSystem):
         state = context.get_discrete_state
         t_seek, _, gone = state(self._memo_index).get_value()
         if math.isnan(t_seek) or gone > 0.5:
-            output.SetAtIndex(0, 0.0)  # no force command in free space (DESIGN 4b)
+            output.SetAtIndex(0, 0.0)  # no force command in free space
             return
         f_d = state(self._f_d_index).GetAtIndex(0)
         f_cmd = f_d + self._K_IF * state(self._integral_index).GetAtIndex(0)

@@ -1,7 +1,7 @@
 """Reaction torque of the grinding process on the disc (paper Sec. II-F, eqs. 22-24).
 
-The printed eq. (24) is dimensionally inconsistent; this module implements the corrected form
-of DESIGN.md section 2 (U is a specific energy in J/m^3, the normal material removal rate has
+The printed eq. (24) is dimensionally inconsistent; this module implements a corrected form
+(U is a specific energy in J/m^3, the normal material removal rate has
 no disc-diameter factor) and a seeded, exactly repeatable noise-plus-impact term N(n, delta).
 """
 
@@ -57,7 +57,7 @@ class GrindingDisturbance(LeafSystem):
       contact is now (a disc that only grazes the wall removes little by plunging).
     - ``torque`` (1, N m): the reaction torque on the disc (acting on the tool) about +x_T.
 
-    **Model** (eqs. 22-24, corrected per DESIGN.md section 2)::
+    **Model** (eqs. 22-24, corrected as listed below)::
 
         v_norm = max(v_x, 0),  v_tan = |(v_y, v_z)|,  a_tan = |(a_y, a_z)|
         MRR_tan  = v_tan d b                                   [m^3/s]

@@ -15,8 +15,8 @@ _NUM_JOINTS = 6  # measured_state covers the arm's six joints, base to flange
 
 class HybridForcePositionLaw(LeafSystem):
     r"""Hybrid force/position control in operational space, eqs. (1)-(6) of Mohy El
-    Dine et al. (ROBIO 2017), Sec. II-A, in the corrected form of DESIGN.md section 2,
-    with a damping term on the force-controlled axis (DESIGN.md 4b).
+    Dine et al. (ROBIO 2017), Sec. II-A, with the printed equations' typos corrected,
+    and a damping term on the force-controlled axis (our addition).
 
     .. pydrake_system::
 
@@ -87,7 +87,7 @@ class HybridForcePositionLaw(LeafSystem):
     directions (tests check this on a SAP plant). J_a is square, so eq. (2) is computed
     as Lambda = J_a^-T H_a J_a^-1 and every J_a^-T in eqs. (3)-(5) from the one inverse.
 
-    **Added normal damping** (DESIGN.md 4b): once s_f reaches 1 nothing in eq. (1)
+    **Added normal damping** (our addition): once s_f reaches 1 nothing in eq. (1)
     damps the motion along n. The term -s_f Lambda K_Dn (n n^T v_Tcp) commands a
     deceleration K_Dn v_n along n, faded in with s_f. ``K_Dn`` (1/s) >= 0; 0 recovers
     the paper's law. v_Tcp = J v with the full measured v.
@@ -224,7 +224,7 @@ def _law(J_WT, H, Cv, v, tau_g, Jdot_v_WT, R_WT, v_WT, alpha_v, f_cmd, s_f, s_v,
     n = R_WT[:, 0]
     n_alpha = n[0] * alpha_v[0] + n[1] * alpha_v[1] + n[2] * alpha_v[2]
     n_v = n[0] * v_WT[0] + n[1] * v_WT[1] + n[2] * v_WT[2]
-    # S_v alpha_v = alpha_v + (s_v - 1) (n . alpha_v) n; the damping along n (DESIGN 4b)
+    # S_v alpha_v = alpha_v + (s_v - 1) (n . alpha_v) n; the damping along n (our addition)
     scale = (s_v - 1.0) * n_alpha - s_f * K_Dn * n_v
     # mu and eta (eqs. 3-5) together: J_a^-T (C v + D v - tau_g) - Lambda Jdot v
     w0 = Cv[0] + damping[0] * v[0] - tau_g[0]

@@ -12,8 +12,8 @@ _MODES = ("smooth", "direct")
 class SelectionBlender(LeafSystem):
     r"""The force-direction element S_f = S(1,1) of the selection matrices and S_v = 1 - S_f.
 
-    Mohy El Dine et al. (ROBIO 2017), Sec. II-C, eqs. (10)-(13) as corrected in
-    DESIGN.md section 2, plus the paper's "direct switching" baseline (Figs. 11a, 12a).
+    Mohy El Dine et al. (ROBIO 2017), Sec. II-C, eqs. (10)-(13) with the sign of k_a
+    corrected (below), plus the paper's "direct switching" baseline (Figs. 11a, 12a).
 
     .. pydrake_system::
 
@@ -45,7 +45,7 @@ class SelectionBlender(LeafSystem):
     - ``s_v``: S_v = 1 - S_f (eq. 11), weight of the position-controlled direction.
 
     **smooth** mode (eqs. 10, 12, 13 corrected). The printed eq. (12) gives k_a > 0,
-    so S_f would grow with distance. We implement the reading DESIGN.md section 2 gives::
+    so S_f would grow with distance. We implement the reading the paper's text describes::
 
         S_f = clip(s_f0 * exp(k_a (D_wall - d_initial)), 0, 1),
         k_a = ln(s_f_final / s_f0) / (d_final - d_initial) < 0,

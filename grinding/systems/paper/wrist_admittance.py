@@ -67,7 +67,7 @@ class WristAdmittance(LeafSystem):
        ``axle_torque_time_constant_s`` for the axle joint; exact first-order steps) and fed
        forward in step 5: ``tau_ext = K_reac (tau_cop on the pointing joints;
        tau_reac - held on the axle joint)``.
-    3. Eqs. (16)-(17) (corrected, DESIGN.md section 2), per joint:
+    3. Eqs. (16)-(17) (with consistent signs), per joint:
        ``M_i qddot_ref + D_i qdot_ref + K_i q_ref = tau_ext``. **Discretization: exact
        zero-order hold** (tau_ext held over the period; ``DiscreteTimeApproximation`` of the
        2-state linear system): ``x_{k+1} = A_d x_k + B_d tau_ext_k`` with x = (q_ref,
@@ -78,7 +78,7 @@ class WristAdmittance(LeafSystem):
        ``qddot_ref = (tau_ext_k - D_i qdot_ref - K_i q_ref) / M_i`` at x_{k+1}.
     4. Eq. (19), with the signs made consistent:
        ``qddot_wrist_ref = qddot_ref + K_p (q_cmd + q_ref - q_w) + K_d (qdot_ref - v_w)``
-       (qdot_cmd = 0, measured: README, design notes). The paper prints ``-qddot_ref``,
+       (qdot_cmd = 0, measured: see the design notes, docs/design.md). The paper prints ``-qddot_ref``,
        ``-q_ref``, ``-qdot_ref`` because its tau_reac is the wrist's reaction on the
        environment, the negative of ours; with
        tau_ext the environment's torque on the joints, the compliant target is

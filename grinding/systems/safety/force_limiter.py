@@ -10,7 +10,7 @@ from grinding.systems.arguments import number
 class ForceLimiter(LeafSystem):
     r"""Keeps the normal force under ``f_limit`` from what the controller measures: a
     ceiling on the force command and a reflex when the measured force passes
-    ``f_trip = f_limit - margin`` (issue 6's safety layer; not in the paper).
+    ``f_trip = f_limit - margin`` (the safety layer; not in the paper).
 
     .. pydrake_system::
 

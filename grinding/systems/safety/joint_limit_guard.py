@@ -16,7 +16,7 @@ _N = 6  # the arm's joints, base to flange
 class JointLimitGuard(LeafSystem):
     r"""Passes the controller's joint torques to the actuators unless a joint nears a
     position limit, nears its velocity limit or is asked for more than its effort limit
-    (issue 6's safety layer; not in the paper).
+    (the safety layer; not in the paper).
 
     .. pydrake_system::
 

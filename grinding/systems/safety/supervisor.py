@@ -1,4 +1,4 @@
-"""The supervisor: a sustained sensor fault ends in a defined, latched safe state (issue 15)."""
+"""The supervisor: a sustained sensor fault ends in a defined, latched safe state."""
 
 import math
 
