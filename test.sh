@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
-# The tests: set up, then run the whole suite.
+# The tests: set up (with the test and docs extras, Graphviz and Chromium), then run the
+# whole suite.
 set -euo pipefail
 cd "$(dirname "$0")"
-source ./setup.sh
+source ./setup.sh tests
 # One worker per core; a test module's tests stay on one worker, so a closed-loop run that
 # several tests share (module-scoped fixtures) is made once.
 exec .venv/bin/python -m pytest -q -n auto --dist loadfile "$@"
