@@ -67,7 +67,7 @@ class WristAdmittance(LeafSystem):
        ``axle_torque_time_constant_s`` for the axle joint; exact first-order steps) and fed
        forward in step 5: ``tau_ext = K_reac (tau_cop on the pointing joints;
        tau_reac - held on the axle joint)``.
-    3. Eqs. (16)-(17) (with consistent signs), per joint:
+    3. Eqs. (16)-(17) (eq. 17 with the s on D_i the print drops), per joint:
        ``M_i qddot_ref + D_i qdot_ref + K_i q_ref = tau_ext``. **Discretization: exact
        zero-order hold** (tau_ext held over the period; ``DiscreteTimeApproximation`` of the
        2-state linear system): ``x_{k+1} = A_d x_k + B_d tau_ext_k`` with x = (q_ref,
