@@ -1,4 +1,4 @@
-"""A non-editable install works (issue 15): the wheel ships the model and the scenario files,
+"""A non-editable install works: the wheel ships the model and the scenario files,
 and a short run from outside the source tree uses the installed package.
 
 The wheel is built from a copy of the source tree without build isolation (the shared
@@ -41,7 +41,7 @@ def installed(tmp_path_factory):
     source = root / "source"
     shutil.copytree(ROOT, source, ignore=shutil.ignore_patterns(
         ".git", ".venv", "out", "build", "*.egg-info", "__pycache__", ".pytest_cache",
-        ".hypothesis", "notebooks", "tests", "benchmarks"))
+        ".hypothesis", "notebooks", "tests", "benchmarks", "docs"))
     wheels = root / "wheels"
     built = _run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation",
                   "--no-index", "--wheel-dir", str(wheels), str(source)], cwd=root)
