@@ -1,4 +1,4 @@
-"""The paper's scenario on both arms and three walls, full runs: the README's table (issue 12).
+"""Both arms on three walls, full runs: the table "Both arms" of docs/results.md.
 
 Run: PYTHONPATH=. python benchmarks/arms.py [--end-time S]
 

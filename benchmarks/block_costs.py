@@ -1,4 +1,4 @@
-"""The closed loop's cost per 1 ms step, block by block (issue 10).
+"""The closed loop's cost per 1 ms step, block by block.
 
 Run: .venv/bin/python benchmarks/block_costs.py [--seconds 1] [--scenario FILE]
 (``benchmarks/realtime.py`` runs it too, after its totals.)

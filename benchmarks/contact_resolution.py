@@ -1,4 +1,4 @@
-"""The plant floor against the accuracy it buys: the disc's mesh resolution hint (issue 10).
+"""The plant floor against the accuracy it buys: the disc's mesh resolution hint.
 
 Run: .venv/bin/python benchmarks/contact_resolution.py [--hints 0.01 0.02 0.03 0.05]
                                                         [--end 4.5]

@@ -1,4 +1,4 @@
-"""The LCM bridge on this machine (issue 13): round trips at 1 kHz over zmq://127.0.0.1 and
+"""The LCM bridge on this machine: round trips at 1 kHz over zmq://127.0.0.1 and
 the real-time factor of ``grinding robot`` serving ``grinding control``.
 
 Run: .venv/bin/python benchmarks/lcm_bridge.py [--cycles 5000] [--end 1.0]

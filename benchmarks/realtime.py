@@ -1,4 +1,4 @@
-"""The closed loop's cost per step against the plant's own (issue 10).
+"""The closed loop's cost per step against the plant's own.
 
 Run: .venv/bin/python benchmarks/realtime.py [--seconds 3] [--no-blocks]
 

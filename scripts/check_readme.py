@@ -1,4 +1,4 @@
-"""Checks the README's results table against fresh runs (issue 15).
+"""Checks the README's results table against fresh runs.
 
 Runs, in-process, the commands the table names: ``grinding compare
 grinding/scenarios/paper.yaml`` (smooth and direct switching on the flat wall) and

@@ -1,4 +1,4 @@
-"""The long run (issue 15): ~80 s grinding a ten-pass raster, checked for drift and memory.
+"""The long run: ~80 s grinding a ten-pass raster, checked for drift and memory.
 
     python scripts/long_run.py [SCENARIO] [--window S] [--end S]
 
