@@ -1,4 +1,5 @@
-"""Sphinx configuration: MyST markdown pages, references generated from the code.
+"""Sphinx configuration: MyST markdown pages and the notebooks (myst-nb), references
+generated from the code.
 
 Build: ``.venv/bin/python -m sphinx -W -b html docs docs/_build/html`` (warnings are errors).
 The scenario, command-line and API references are written at build time from the
@@ -17,15 +18,15 @@ author = "the grinding developers"
 copyright = "the grinding developers"
 
 extensions = [
-    "myst_parser",
+    "myst_nb",
     "sphinx.ext.autodoc",
     "sphinx.ext.mathjax",
     "references",
     "pydrake_system",
     "docstrings",
 ]
-source_suffix = {".md": "markdown", ".rst": "restructuredtext"}
 exclude_patterns = ["_build"]
+nb_execution_mode = "off"  # the notebooks are stored without outputs; the tests run them
 myst_enable_extensions = ["colon_fence", "deflist"]
 myst_heading_anchors = 3
 autodoc_member_order = "bysource"

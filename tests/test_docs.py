@@ -61,11 +61,11 @@ def test_the_readme_is_short_and_its_links_exist():
 
 
 def test_no_issue_numbers_and_no_files_outside_the_repository():
-    files = [README, *sorted((ROOT / "docs").rglob("*.md")),
-             *sorted((ROOT / "grinding").rglob("*.py"))]
+    pages = [p for p in (ROOT / "docs").rglob("*.md") if "_build" not in p.parts]
+    files = [README, *sorted(pages), *sorted((ROOT / "grinding").rglob("*.py")),
+             *sorted((ROOT / "notebooks").glob("*.ipynb"))]
     pattern = re.compile(r"\bissues? \d+|\bissue-\d+|DESIGN\.md|/work/shared")
     found = [f"{path.relative_to(ROOT)}: {match.group(0)}" for path in files
-             if "_build" not in path.parts and "reference" not in path.parts
              for match in pattern.finditer(path.read_text())]
     assert found == []
 
@@ -101,3 +101,10 @@ def test_the_api_reference_documents_every_block_module_with_its_ports(site):
     assert blocks >= 15
     assert page.count('class="pydrake-system') == blocks
     assert "pydrake_system::" not in page
+
+
+def test_the_notebooks_are_rendered(site):
+    notebooks = sorted(p.stem for p in (ROOT / "notebooks").glob("*.ipynb"))
+    assert len(notebooks) >= 5
+    assert [name for name in notebooks
+            if not (site / "notebooks" / f"{name}.html").is_file()] == []

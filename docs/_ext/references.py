@@ -7,8 +7,9 @@
 - ``reference/cli.md``: ``grinding --help`` and each subcommand's help, from the parser
   (``grinding.cli.parser``).
 - ``reference/api.md``: autodoc of every module of ``grinding.systems``.
+- ``notebooks/``: copies of the repository's notebooks, rendered without outputs.
 
-Run as a script (``python docs/_ext/references.py``) it writes the three files without Sphinx.
+Run as a script (``python docs/_ext/references.py``) it writes them without Sphinx.
 """
 
 import ast
@@ -186,7 +187,19 @@ def api_reference() -> str:
     return "\n".join(lines)
 
 
+def copy_notebooks() -> None:
+    """The repository's notebooks into ``notebooks/`` of the docs, rendered as they are
+    stored (without outputs)."""
+    into = DOCS / "notebooks"
+    into.mkdir(exist_ok=True)
+    for notebook in sorted((DOCS.parent / "notebooks").glob("*.ipynb")):
+        target = into / notebook.name
+        if not target.exists() or target.read_bytes() != notebook.read_bytes():
+            target.write_bytes(notebook.read_bytes())
+
+
 def write_all(*_) -> None:
+    copy_notebooks()
     OUT.mkdir(exist_ok=True)
     for file, make in (("scenario.md", scenario_reference), ("cli.md", cli_reference),
                        ("api.md", api_reference)):
