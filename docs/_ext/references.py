@@ -112,9 +112,14 @@ def scenario_reference() -> str:
              "the checks against the arm's model (the start, the derived gains) run when a "
              "scenario is run and are described in [Scenarios](../guide/scenarios.md).", ""]
 
-    def section(cls, prefix: str, instance, level: int):
+    def section(cls, prefix: str, instance, level: int, field_doc: str = "",
+                optional: bool = False):
         title = f"`{prefix}`" if prefix else "Top level"
-        lines.extend([f"{'#' * level} {title}", ""])
+        lines.extend([f"{'#' * level} {title}" + (" (optional)" if optional else ""), ""])
+        if optional:
+            lines.extend(["Default `null`: none. " + markdown_text(field_doc), ""])
+        elif field_doc:
+            lines.extend([markdown_text(field_doc), ""])
         doc = inspect.getdoc(cls)
         if doc and doc != inspect.getdoc(object) and not doc.startswith(cls.__name__ + "("):
             lines.extend([f"*{cls.__name__}*: " + markdown_text(doc), ""])
@@ -139,14 +144,8 @@ def scenario_reference() -> str:
             lines.append("")
         for field_name, sub, value in nested:
             name = f"{prefix}.{field_name}" if prefix else field_name
-            if value is None:
-                lines.extend([f"{'#' * (level + 1)} `{name}`", "",
-                              f"Optional (default `null`, none). "
-                              + markdown_text(docs.get(field_name, "")), ""])
-                value = sub()
-                section(sub, name, value, level + 2)
-            else:
-                section(sub, name, value, level + 1)
+            section(sub, name, sub() if value is None else value, level + 1,
+                    docs.get(field_name, ""), optional=value is None)
 
     section(Scenario, "", Scenario(), 2)
     return "\n".join(lines) + "\n"
