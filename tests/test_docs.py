@@ -108,3 +108,17 @@ def test_the_notebooks_are_rendered(site):
     assert len(notebooks) >= 5
     assert [name for name in notebooks
             if not (site / "notebooks" / f"{name}.html").is_file()] == []
+
+
+def test_every_figure_the_pages_show_is_regenerated_by_one_script():
+    sys.path.insert(0, str(ROOT / "scripts"))
+    try:
+        import docs_figures
+    finally:
+        sys.path.remove(str(ROOT / "scripts"))
+    pages = [p for p in (ROOT / "docs").rglob("*.md") if "_build" not in p.parts]
+    shown = {Path(image).name for page in pages
+             for image in re.findall(r"!\[[^\]]*\]\(([^)]+)\)", page.read_text())}
+    assert shown, "the pages show figures"
+    assert shown <= set(docs_figures.FIGURES)
+    assert all((ROOT / "docs" / name).is_file() for name in docs_figures.FIGURES)
