@@ -154,8 +154,11 @@ def scenario_reference() -> str:
 def cli_reference() -> str:
     import argparse
 
+    import os
+
     from grinding.cli import parser
 
+    os.environ["COLUMNS"] = "88"  # argparse wraps to the terminal's width: fix it
     main = parser()
     lines = ["# Command-line reference", "",
              "Written from the `grinding` command's argument parser when these pages are "
