@@ -153,22 +153,29 @@ def scenario_reference() -> str:
 
 def cli_reference() -> str:
     import argparse
-
     import os
 
     from grinding.cli import parser
 
-    os.environ["COLUMNS"] = "88"  # argparse wraps to the terminal's width: fix it
-    main = parser()
+    columns = os.environ.get("COLUMNS")
+    os.environ["COLUMNS"] = "88"  # argparse wraps to the terminal's width: a fixed one
+    try:
+        main = parser()
+        helps = [("grinding", main.format_help())]
+        for action in main._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                helps += [(f"grinding {name}", sub.format_help())
+                          for name, sub in action.choices.items()]
+    finally:
+        if columns is None:
+            del os.environ["COLUMNS"]
+        else:
+            os.environ["COLUMNS"] = columns
     lines = ["# Command-line reference", "",
              "Written from the `grinding` command's argument parser when these pages are "
-             "built: what `grinding --help` and `grinding COMMAND --help` print.", "",
-             "## `grinding`", "", "```text", main.format_help().rstrip(), "```", ""]
-    for action in main._actions:
-        if isinstance(action, argparse._SubParsersAction):
-            for name, sub in action.choices.items():
-                lines.extend([f"## `grinding {name}`", "", "```text",
-                              sub.format_help().rstrip(), "```", ""])
+             "built: what `grinding --help` and `grinding COMMAND --help` print.", ""]
+    for title, text in helps:
+        lines.extend([f"## `{title}`", "", "```text", text.rstrip(), "```", ""])
     return "\n".join(lines)
 
 
