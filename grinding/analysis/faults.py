@@ -33,11 +33,11 @@ from grinding.analysis.fault_judging import (HOLD_S, RECOVERY_DEADLINE_S, REQUIR
 from grinding.analysis.metrics import compute_metrics
 from grinding.model.operating_point import operating_point
 from grinding.scenario import Scenario, ScenarioError, load_scenario
+from grinding.scenario.fields import merge
+from grinding.scenario.shipped import SCENARIOS_DIR
 from grinding.simulate import save_logs, simulate
 from grinding.systems.safety.supervisor import CAUSES
 
-SCENARIOS_DIR = Path(__file__).resolve().parents[1] / "scenarios"
-"""The scenario files a fault's ``base`` names (shipped with the package)."""
 APPROACH = (0.7, 1.0)
 """s: (start, duration) of the approach window: from 2.1 cm before the wall (the tool at
 0.1 m/s) until 0.46 s after the fault-free contact at ~1.24 s."""
@@ -246,16 +246,6 @@ FAULTS = [
 FAULTS_BY_NAME = {f.name: f for f in FAULTS}
 
 
-def _merge(base: dict, override: dict) -> dict:
-    out = dict(base)
-    for key, value in override.items():
-        if isinstance(value, dict) and isinstance(out.get(key), dict):
-            out[key] = _merge(out[key], value)
-        else:
-            out[key] = value
-    return out
-
-
 def apply_fault(base: Scenario, fault: Fault | str) -> Scenario:
     """``base`` with the fault's ``base`` file, then its override, merged onto it (checked as
     ``load_scenario`` does)."""
@@ -268,7 +258,7 @@ def apply_fault(base: Scenario, fault: Fault | str) -> Scenario:
         return base
     merged = yaml_load(data=yaml_dump_typed(base))
     for layer in layers:
-        merged = _merge(merged, layer)
+        merged = merge(merged, layer)
     return load_scenario(text=yaml_dump(merged))
 
 

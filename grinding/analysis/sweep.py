@@ -2,7 +2,8 @@
 
 A sweep file (YAML) names a base scenario and axes over scenario fields by dotted name::
 
-    base: ../realistic_sensors.yaml     # a scenario file, relative to this file; omitted: defaults
+    base: ../realistic_sensors.yaml     # a scenario file, relative to this file, or a shipped
+                                        # scenario's name (realistic_sensors); omitted: defaults
     end_time: 10.0                      # s simulated per case; omitted: each case's whole path
     seed: 0                             # seeds the draws below (not the scenarios' own ``seed``)
     cases: 100                          # random draws (default 1)
@@ -55,6 +56,8 @@ from pydrake.common.yaml import yaml_dump, yaml_dump_typed, yaml_load
 from grinding.model.operating_point import checked
 from grinding.scenario import (Scenario, ScenarioError, load_scenario, parse_yaml, read_text,
                                show)
+from grinding.scenario.fields import all_fields, get_field, leaf_type, not_a_field, set_field
+from grinding.scenario.shipped import resolve
 
 DRAWS = ("uniform", "log_uniform", "normal", "count_from", "reciprocal_of")
 """Per-draw values a field can take (inside a variant too)."""
@@ -166,33 +169,8 @@ def _plain(value, depth: int = 0) -> bool:
     return value is None or isinstance(value, (str, int, float, bool))
 
 
-def _leaf_type(field: str):
-    """The type of the scenario field ``field`` (dotted), or None if it is not a leaf field."""
-    schema = Scenario
-    for part in field.split("."):
-        if not dc.is_dataclass(schema):
-            return None
-        hints = typing.get_type_hints(schema)
-        if part not in hints:
-            return None
-        schema = hints[part]
-    return None if dc.is_dataclass(schema) else schema
-
-
-def _all_fields(schema=Scenario, prefix="") -> list:
-    out = []
-    for name, hint in typing.get_type_hints(schema).items():
-        if dc.is_dataclass(hint):
-            out += _all_fields(hint, f"{prefix}{name}.")
-        else:
-            out.append(f"{prefix}{name}")
-    return out
-
-
 def _field_error(where: str, field) -> SweepError:
-    close = difflib.get_close_matches(str(field), _all_fields(), n=1)
-    hint = f" (did you mean {close[0]!r}?)" if close else ""
-    return SweepError(f"{where}: {field!r} is not a scenario field{hint}")
+    return SweepError(not_a_field(where, field))
 
 
 def _const(at: str, value) -> Draw:
@@ -204,7 +182,7 @@ def _const(at: str, value) -> Draw:
 
 def _parse_draw(where: str, field: str, spec) -> Draw:
     """A field's value in a variant: a constant, or a mapping naming one of ``DRAWS``."""
-    hint = _leaf_type(field)
+    hint = leaf_type(field)
     if hint is None:
         raise _field_error(where, field)
     if not isinstance(spec, dict):
@@ -223,7 +201,7 @@ def _parse_draw(where: str, field: str, spec) -> Draw:
         raise SweepError(f"{at}: draws numbers, but {field} is {_kind_of(hint)} (use values "
                          "or choice)")
     if kind == "reciprocal_of":
-        if not isinstance(arg, str) or _leaf_type(arg) not in NUMBER_FIELDS:
+        if not isinstance(arg, str) or leaf_type(arg) not in NUMBER_FIELDS:
             raise SweepError(f"{at}: {show(arg)} is not a scenario field holding a number")
         return Draw(kind, arg)
     pair = [_number(x) for x in arg] if isinstance(arg, list) and len(arg) == 2 else None
@@ -248,7 +226,7 @@ def _parse_axis(prefix: str, name: str, spec) -> Axis:
         raise SweepError(f"{where}: {show(spec)} must be one mapping with a key among "
                          + ", ".join(KINDS))
     (kind, arg), = spec.items()
-    is_field = _leaf_type(name) is not None
+    is_field = leaf_type(name) is not None
     if kind in DRAWS:
         if not is_field:
             raise _field_error(where, name)
@@ -263,7 +241,7 @@ def _parse_axis(prefix: str, name: str, spec) -> Axis:
     for i, variant in enumerate(arg):
         at = f"{where}.{kind}[{i}]"
         if not isinstance(variant, dict):
-            close = difflib.get_close_matches(name, _all_fields(), n=1)
+            close = difflib.get_close_matches(name, all_fields(), n=1)
             hint = f"; did you mean {close[0]!r}?" if close else ""
             raise SweepError(f"{at}: {show(variant)} is not a mapping of scenario fields to "
                              f"values ({name!r} is not a scenario field, so its {kind} are "
@@ -304,10 +282,11 @@ def load_sweep(path) -> Sweep:
     if base is None:
         scenario = Scenario()
     elif not isinstance(base, str):
-        raise SweepError(f"{path}: base = {show(base)}: must be a scenario file's path")
+        raise SweepError(f"{path}: base = {show(base)}: must be a shipped scenario's name or "
+                         "a scenario file's path")
     else:
         try:
-            scenario = load_scenario((path.parent / base).resolve())
+            scenario = load_scenario(resolve(base, path.parent).resolve())
         except ScenarioError as error:
             raise SweepError(f"{path}: base: {error}") from None
         except ValueError as error:  # a NUL byte in the path
@@ -350,19 +329,6 @@ def load_sweep(path) -> Sweep:
     return sweep
 
 
-def _set(tree: dict, field: str, value) -> None:
-    *parents, leaf = field.split(".")
-    for part in parents:
-        tree = tree[part]
-    tree[leaf] = value
-
-
-def _get(tree: dict, field: str):
-    for part in field.split("."):
-        tree = tree[part]
-    return tree
-
-
 def expand(sweep: Sweep) -> list:
     """Every case of ``sweep``, each checked as ``load_scenario`` checks a file."""
     n = sweep.cases
@@ -399,15 +365,15 @@ def expand(sweep: Sweep) -> list:
 def _make_case(sweep: Sweep, index: int, base: dict, values: dict, derived: dict) -> Case:
     tree = copy.deepcopy(base)
     for field, value in values.items():
-        _set(tree, field, value)
+        set_field(tree, field, value)
     where = f"{sweep.path}: case {index}"
     for field, source in derived.items():
-        x = values.get(source, _get(tree, source))
+        x = values.get(source, get_field(tree, source))
         if not _number(x) or not math.isfinite(1.0 / x):
             raise SweepError(f"{where}: {field}: reciprocal_of {source} = {show(x)}, not a "
                              "finite number whose reciprocal is finite")
         values[field] = 1.0 / x
-        _set(tree, field, values[field])
+        set_field(tree, field, values[field])
     ordered = {f: values[f] for f in sweep.fields if f in values}
     text = yaml_dump(tree)
     try:

@@ -2,7 +2,8 @@
 
 ``schema`` and ``control`` hold the dataclasses (plain data: the cell and the task, the
 controller and its safety layer), ``loader`` reads YAML into them (``load_scenario``),
-``ranges`` checks each section as data (``check_ranges``).
+``ranges`` checks each section as data (``check_ranges``), ``fields`` names fields by dotted
+name, ``shipped`` finds the scenarios shipped with the package by name.
 """
 
 from grinding.scenario.control import Bridge, Controller, Estimation, Safety, Supervisor, Wrist

@@ -5,6 +5,14 @@ Every key is checked against the schema (``grinding.scenario.schema``) before Dr
 fails with one message that names the field (``wall.distance``), the value and what is
 allowed; then the ranges (``grinding.scenario.ranges.check_ranges``). ``read_text`` and
 ``parse_yaml`` read any YAML file of the project (a sweep file too) the same way.
+
+A file may start from another (``base: realistic_sensors``, a shipped scenario's name, or
+``base: ../walls/mine.yaml``, relative to the file), and fields may be set by dotted name
+after the file (``overrides``, the command's ``--set task.force=100``)::
+
+    base: realistic_sensors          # the real sensors, with this file's task and wall
+    task: {force: 80.0}
+    wall: {yaw_deg: 5.0}
 """
 
 import dataclasses as dc
@@ -15,41 +23,122 @@ import typing
 from pathlib import Path
 
 import yaml
-from pydrake.common.yaml import yaml_load_typed
+from pydrake.common.yaml import yaml_dump, yaml_load_typed
 
 from grinding.scenario.errors import ScenarioError, show
+from grinding.scenario.fields import leaf_type, merge, not_a_field, set_field
 from grinding.scenario.ranges import check_ranges
 from grinding.scenario.schema import PROJECT_ARM, Scenario
+from grinding.scenario.shipped import resolve
 
 
-def load_scenario(path=None, *, text=None, schema: type = Scenario):
+def load_scenario(path=None, *, text=None, schema: type = Scenario, overrides=None):
     """Reads a scenario from a YAML file (or ``text``); no file and no text give the defaults.
+
+    ``path``: a file, or a shipped scenario's name (``grinding.scenario.shipped.resolve``).
+    A scenario file may start from another: ``base:`` names a shipped scenario or a file
+    (relative to this one), deep-merged under it (``fields.merge``), bases of bases too.
+    ``overrides``: {dotted field: value}, set last (``--set``; ``parse_setting``). A relative
+    ``arm.urdf`` or ``wall.mesh_file`` is relative to the file that gives it (the working
+    directory for ``text`` and ``overrides``).
 
     Raises ScenarioError, one line, for anything that is not a valid scenario: a file that
     is missing, a directory, unreadable, not UTF-8 or empty; YAML that does not parse (with
-    its line and column), a tag, a key given twice; an unknown key, a wrong type or a
-    non-finite number (naming the field); a value out of its range (``check_ranges``).
+    its line and column), a tag, a key given twice; a base that leads back to itself; an
+    unknown key, a wrong type or a non-finite number (naming the field); a value out of its
+    range (``check_ranges``).
     """
-    if path is not None:
-        source = f"scenario file {str(path)!r}"
-        text = read_text(Path(path), source)
-    elif text is None:
+    if path is None and text is None and not overrides:
         scenario = schema()
         check_ranges(scenario)
         return scenario
-    else:
+    layered = schema is Scenario
+    if path is not None:
+        path = resolve(path) if layered else Path(path)
+        source = f"scenario file {str(path)!r}"
+        text = read_text(path, source)
+    elif text is not None:
         source = "scenario text"
-    data = parse_yaml(text, source)
+    data = _layers(text, source, path, layered) if text is not None else {}
+    if overrides:
+        given = {}
+        for field, value in overrides.items():
+            set_field(given, field, value)
+        data = merge(data, _anchored(given, Path.cwd())) if isinstance(data, dict) else data
     _check(data, schema, "")
+    if layered:
+        text = yaml_dump(data)
     scenario = yaml_load_typed(schema=schema, data=text)
-    if schema is Scenario:
-        folder = Path(path).resolve().parent if path is not None else Path.cwd()
-        scenario = _with_arm_file(scenario, data, folder)
-        if scenario.wall.mesh_file:
-            mesh = (folder / scenario.wall.mesh_file).resolve()
-            scenario = dc.replace(scenario, wall=dc.replace(scenario.wall, mesh_file=str(mesh)))
+    if layered:
+        scenario = _without_project_q0(scenario, data)
     check_ranges(scenario)
     return scenario
+
+
+def _layers(text: str, source: str, path, layered: bool, chain: tuple = ()):
+    """The plain data of a scenario document, its ``base`` (and theirs) merged under it and
+    its relative file fields anchored at its folder."""
+    data = parse_yaml(text, source)
+    if not layered or not isinstance(data, dict):
+        return data
+    folder = Path(path).resolve().parent if path is not None else Path.cwd()
+    data = _anchored(data, folder)
+    if "base" not in data:
+        return data
+    base = data.pop("base")
+    if not isinstance(base, str):
+        raise ScenarioError(f"{source}: base = {show(base)}: must be a shipped scenario's "
+                            "name or a scenario file's path")
+    base_path = resolve(base, folder)
+    here = chain + ((Path(path).resolve() if path is not None else source),)
+    try:
+        looped = base_path.resolve() in here
+    except (OSError, ValueError):  # a NUL byte, a name too long: read_text says so
+        looped = False
+    if looped:
+        names = " -> ".join(Path(p).name if isinstance(p, Path) else p
+                            for p in here + (base_path.resolve(),))
+        raise ScenarioError(f"{source}: base {base!r} leads back to itself ({names})")
+    base_source = f"scenario file {str(base_path)!r} (the base of {source})"
+    under = _layers(read_text(base_path, base_source), base_source, base_path, True, here)
+    if not isinstance(under, dict):
+        raise ScenarioError(f"{base_source}: expected a mapping of fields, got {show(under)}")
+    return merge(under, data)
+
+
+FILE_FIELDS = (("arm", "urdf"), ("wall", "mesh_file"))
+"""The fields that name a file, relative to the scenario file that gives them."""
+
+
+def _anchored(data: dict, folder: Path) -> dict:
+    """``data`` with each relative path of ``FILE_FIELDS`` made absolute from ``folder``."""
+    out = dict(data)
+    for section, key in FILE_FIELDS:
+        given = out.get(section)
+        value = given.get(key) if isinstance(given, dict) else None
+        if isinstance(value, str) and value and "://" not in value:
+            try:
+                out[section] = {**given, key: str((folder / value).resolve())}
+            except (OSError, ValueError):  # a NUL byte: the model's loader names it
+                pass
+    return out
+
+
+def parse_setting(text: str):
+    """``("task.force", 100)`` from ``--set``'s ``task.force=100``: a leaf field by its dotted
+    name, the value read as YAML (``2e5`` a number, ``[0, 1]`` a list, ``none`` a string);
+    ScenarioError naming what is wrong."""
+    field, equals, value = text.partition("=")
+    where = f"--set {text!r}"
+    if not equals:
+        raise ScenarioError(f"{where}: expected FIELD=VALUE (a dotted field such as "
+                            "task.force=100)")
+    field = field.strip()
+    if leaf_type(field) is None:
+        raise ScenarioError(not_a_field(where, field))
+    if not value.strip():
+        raise ScenarioError(f"{where}: no value after '='")
+    return field, parse_yaml(value, where, "value")
 
 
 def read_text(path: Path, source: str) -> str:
@@ -132,15 +221,13 @@ def parse_yaml(text: str, source: str, kind: str = "scenario"):
     return data
 
 
-def _with_arm_file(scenario: Scenario, data: dict, base: Path) -> Scenario:
-    """``scenario`` with ``arm.urdf`` a path relative to ``base`` made absolute (the
-    scenario can then be written anywhere and still name its arm), and without the project
-    arm's ``q0`` if the file names another arm and no ``q0``."""
+def _without_project_q0(scenario: Scenario, data: dict) -> Scenario:
+    """``scenario`` without the project arm's ``q0`` if its data names another arm and no
+    ``q0`` (that ``q0`` is the project arm's, not this one's)."""
     arm = scenario.arm
     given = data.get("arm") if isinstance(data.get("arm"), dict) else {}
-    urdf = arm.urdf if "://" in arm.urdf else str((base / arm.urdf).resolve())
-    q0 = arm.q0 if "q0" in given or urdf == PROJECT_ARM else []
-    return dc.replace(scenario, arm=dc.replace(arm, urdf=urdf, q0=q0))
+    q0 = arm.q0 if "q0" in given or arm.urdf == PROJECT_ARM else []
+    return dc.replace(scenario, arm=dc.replace(arm, q0=q0))
 
 
 def _check(data, schema, where: str) -> None:

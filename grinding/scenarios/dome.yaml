@@ -1,3 +1,5 @@
+# An area on a convex dome of 1.5 m radius (a mesh wall), in three passes.
+#
 # An area on a doubly curved dome section of 1.5 m radius, convex towards the arm
 # (scripts/make_walls.py), planned on the plane tangent at its apex: three 0.3 m passes,
 # 90 mm apart. The passes' lead-in, a disc radius past the area, lies 24 mm behind that

@@ -1,3 +1,5 @@
+# The paper's flat wall ground over an area, in three passes 90 mm apart.
+#
 # The paper's flat wall, ground over an area: three 0.3 m passes, 90 mm apart (the
 # reference for the mesh walls' removal maps).
 task:

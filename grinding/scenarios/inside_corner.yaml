@@ -1,3 +1,5 @@
+# An area beside an inside corner with a 50 mm fillet (a mesh wall).
+#
 # An inside corner (scripts/make_walls.py): the wall meets a side wall at y = 0.25 m, at
 # 90 degrees with a 50 mm fillet from y = 0.2 m. Three vertical 0.2 m passes, the first
 # 0.115 m from the side wall, where the disc's rim runs 25 mm up the fillet (which rises

@@ -1,3 +1,5 @@
+# The paper's scenario on a KUKA KR 16-2 arm with the same tool.
+#
 # The paper's scenario (grinding/scenarios/paper.yaml) on another arm: a KUKA KR 16-2, a 16 kg class
 # industrial arm with a roll-bend-roll wrist (urdf/kuka_kr16_2.urdf, made and documented by
 # scripts/make_kuka_kr16_2.py), carrying the same tool (the 5 kg grinder, the disc, the F/T

@@ -1,3 +1,5 @@
+# An area ground right up to a column's outside edge (a mesh wall).
+#
 # An outside corner, a column's edge (scripts/make_walls.py): the wall turns away from the
 # arm at y = 0.25 m, 90 degrees round a 10 mm arris. Three vertical 0.2 m passes, the
 # first with the disc's centre on the edge (half the disc over it), then 85 mm and 170 mm

@@ -1,3 +1,5 @@
+# Passes stepping down towards a 110 mm pipe along the wall (a mesh wall).
+#
 # A wall with a 110 mm pipe lying along it, its axis at z = 1.0 m, bedded on a 15 mm mortar
 # fillet (scripts/make_walls.py). Three 0.3 m passes step down towards it; on the last
 # (at z = 1.14 m) the disc's rim runs 7 mm onto the fillet above the pipe. (The tool

@@ -1,5 +1,7 @@
-# The paper's scenario with the sensors of real parts (issues 11 and 17). Every other field
-# keeps the paper's default; grinding/scenarios/paper.yaml keeps the noiseless sensors.
+# The paper's scenario with the F/T sensor, radars and encoders of real parts.
+#
+# Every field but the sensors keeps the paper's default; paper.yaml keeps the noiseless
+# sensors.
 #
 # Frames: the F/T reading is [torque (N m); force (N)] in the sensor frame S, whose x is the
 # disc axis (the thrust), so S's x is the transducer's z (Fz, Tz) and S's y, z its x, y.
@@ -31,7 +33,7 @@ sensors:
     # 100 Hz and 1 m. NOT FROM A DATA SHEET: no per-sample distance noise or accuracy figure
     # of the A121 could be read here (its data sheet was not reachable; Acconeer's own
     # documentation defines the accuracy metrics, docs/figure_of_merits/a121.rst of
-    # acconeer-python-exploration, without values). 1 mm is issue 17's plausible figure,
+    # acconeer-python-exploration, without values). 1 mm is a plausible figure,
     # kept until the data sheet's is entered. Acconeer's distance detector documentation
     # notes that ranges under ~6 cm (the 50 mm set-back at contact) need its close-range
     # leakage calibration.

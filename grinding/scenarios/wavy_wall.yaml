@@ -1,3 +1,5 @@
+# An area of plaster with 5 mm waves that the planner believes flat (a mesh wall).
+#
 # An area of plaster with 5 mm waves (0.3 m wavelength, both directions; scripts/
 # make_walls.py), which the planner believes flat: three 0.3 m passes, 90 mm apart. The
 # controller's defaults: the waves are as concave as convex, and over the radars' 170 mm

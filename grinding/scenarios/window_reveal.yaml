@@ -1,3 +1,5 @@
+# An area ground up to the edge of a window's reveal (a mesh wall).
+#
 # A wall with a window opening (scripts/make_walls.py): 0.4 m wide, 0.6 m high, its
 # reveals 150 mm deep to the frame (y 0.14-0.54 m, z 0.9-1.5 m in W). The area runs beside
 # the opening's left reveal, up to its edge: three vertical 0.2 m passes, the first with

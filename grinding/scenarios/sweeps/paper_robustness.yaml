@@ -1,4 +1,4 @@
-# The paper's task over 100 seeds, realistic sensors and walls it was not tuned for (issue 11):
+# The paper's task over 100 seeds, realistic sensors and walls it was not tuned for:
 #   grinding sweep grinding/scenarios/sweeps/paper_robustness.yaml --out out/paper_robustness
 # Each case runs the whole path (~10 s simulated, ~30 s of one core today).
 base: ../realistic_sensors.yaml
