@@ -7,49 +7,21 @@ import argparse
 import contextlib
 import dataclasses as dc
 import functools
+import io
 import sys
 from pathlib import Path
 
 import numpy as np
 
+from grinding import console
 from grinding.analysis.metrics import write_json
+from grinding.cli_options import (EXIT_CODES, add_scenario, add_verbosity, add_version,
+                                  positive_seconds, whole)
+from grinding.console import note, progress
 from grinding.model.operating_point import checked, operating_point
 from grinding.scenario import ScenarioError, load_scenario, writable_dir
-
-
-def _positive_seconds(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        value = float("nan")
-    if not value > 0 or value == float("inf"):
-        raise argparse.ArgumentTypeError(f"{text!r} is not a positive number of seconds")
-    return value
-
-
-def _progress(label: str):
-    """A progress bar on a terminal; a line every 10% of simulated time otherwise."""
-    if not sys.stderr.isatty():
-        shown = [-1]
-
-        def report(t, end):
-            tenth = int(10 * t / end)
-            if tenth > shown[0]:
-                shown[0] = tenth
-                print(f"{label}: t = {t:.2f} / {end:.2f} s", file=sys.stderr, flush=True)
-        return report
-    from tqdm import tqdm
-
-    bar = tqdm(total=round(100 * 1.0), desc=label, unit="%", file=sys.stderr,
-               bar_format="{desc}: {percentage:3.0f}%|{bar}| {postfix} [{elapsed}<{remaining}]")
-
-    def update(t, end):
-        bar.n = round(100 * t / end)
-        bar.set_postfix_str(f"t = {t:.2f} / {end:.2f} s", refresh=False)
-        bar.refresh()
-        if t >= end:
-            bar.close()
-    return update
+from grinding.scenario.loader import parse_setting
+from grinding.scenario.shipped import shipped, summary
 
 
 @functools.cache
@@ -83,7 +55,7 @@ def run_one(op, out: Path, label: str, end_time=None, reference=True, meshcat=No
     with (reference_in_background(scenario, end_time, lcm=lcm)
           if reference and scenario.disturbance.enabled
           else contextlib.nullcontext()) as reference_result:
-        run = simulate(op, end_time=end_time, progress=_progress(label),
+        run = simulate(op, end_time=end_time, progress=progress(label),
                        meshcat=_hidden_meshcat() if meshcat is None else meshcat,
                        replay=out / "replay.html", live=meshcat is not None, lcm=lcm)
         if reference_result is not None and run.failure is None:
@@ -123,17 +95,35 @@ def _print_summary(metrics: dict) -> None:
         print(f"  {key:32s} {value:10.3f}" if known else f"  {key:32s} {'-':>10s}")
 
 
+def _load(args):
+    """The scenario the command names (a shipped name or a file; the paper's by default),
+    with ``--set`` and ``--seed`` applied."""
+    overrides = dict(parse_setting(text) for text in args.set)
+    if args.seed is not None:
+        overrides["seed"] = args.seed
+    return load_scenario(args.scenario, overrides=overrides)
+
+
+def _out(args, suffix: str = "") -> Path:
+    """``--out``, or ``out/<scenario name><suffix>`` (the name: a shipped scenario's, or the
+    file's stem; ``paper`` by default)."""
+    if args.out is not None:
+        return Path(args.out)
+    name = Path(args.scenario).stem if args.scenario is not None else "paper"
+    return Path("out") / f"{name}{suffix}"
+
+
 def cmd_run(args) -> int:
-    op = operating_point(load_scenario(args.scenario))
+    op = operating_point(_load(args))
     scenario = op.scenario
-    out = writable_dir(args.out)
+    out = writable_dir(_out(args))
     meshcat = None
     if args.meshcat:
         from grinding.visualization import make_meshcat
 
         meshcat = make_meshcat()
-        print(f"meshcat: live view at {meshcat.web_url()} (the replay goes to "
-              f"{out}/replay.html)", file=sys.stderr, flush=True)
+        note(f"meshcat: live view at {meshcat.web_url()} (the replay goes to "
+             f"{out}/replay.html)")
     if args.lcm is not None and not args.lcm.startswith("memq://"):
         raise ScenarioError(f"--lcm {args.lcm!r}: grinding run is one process, memq:// only "
                             "(two processes: grinding robot and grinding control)")
@@ -147,8 +137,8 @@ def cmd_run(args) -> int:
 def cmd_compare(args) -> int:
     from grinding.analysis.figures import write_comparison
 
-    scenario = checked(load_scenario(args.scenario))
-    out = writable_dir(args.out)
+    scenario = checked(_load(args))
+    out = writable_dir(_out(args, "_compare"))
     results, runs = {}, {}
     for transition in ("smooth", "direct"):
         variant = dc.replace(scenario, controller=dc.replace(scenario.controller,
@@ -168,7 +158,7 @@ def cmd_compare(args) -> int:
 def cmd_check(args) -> int:
     from grinding.simulate import simulate
 
-    scenario = load_scenario(args.scenario)
+    scenario = _load(args)
     period = scenario.controller.control_period
     run = simulate(scenario, end_time=args.steps * period)
     if run.failure:
@@ -179,36 +169,16 @@ def cmd_check(args) -> int:
     return 0
 
 
-def _steps(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        value = 0
-    if not 1 <= value <= 10000:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number in [1, 10000]")
-    return value
-
-
-def _depth(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        value = -1
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number >= 0")
-    return value
-
-
 def cmd_graph(args) -> int:
     from grinding.diagram import build_diagram
     from grinding.visualization import (GRAPH_FORMATS, GraphvizMissing, find_system,
                                         write_graph)
 
-    out = Path(args.out)
+    out = _out(args, "_graph.svg")
     if out.suffix.lower() not in GRAPH_FORMATS:
-        raise ScenarioError(f"--out {args.out!r}: the suffix must be one of "
+        raise ScenarioError(f"--out {str(out)!r}: the suffix must be one of "
                             + ", ".join(GRAPH_FORMATS))
-    system = build_diagram(operating_point(load_scenario(args.scenario))).diagram
+    system = build_diagram(operating_point(_load(args))).diagram
     if args.system is not None:
         try:
             system = find_system(system, args.system)
@@ -220,7 +190,7 @@ def cmd_graph(args) -> int:
     except GraphvizMissing as error:
         raise ScenarioError(str(error)) from None
     except OSError as error:
-        message = f"--out {args.out!r}: cannot write there ({error.strerror})"
+        message = f"--out {str(out)!r}: cannot write there ({error.strerror})"
         raise ScenarioError(message) from None
     print(f"{system.get_name()} -> {out}")
     return 0
@@ -229,15 +199,9 @@ def cmd_graph(args) -> int:
 def cmd_faults(args) -> int:
     from grinding.analysis.fault_report import run_faults_command
 
-    return run_faults_command(args.out, names=args.only, end_time=args.end_time,
-                              scenario=args.scenario, save_logs=args.save_logs)
-
-
-def _workers(text: str) -> int:
-    value = int(text) if text.isdigit() else 0
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number >= 1")
-    return value
+    scenario = _load(args)
+    return run_faults_command(_out(args, "_faults"), names=args.only, end_time=args.end_time,
+                              scenario=scenario, save_logs=args.save_logs)
 
 
 def cmd_sweep(args) -> int:
@@ -246,10 +210,8 @@ def cmd_sweep(args) -> int:
 
     if args.check:
         return check_sweep_command(args.sweep)
-    if args.out is None:
-        raise ScenarioError("--out: a folder for the results is needed to run a sweep "
-                            "(--check only validates the file)")
-    return run_sweep_command(args.sweep, args.out, workers=args.workers,
+    out = Path(args.out) if args.out is not None else Path("out") / Path(args.sweep).stem
+    return run_sweep_command(args.sweep, out, workers=args.workers,
                              scheduler=args.scheduler)
 
 
@@ -263,7 +225,7 @@ def _bridge_command(args, side: str) -> int:
     from grinding.simulate import duration
 
     logging.basicConfig(format="grinding: %(message)s", level=logging.WARNING)
-    op = operating_point(load_scenario(args.scenario))
+    op = operating_point(_load(args))
     periods(op.scenario)
     if args.lcm.startswith("memq://"):
         raise ScenarioError(f"--lcm {args.lcm!r}: memq:// stays inside one process; between "
@@ -274,24 +236,25 @@ def _bridge_command(args, side: str) -> int:
     try:
         code = run(op, args.lcm, end_time=end_time, lockstep=args.lockstep, out=out,
                    connect_timeout_s=args.connect_timeout, peer_timeout_s=args.peer_timeout,
-                   progress=_progress(side))
+                   progress=progress(side))
     except BusError as error:
         raise ScenarioError(str(error)) from None
     if out is not None:
-        print(f"{side}: logs in {out}/logs.npz", file=sys.stderr)
+        note(f"{side}: logs in {out}/logs.npz")
     return code
 
 def cmd_margins(args) -> int:
     from grinding.analysis.margins_report import run
 
-    scenario = load_scenario(args.scenario)
-    out = writable_dir(args.out)
+    scenario = _load(args)
+    out = writable_dir(_out(args, "_margins"))
 
     def say(message):
-        print(f"margins: {message}", file=sys.stderr, flush=True)
+        note(f"margins: {message}", detail=True)
 
     try:
-        report = run(scenario, out, with_map=args.map, say=say)
+        report = run(scenario, out, with_map=args.map, say=say,
+                     progress=progress("margins", unit="stages", digits=1))
     except RuntimeError as error:
         lines = str(error).strip().splitlines() or ["unknown error"]
         print(f"grinding margins: {lines[0]} (what was done is in {out})", file=sys.stderr)
@@ -305,19 +268,15 @@ def cmd_margins(args) -> int:
 
 
 
-def _scenario_argument(parser, more: str = "", what: str = "scenario YAML") -> None:
-    """The optional positional SCENARIO file every command that runs one takes."""
-    parser.add_argument("scenario", nargs="?", default=None,
-                        help=f"{what} (default: the paper's scenario{more})")
-
-
-def _add_run_and_compare(sub) -> None:
+def _add_run_and_compare(sub, common) -> None:
     for name, helptext in (("run", "simulate one scenario: figures, metrics and logs"),
                            ("compare", "the same scenario with smooth and direct switching")):
-        p = sub.add_parser(name, help=helptext)
-        _scenario_argument(p)
-        p.add_argument("--out", required=True, help="folder for the results")
-        p.add_argument("--end-time", type=_positive_seconds, default=None, metavar="S",
+        p = sub.add_parser(name, help=helptext, parents=[common])
+        add_scenario(p)
+        p.add_argument("--out", default=None,
+                       help="folder for the results (default: out/SCENARIO"
+                            + ("_compare" if name == "compare" else "") + ")")
+        p.add_argument("--end-time", type=positive_seconds, default=None, metavar="S",
                        help="simulate only S seconds (default: the whole path, then settle)")
         p.set_defaults(func={"run": cmd_run, "compare": cmd_compare}[name])
     run = sub.choices["run"]
@@ -331,11 +290,11 @@ def _add_run_and_compare(sub) -> None:
                           "memq://: LCM between them, in this process")
 
 
-def _add_bridge_commands(sub) -> None:
+def _add_bridge_commands(sub, common) -> None:
     for name, helptext in (("robot", "the simulated world as a robot on an LCM bus"),
                            ("control", "the controller driving a robot over LCM")):
-        p = sub.add_parser(name, help=helptext)
-        _scenario_argument(p, "; give both sides the same")
+        p = sub.add_parser(name, help=helptext, parents=[common])
+        add_scenario(p, "; give both sides the same")
         p.add_argument("--lcm", required=True, metavar="URL",
                        help="zmq://127.0.0.1:PORT (two processes on this machine: the robot "
                             "binds PORT and PORT + 1) or udpm://GROUP:PORT?ttl=N (LCM "
@@ -343,58 +302,65 @@ def _add_bridge_commands(sub) -> None:
         p.add_argument("--lockstep", action="store_true",
                        help="wait for the peer every cycle instead of keeping real time "
                             "(deterministic; give both sides)")
-        p.add_argument("--end-time", type=_positive_seconds, default=None, metavar="S",
+        p.add_argument("--end-time", type=positive_seconds, default=None, metavar="S",
                        help="stop at S seconds (default: the whole path, then settle)")
-        p.add_argument("--out", default=None, help="folder for logs.npz and scenario.yaml")
-        p.add_argument("--connect-timeout", type=_positive_seconds, default=30.0, metavar="S",
+        p.add_argument("--out", default=None,
+                       help="folder for logs.npz and scenario.yaml (default: none written)")
+        p.add_argument("--connect-timeout", type=positive_seconds, default=30.0, metavar="S",
                        help="wait this long for the other side to start (default 30)")
-        p.add_argument("--peer-timeout", type=_positive_seconds, default=1.0, metavar="S",
+        p.add_argument("--peer-timeout", type=positive_seconds, default=1.0, metavar="S",
                        help="after this long without a message from the other side, stop "
                             "waiting for it (default 1)")
         p.set_defaults(func=functools.partial(_bridge_command, side=name))
 
 
-def _add_graph(sub) -> None:
-    p = sub.add_parser("graph", help="draw the block diagram (the paper's Figs. 2 and 3)")
-    _scenario_argument(p)
-    p.add_argument("--out", required=True, metavar="FILE",
-                   help="FILE.svg or FILE.png (the suffix chooses the format)")
+def _add_graph(sub, common) -> None:
+    p = sub.add_parser("graph", help="draw the block diagram (the paper's Figs. 2 and 3)",
+                       parents=[common])
+    add_scenario(p)
+    p.add_argument("--out", default=None, metavar="FILE",
+                   help="FILE.svg or FILE.png, the suffix chooses the format (default: "
+                        "out/SCENARIO_graph.svg)")
     p.add_argument("--system", default=None, metavar="NAME",
                    help="draw only this subsystem, at any depth (e.g. controller, world, "
                         "wrist_admittance; default: the whole closed loop)")
-    p.add_argument("--depth", type=_depth, default=None, metavar="N",
+    p.add_argument("--depth", type=whole(0), default=None, metavar="N",
                    help="expand nested diagrams N levels (default: all)")
     p.set_defaults(func=cmd_graph)
 
 
-def _add_faults(sub) -> None:
+def _add_faults(sub, common) -> None:
     p = sub.add_parser("faults", help="run the fault matrix: each fault against the "
-                                      "requirements (faults.md, faults.json)")
-    _scenario_argument(p, what="base scenario YAML")
-    p.add_argument("--out", required=True, help="folder for faults.md and faults.json")
+                                      "requirements (faults.md, faults.json)",
+                       parents=[common])
+    add_scenario(p, what="the scenario every fault is applied to")
+    p.add_argument("--out", default=None,
+                   help="folder for faults.md and faults.json (default: out/SCENARIO_faults)")
     p.add_argument("--only", nargs="+", default=None, metavar="FAULT",
-                   help="run only these faults (names as in grinding/analysis/faults.py)")
-    p.add_argument("--end-time", type=_positive_seconds, default=None, metavar="S",
-                   help="simulated seconds per fault (default: each fault's end_s in "
-                        "grinding/analysis/faults.py: its recovery deadline plus HOLD_S)")
+                   help="run only these faults (the names of faults.md's first column)")
+    p.add_argument("--end-time", type=positive_seconds, default=None, metavar="S",
+                   help="simulated seconds per fault (default: each fault's own: its "
+                        "recovery deadline plus the time it must then hold)")
     p.add_argument("--save-logs", action="store_true",
                    help="also write each fault's logs to DIR/logs/FAULT.npz")
     p.set_defaults(func=cmd_faults)
 
 
-def _add_sweep(sub) -> None:
+def _add_sweep(sub, common) -> None:
     p = sub.add_parser("sweep", help="many runs over scenario fields (grid and random draws), "
-                                     "on a local process pool or a Dask cluster")
-    p.add_argument("sweep", help="sweep YAML (see grinding/analysis/sweep.py; e.g. "
-                                 "grinding/scenarios/sweeps/paper_robustness.yaml)")
+                                     "on a local process pool or a Dask cluster",
+                       parents=[common])
+    p.add_argument("sweep", help="sweep YAML: a base scenario and axes over its fields by "
+                                 "dotted name (examples in the package's scenarios/sweeps/)")
     p.add_argument("--out", default=None, help="folder for results.csv, summary.json, the "
                                                "figures and the worst cases; the same folder "
-                                               "resumes a sweep (needed unless --check)")
+                                               "resumes a sweep (default: out/SWEEP, the "
+                                               "file's name)")
     p.add_argument("--check", action="store_true",
                    help="only validate the file: expand every case and check each as a "
                         "scenario against its arm, run nothing (exit 0, or 2 naming what is "
                         "wrong)")
-    p.add_argument("--workers", type=_workers, default=None, metavar="N",
+    p.add_argument("--workers", type=whole(1), default=None, metavar="N",
                    help="local worker processes (default: one per core)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="run on the Dask cluster whose scheduler is at ADDRESS "
@@ -402,40 +368,58 @@ def _add_sweep(sub) -> None:
     p.set_defaults(func=cmd_sweep)
 
 
-def _add_margins_and_check(sub) -> None:
+def _add_margins_and_check(sub, common) -> None:
     p = sub.add_parser("margins", help="linearize the closed loop in contact: eigenvalues, "
-                                       "loop margins, stability boundaries (margins.json)")
-    _scenario_argument(p)
-    p.add_argument("--out", required=True, help="folder for margins.json and the figures")
+                                       "loop margins, stability boundaries (margins.json)",
+                       parents=[common])
+    add_scenario(p)
+    p.add_argument("--out", default=None,
+                   help="folder for margins.json and the figures (default: "
+                        "out/SCENARIO_margins)")
     p.add_argument("--map", action="store_true",
                    help="also the stability map against wall stiffness, F/T filter and "
                         "delay, validated by simulation (minutes)")
     p.set_defaults(func=cmd_margins)
     p = sub.add_parser("check", help="check a scenario file: load it, build the closed loop "
-                                     "and run a few control periods")
-    _scenario_argument(p)
-    p.add_argument("--steps", type=_steps, default=10, metavar="N",
+                                     "and run a few control periods", parents=[common])
+    add_scenario(p)
+    p.add_argument("--steps", type=whole(1, 10000), default=10, metavar="N",
                    help="control periods to simulate (default 10)")
     p.set_defaults(func=cmd_check)
+
+
+def cmd_scenarios(args) -> int:
+    for name, path in shipped().items():
+        print(f"{name:20s} {summary(path)}")
+    return 0
 
 
 def parser() -> argparse.ArgumentParser:
     """The ``grinding`` command's parser: one subcommand per kind of work."""
     result = argparse.ArgumentParser(
-        prog="grinding",
+        prog="grinding", epilog=EXIT_CODES, formatter_class=argparse.RawDescriptionHelpFormatter,
         description="Smooth hybrid position/force control of a grinding arm "
                     "(Mohy El Dine et al., ROBIO 2017) on Drake.")
+    add_version(result)
+    add_verbosity(result, top=True)
+    common = argparse.ArgumentParser(add_help=False)
+    add_verbosity(common)
     sub = result.add_subparsers(dest="command", required=True)
+    sub.add_parser("scenarios", help="list the shipped scenarios, one line each",
+                   parents=[common]).set_defaults(func=cmd_scenarios)
     for add in (_add_run_and_compare, _add_bridge_commands, _add_graph, _add_faults,
                 _add_sweep, _add_margins_and_check):
-        add(sub)
+        add(sub, common)
     return result
 
 
 def main(argv=None) -> int:
     args = parser().parse_args(argv)
+    console.set_verbosity(args.verbosity)
     try:
-        return args.func(args)
+        with (contextlib.redirect_stdout(io.StringIO()) if args.verbosity == console.QUIET
+              else contextlib.nullcontext()):
+            return args.func(args)
     except ScenarioError as error:
         print("grinding: " + " ".join(str(error).split()), file=sys.stderr)
         return 2

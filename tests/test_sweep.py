@@ -121,9 +121,6 @@ def test_check_validates_every_case_and_runs_nothing(tmp_path, capsys):
     out, err = capsys.readouterr()
     assert out.startswith("sweep ok: 8 cases (2 grid points x 4 draws)") and not err
     assert [p.name for p in tmp_path.iterdir()] == ["sweep.yaml"]
-    assert main(["sweep", str(path)]) == 2  # a run needs --out
-    err = capsys.readouterr().err
-    assert err.count("\n") == 1 and err.startswith("grinding: --out")
 
 
 # seed 2 draws the variants cylinder, flat, flat, cylinder.

@@ -3,14 +3,14 @@ regression snapshot) and ``faults.json``; ``run_faults_command`` is what
 ``grinding faults --out DIR`` runs."""
 
 import math
-import sys
 from pathlib import Path
 
+from grinding import console
 from grinding.analysis import faults
 from grinding.analysis.fault_judging import REQUIREMENTS, SAFE_STOP_REQUIREMENTS
 from grinding.analysis.metrics import write_json
 from grinding.model.operating_point import checked
-from grinding.scenario import load_scenario, writable_dir
+from grinding.scenario import Scenario, load_scenario, writable_dir
 
 
 def _cell(value, digits=1) -> str:
@@ -104,26 +104,26 @@ def write_matrix(rows: list, out_dir) -> None:
 
 def run_faults_command(out_dir, names=None, end_time: float | None = None,
                        scenario=None, save_logs: bool = False) -> int:
-    """``grinding faults --out DIR``: runs the matrix on ``scenario`` (a YAML path; default
-    the paper's scenario), writes ``faults.md`` and ``faults.json`` to ``out_dir`` (with
+    """``grinding faults --out DIR``: runs the matrix on ``scenario`` (a Scenario, a shipped
+    scenario's name or a YAML path; default the paper's scenario), writes ``faults.md`` and ``faults.json`` to ``out_dir`` (with
     ``save_logs``, each run's logs to ``out_dir/logs/<fault>.npz``) and prints the table.
     Returns 0 when every fault meets the requirements, else 1; a bad scenario, fault name
     or out folder raises ScenarioError (the CLI prints it and exits 2). ``end_time`` (s)
     overrides every fault's ``end_s`` (a run shorter than its recovery deadline plus
     ``HOLD_S`` does not show ``force_recovery``)."""
-    base = load_scenario(scenario)
+    base = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     checked(base)  # the arm's model checked before any fault runs (exit 2)
     out = writable_dir(out_dir)
     logs_dir = writable_dir(out / "logs") if save_logs else None
-    shown = {}
+    order = [f.name for f in faults.FAULTS] if names is None else list(names)
+    report = console.progress("faults", unit="faults", digits=1)
 
-    def progress(name, t, end):
-        tenth = int(10 * t / end)
-        if shown.get(name, -1) < tenth:
-            shown[name] = tenth
-            print(f"{name}: t = {t:.2f} / {end:.2f} s", file=sys.stderr, flush=True)
+    def progress(name, t, end):  # the faults done, and this one's share of its end time
+        done = order.index(name) + min(t / end, 1.0) if name in order else 0.0
+        report(done, len(order), name)
 
     rows = faults.run_matrix(base, names, end_time, progress, logs_dir)
+    report(len(order), len(order))
     write_matrix(rows, out)
     print(matrix_markdown(rows), end="")
     print(f"fault matrix -> {out}/faults.md, {out}/faults.json")

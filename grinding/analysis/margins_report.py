@@ -217,12 +217,19 @@ def _save(fig: Figure, path: Path) -> None:
     fig.savefig(path, dpi=110)
 
 
-def run(scenario: Scenario, out: Path, with_map: bool = False, say=print) -> dict:
+def run(scenario: Scenario, out: Path, with_map: bool = False, say=print,
+        progress=None) -> dict:
     """Settles, linearizes and writes margins.json, bode.png and nyquist.png to ``out``;
     with ``with_map`` also the stability map, its validation and the loader's checks
-    (stability_map.png, stability_map.md), margins.json rewritten at each stage."""
+    (stability_map.png, stability_map.md), margins.json rewritten at each stage.
+    ``say(message)``: each stage's result; ``progress(done, total, stage)``: the stages
+    done (the settle's share by simulated time)."""
+    stages = 7 if with_map else 5
+    progress_report = progress or (lambda done, total, stage: None)
     start = time.perf_counter()
-    op = M.settle(scenario)
+    op = M.settle(scenario,
+                  progress=lambda now, t: progress_report(now / t, stages, "settle"))
+    progress_report(1, stages, "linearize")
     settle_s = time.perf_counter() - start
     say(f"settled contact at t = {op.context.get_time():.3f} s ({settle_s:.1f} s)")
     start = time.perf_counter()
@@ -258,26 +265,34 @@ def run(scenario: Scenario, out: Path, with_map: bool = False, say=print) -> dic
     _save(nyquist_figure(lin), out / "nyquist.png")
     say(f"spectral radius {report['eigenvalues']['spectral_radius']:.5f}; "
         f"force loop phase margin {report['loops']['force']['phase_margin_deg']:.1f} deg")
+    progress_report(2, stages, "step study")
     report["step_study"] = step_study(op)
+    progress_report(3, stages, "boundaries")
     report["boundaries"] = {"as_simulated": S.boundaries(op),
                             "extra_F/T_sample": S.boundaries(
                                 M.variant(op, op.scenario, extra_delay=1))}
     write_json(report, out / "margins.json")
     if not with_map:
+        progress_report(4, stages, "loader checks")
         report["loader_checks"] = loader_checks(op)
         write_json(report, out / "margins.json")
+        progress_report(5, stages, "done")
         return report
+    progress_report(4, stages, "stability map")
     table, walls = S.stability_map(op, progress=say)
     report["map"] = table
     write_json(report, out / "margins.json")
     write_table(table, None, out / "stability_map.md")
     _save(map_figure(table), out / "stability_map.png")
+    progress_report(5, stages, "validation")
     report["validation"] = S.validate(table, walls, progress=say)
     write_json(report, out / "margins.json")
     write_table(table, report["validation"], out / "stability_map.md")
     _save(map_figure(table, report["validation"]), out / "stability_map.png")
+    progress_report(6, stages, "loader checks")
     report["loader_checks"] = loader_checks(op, table, walls)
     write_json(report, out / "margins.json")
+    progress_report(7, stages, "done")
     return report
 
 

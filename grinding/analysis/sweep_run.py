@@ -26,6 +26,7 @@ import threading
 import time
 from pathlib import Path
 
+from grinding import console
 from grinding.analysis.metrics import compute_metrics
 from grinding.analysis.sweep import Case, Sweep, SweepError, expand, load_sweep
 from grinding.analysis.sweep_report import write_report
@@ -202,13 +203,6 @@ class Results:
         os.replace(tmp, self.path)
 
 
-def _progress(total: int, done: int):
-    from tqdm import tqdm
-
-    return tqdm(total=total, initial=done, unit="case", desc="sweep", file=sys.stderr,
-                smoothing=0.1, dynamic_ncols=True)
-
-
 def run_sweep(sweep: Sweep, out, *, workers: int | None = None,
               scheduler: str | None = None) -> list:
     """Runs every case of ``sweep`` not yet in ``out``/results.csv and writes its row as it
@@ -229,19 +223,19 @@ def run_sweep(sweep: Sweep, out, *, workers: int | None = None,
     (out / "sweep.yaml").write_text(sweep.path.read_text())
     if todo:
         with executor(workers, scheduler) as (pool, description):
-            print(f"sweep: {len(todo)} of {len(cases)} cases to run on {description} -> "
-                  f"{out / RESULTS}", file=sys.stderr, flush=True)
+            console.note(f"sweep: {len(todo)} of {len(cases)} cases to run on {description} "
+                         f"-> {out / RESULTS}")
             futures = {pool.submit(run_case, c.yaml, sweep.end_time): c for c in todo}
-            with _progress(len(cases), len(cases) - len(todo)) as bar:
-                failed = 0
-                for future in cf.as_completed(futures):
-                    case = futures[future]
-                    error = future.exception()
-                    row = _row(case, None if error else future.result(), error)
-                    results.add(row)
-                    failed += not row["completed"]
-                    bar.set_postfix_str(f"{failed} failed", refresh=False)
-                    bar.update()
+            report = console.progress("sweep", unit="cases", digits=0)
+            done, failed = len(cases) - len(todo), 0
+            report(done, len(cases))
+            for future in cf.as_completed(futures):
+                case = futures[future]
+                error = future.exception()
+                row = _row(case, None if error else future.result(), error)
+                results.add(row)
+                done, failed = done + 1, failed + (not row["completed"])
+                report(done, len(cases), f"{failed} failed")
     rows = [results.rows[c.index] for c in cases]
     write_report(rows, cases, sweep, out)
     return rows
