@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from grinding import console
-from grinding.analysis.metrics import write_json
+from grinding.analysis.metrics import METRIC_DIGITS, write_json
 from grinding.cli_options import (EXIT_CODES, add_scenario, add_verbosity, add_version,
                                   positive_seconds, whole)
 from grinding.console import note, progress
@@ -69,7 +69,7 @@ def run_one(op, out: Path, label: str, end_time=None, reference=True, meshcat=No
     if run.removal is not None:
         save_removal(run, out / "removal.npz")
     metrics = compute_metrics(run)
-    write_json(metrics, out / "metrics.json")
+    write_json(metrics, out / "metrics.json", digits=METRIC_DIGITS)
     write_figures(run, out)
     if run.failure:
         print(f"{label}: {run.failure} (logs up to then are in {out})", file=sys.stderr)
@@ -146,7 +146,7 @@ def cmd_compare(args) -> int:
         results[transition], runs[transition] = run_one(
             operating_point(variant), writable_dir(out / transition), transition, args.end_time,
             reference=False)
-    write_json(results, out / "metrics.json")
+    write_json(results, out / "metrics.json", digits=METRIC_DIGITS)
     write_comparison(runs, out)
     print(f"smooth and direct -> {out}/metrics.json, {out}/compare_force.png")
     for transition, metrics in results.items():

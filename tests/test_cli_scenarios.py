@@ -1,6 +1,7 @@
 """Scenarios as the command takes them: shipped names, ``--set``, ``--seed``, ``base:``
 layers, and the command's shared options (``--version``, ``-q``/``-v``, ``--out``)."""
 
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -286,3 +287,12 @@ def test_progress_is_a_bar_on_a_terminal_and_lines_only_when_verbose(level, term
     else:
         assert "100%" in text and "10.00 / 10.00 s" in text and "<00:00" in text
 
+
+def test_metrics_json_rounds_floats_to_six_significant_digits(tmp_path):
+    from grinding.analysis.metrics import METRIC_DIGITS, write_json
+
+    path = tmp_path / "metrics.json"
+    write_json({"t_s": 1.2345678901, "list": [0.1 + 0.2, float("nan")], "n": 3,
+                "nested": {"f_N": 90.00000000000003, "ok": True}}, path, digits=METRIC_DIGITS)
+    assert json.loads(path.read_text()) == {"t_s": 1.23457, "list": [0.3, None], "n": 3,
+                                            "nested": {"f_N": 90.0, "ok": True}}

@@ -97,6 +97,18 @@ def test_a_short_run_from_outside_the_source_tree(installed):
     assert (work / "tmp" / "fig11_12_force.png").is_file()
 
 
+def test_shipped_scenarios_by_name_from_the_installed_package(installed):
+    # Listed from the venv's site-packages, and one with a mesh wall (its walls/*.obj
+    # shipped beside it) checked by name from a folder outside the source tree.
+    bin_dir, work, _ = installed
+    listed = _run([str(bin_dir / "grinding"), "scenarios"], cwd=work)
+    assert listed.returncode == 0, listed.stderr
+    assert {"paper", "wavy_wall", "realistic_sensors"} <= {
+        line.split()[0] for line in listed.stdout.splitlines()}
+    done = _run([str(bin_dir / "grinding"), "check", "wavy_wall", "--steps", "1"], cwd=work)
+    assert done.returncode == 0, done.stderr[-2000:]
+
+
 def test_every_package_is_in_the_package_list():
     # pyproject.toml lists the packages (a find would miss the mapped grinding.urdf):
     # each folder of grinding/ with an __init__.py, and urdf/ as grinding.urdf.

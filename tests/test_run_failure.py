@@ -9,6 +9,7 @@ from pydrake.systems.analysis import Simulator
 import grinding.simulate
 from grinding.cli import main
 from grinding.scenario import Scenario
+from grinding.versions import versions
 
 FAIL_AT = 0.3
 
@@ -46,6 +47,9 @@ def test_cli_writes_what_it_has_and_exits_1(failing, tmp_path, capsys):
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["completed"] is False and "0.300 s" in metrics["failure"]
     assert metrics["sim_time_s"] == pytest.approx(FAIL_AT)
+    assert metrics["versions"] == versions()  # which code made these numbers
+    assert list(metrics["limits"]["joint_speed_ratio_max"]) == [f"joint_{i}" for i in
+                                                               range(1, 7)]
     assert np.load(out / "logs.npz")["t"][-1] == pytest.approx(FAIL_AT)
     assert (out / "scenario.yaml").exists() and (out / "fig11_12_force.png").exists()
     assert "simulation failed at t = 0.300 s" in capsys.readouterr().err

@@ -59,9 +59,10 @@ def test_joint_guard_holds_a_narrowed_joint_limit():
     limits = m["limits"]
     q_1 = run.logs["arm_state"][:, 0]
     assert 0.03 < np.max(q_1) < 0.05  # into the margin, not past the limit
-    assert limits["joint_position_margin_min_rad"][0] > 0
+    assert list(limits["joint_position_margin_min_rad"])[0] == "joint_1"
+    assert limits["joint_position_margin_min_rad"]["joint_1"] > 0
     assert not limits["joint_position_limit_tripped"]
     guard = limits["safety_actions"]["position_guard"]
     assert guard["first_s"] is not None and guard["duration_s"] >= 0.3
-    assert max(limits["joint_speed_ratio_max"]) < 1.0
+    assert max(limits["joint_speed_ratio_max"].values()) < 1.0
     assert not limits["joint_velocity_limit_tripped"]

@@ -233,8 +233,8 @@ def assert_rows_match(rows, reference):
     for row, metrics in zip(rows, reference):
         assert row["completed"] and row["failure"] is None and row["case_wall_time_s"] > 0
         for key, value in flatten(metrics).items():
-            if key.split(".")[0] in TIMED or key in ("completed", "failure"):
-                continue
+            if key.split(".")[0] in TIMED + ("versions",) or key in ("completed", "failure"):
+                continue  # versions: the same in every case, not a column of results.csv
             if isinstance(value, float) and not math.isfinite(value):
                 assert row[key] is None, key
             else:

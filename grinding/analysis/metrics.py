@@ -22,9 +22,11 @@ from pathlib import Path
 import numpy as np
 
 from grinding.diagram import make_trajectory
+from grinding.model.robot import joint_names
 from grinding.plant.contact_monitor import SIGNALS
 from grinding.simulate import Run
 from grinding.systems.safety.supervisor import CAUSES
+from grinding.versions import versions
 
 IMPACT_WINDOW_S = 0.5
 """s: the impact window, from the first contact: the normal force limit holds after it."""
@@ -182,6 +184,7 @@ def limits(run: Run) -> dict:
     lower, upper = run.op.position_limits.T
     q, v = run.logs["arm_state"][:, :6], run.logs["arm_state"][:, 6:]
     tau = run.logs["actuation"]
+    names = joint_names(run.op.model)
     after = run.t > w["t_contact"] + IMPACT_WINDOW_S
     force_limit = run.op.force_limit
     f_after = _max(contact_signal(run, "f_normal")[after])
@@ -198,9 +201,11 @@ def limits(run: Run) -> dict:
         "joint_torque_limit_tripped": bool(np.any(np.abs(tau) >= arm["effort"] * (1 - 1e-9))),
         "joint_velocity_limit_tripped": bool(np.any(np.abs(v) > arm["velocity"])),
         "joint_position_limit_tripped": bool(np.any((q < lower) | (q > upper))),
-        "joint_position_margin_min_rad": [
-            _min(np.minimum(q[:, j] - lower[j], upper[j] - q[:, j])) for j in range(6)],
-        "joint_speed_ratio_max": [_max(np.abs(v[:, j]) / arm["velocity"][j]) for j in range(6)],
+        "joint_position_margin_min_rad": {
+            name: _min(np.minimum(q[:, j] - lower[j], upper[j] - q[:, j]))
+            for j, name in enumerate(names)},
+        "joint_speed_ratio_max": {name: _max(np.abs(v[:, j]) / arm["velocity"][j])
+                                  for j, name in enumerate(names)},
         "safety_actions": actions,
     }
 
@@ -245,8 +250,9 @@ def compute_metrics(run: Run) -> dict:
         "velocity_error_contact_max_mps": _max(e_v_tan[w["contact"]]),
         "cop_offset_max_mm": 1e3 * _max(cop[steady]),
         "tool_tilt_error_max_deg": float(np.degrees(_max(contact_signal(run, "tilt")[steady]))),
-        "wrist_torque_rms_Nm": [float(np.sqrt(np.mean(wrist[steady, j] ** 2)))
-                                if steady.any() else float("nan") for j in range(3)],
+        "wrist_torque_rms_Nm": {name: float(np.sqrt(np.mean(wrist[steady, j] ** 2)))
+                                if steady.any() else float("nan")
+                                for j, name in enumerate(joint_names(run.op.model)[3:6])},
         "steady_window_s": float(np.sum(steady) * s.controller.control_period),
         "force_error_contact_max_N": whole["contact"]["force_error_max_N"],
         "cop_contact_max_mm": whole["contact"]["cop_max_mm"],
@@ -258,6 +264,7 @@ def compute_metrics(run: Run) -> dict:
         "sim_time_s": sim_time,
         "wall_time_s": run.wall_time_s,
         "real_time_factor": sim_time / run.wall_time_s if run.wall_time_s > 0 else float("nan"),
+        "versions": versions(),
     }
 
 
@@ -321,6 +328,25 @@ def _finite_or_none(value):
     return value
 
 
-def write_json(data, path) -> None:
-    """Writes ``data`` as indented JSON, NaN and infinities as null."""
-    Path(path).write_text(json.dumps(_finite_or_none(data), indent=2) + "\n")
+def write_json(data, path, digits: int | None = None) -> None:
+    """Writes ``data`` as indented JSON, NaN and infinities as null; with ``digits``, every
+    float rounded to that many significant digits."""
+    data = _finite_or_none(data)
+    if digits is not None:
+        data = _rounded(data, digits)
+    Path(path).write_text(json.dumps(data, indent=2) + "\n")
+
+
+METRIC_DIGITS = 6
+"""Significant digits of metrics.json's floats (a float's 17 would show the integrator's
+roundoff, not the run)."""
+
+
+def _rounded(value, digits: int):
+    if isinstance(value, float):
+        return float(f"{value:.{digits}g}")
+    if isinstance(value, dict):
+        return {k: _rounded(v, digits) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_rounded(v, digits) for v in value]
+    return value

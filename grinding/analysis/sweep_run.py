@@ -94,8 +94,8 @@ def executor(workers: int | None = None, scheduler: str | None = None):
 
 
 def flatten(data, prefix: str = "") -> dict:
-    """Nested metrics as one level: ``limits.safety_actions.force_reflex.first_s``, lists
-    by index (``wrist_torque_rms_Nm.0``)."""
+    """Nested metrics as one level: ``limits.safety_actions.force_reflex.first_s``,
+    ``wrist_torque_rms_Nm.joint_4``, lists by index."""
     items = data.items() if isinstance(data, dict) else enumerate(data)
     out = {}
     for key, value in items:
@@ -114,6 +114,7 @@ def _row(case: Case, result=None, error=None) -> dict:
         row.update(completed=False, failure=f"error: {type(error).__name__}: {lines[0]}")
     else:
         metrics = dict(result["metrics"])
+        metrics.pop("versions", None)  # the same in every row
         row.update(completed=metrics.pop("completed"), failure=metrics.pop("failure"),
                    case_wall_time_s=result["case_wall_time_s"], worker=result["worker"])
     row.update(case.values)
