@@ -254,7 +254,7 @@ def cmd_margins(args) -> int:
 
     try:
         report = run(scenario, out, with_map=args.map, say=say,
-                     progress=progress("margins", unit="stages", digits=1))
+                     progress=progress("margins", unit="stages", digits=1, name=None))
     except RuntimeError as error:
         lines = str(error).strip().splitlines() or ["unknown error"]
         print(f"grinding margins: {lines[0]} (what was done is in {out})", file=sys.stderr)

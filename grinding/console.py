@@ -38,17 +38,19 @@ def _shown() -> str | None:
     return "lines" if _level[0] == VERBOSE else None
 
 
-def progress(label: str, unit: str = "s", digits: int = 2):
-    """``report(done, total, extra="")`` for work measured in ``unit`` (simulated seconds,
-    cases; shown with ``digits`` decimals): a bar with its ETA on a terminal, a line every
-    tenth of the way when VERBOSE elsewhere, else nothing. The bar closes when ``done``
-    reaches ``total``."""
+def progress(label: str, unit: str = "s", digits: int = 2, name: str | None = "t"):
+    """``report(done, total, extra="")`` for work measured in ``unit`` (by default
+    simulated seconds, ``t = 1.00 / 9.50 s``; cases, stages; shown with ``digits``
+    decimals, after ``name =``): a bar with its ETA on a terminal, a line every tenth of
+    the way when VERBOSE elsewhere, else nothing. The bar closes when ``done`` reaches
+    ``total``."""
     shown = _shown()
     if shown is None:
         return lambda done, total, extra="": None
 
     def status(done, total, extra):
-        return f"{done:.{digits}f} / {total:.{digits}f} {unit}" + (f", {extra}" if extra else "")
+        text = f"{done:.{digits}f} / {total:.{digits}f} {unit}"
+        return (f"{name} = " if name else "") + text + (f", {extra}" if extra else "")
 
     if shown == "lines":
         tenths = [-1]

@@ -43,7 +43,7 @@ class Side:
         self.progress = queue.Queue()
         env = dict(os.environ, PYTHONPATH=str(ROOT))
         self.process = subprocess.Popen(
-            [sys.executable, "-m", "grinding.cli", side, "--lcm", url, "--lockstep",
+            [sys.executable, "-m", "grinding.cli", side, "-v", "--lcm", url, "--lockstep",
              "--end-time", str(end_time), "--out", str(out), *extra],
             cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
         self._reader = threading.Thread(target=self._read, daemon=True)

@@ -283,9 +283,9 @@ def test_progress_is_a_bar_on_a_terminal_and_lines_only_when_verbose(level, term
     if shown is None:
         assert text == ""
     elif shown == "lines":  # one line per tenth of the way, none repeated
-        assert text.splitlines() == [f"run: {t:.2f} / 10.00 s" for t in range(11)]
+        assert text.splitlines() == [f"run: t = {t:.2f} / 10.00 s" for t in range(11)]
     else:
-        assert "100%" in text and "10.00 / 10.00 s" in text and "<00:00" in text
+        assert "100%" in text and "t = 10.00 / 10.00 s" in text and "<00:00" in text
 
 
 def test_metrics_json_rounds_floats_to_six_significant_digits(tmp_path):

@@ -116,7 +116,7 @@ def run_faults_command(out_dir, names=None, end_time: float | None = None,
     out = writable_dir(out_dir)
     logs_dir = writable_dir(out / "logs") if save_logs else None
     order = [f.name for f in faults.FAULTS] if names is None else list(names)
-    report = console.progress("faults", unit="faults", digits=1)
+    report = console.progress("faults", unit="faults", digits=1, name=None)
 
     def progress(name, t, end):  # the faults done, and this one's share of its end time
         done = order.index(name) + min(t / end, 1.0) if name in order else 0.0

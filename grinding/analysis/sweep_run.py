@@ -227,7 +227,7 @@ def run_sweep(sweep: Sweep, out, *, workers: int | None = None,
             console.note(f"sweep: {len(todo)} of {len(cases)} cases to run on {description} "
                          f"-> {out / RESULTS}")
             futures = {pool.submit(run_case, c.yaml, sweep.end_time): c for c in todo}
-            report = console.progress("sweep", unit="cases", digits=0)
+            report = console.progress("sweep", unit="cases", digits=0, name=None)
             done, failed = len(cases) - len(todo), 0
             report(done, len(cases))
             for future in cf.as_completed(futures):
