@@ -1,7 +1,8 @@
-"""The ``grinding`` command: run the paper's scenario, compare smooth and direct switching,
-run the fault matrix, sweep, check a scenario file, compute the stability margins, drive a
-robot over LCM or draw the block diagram. Every command that takes a scenario exits 2 with
-one line saying what is wrong when it is not a valid one."""
+"""The ``grinding`` command: list the shipped scenarios, run one (the paper's by default),
+compare smooth and direct switching, run the fault matrix, sweep, check a scenario file,
+compute the stability margins, drive a robot over LCM or draw the block diagram. Every
+command that takes a scenario takes a shipped scenario's name or a file, ``--set`` and
+``--seed``, and exits 2 with one line saying what is wrong when it is not a valid one."""
 
 import argparse
 import contextlib
@@ -224,7 +225,9 @@ def _bridge_command(args, side: str) -> int:
     from grinding.lcm_processes import run_control, run_robot
     from grinding.simulate import duration
 
-    logging.basicConfig(format="grinding: %(message)s", level=logging.WARNING)
+    level = {console.QUIET: logging.ERROR, console.NORMAL: logging.WARNING,
+             console.VERBOSE: logging.INFO}[console.verbosity()]
+    logging.basicConfig(format="grinding: %(message)s", level=level)
     op = operating_point(_load(args))
     periods(op.scenario)
     if args.lcm.startswith("memq://"):
