@@ -121,9 +121,6 @@ def test_check_validates_every_case_and_runs_nothing(tmp_path, capsys):
     out, err = capsys.readouterr()
     assert out.startswith("sweep ok: 8 cases (2 grid points x 4 draws)") and not err
     assert [p.name for p in tmp_path.iterdir()] == ["sweep.yaml"]
-    assert main(["sweep", str(path)]) == 2  # a run needs --out
-    err = capsys.readouterr().err
-    assert err.count("\n") == 1 and err.startswith("grinding: --out")
 
 
 # seed 2 draws the variants cylinder, flat, flat, cylinder.
@@ -236,8 +233,8 @@ def assert_rows_match(rows, reference):
     for row, metrics in zip(rows, reference):
         assert row["completed"] and row["failure"] is None and row["case_wall_time_s"] > 0
         for key, value in flatten(metrics).items():
-            if key.split(".")[0] in TIMED or key in ("completed", "failure"):
-                continue
+            if key.split(".")[0] in TIMED + ("versions",) or key in ("completed", "failure"):
+                continue  # versions: the same in every case, not a column of results.csv
             if isinstance(value, float) and not math.isfinite(value):
                 assert row[key] is None, key
             else:

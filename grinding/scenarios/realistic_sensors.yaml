@@ -1,5 +1,7 @@
-# The paper's scenario with the sensors of real parts. Every other field
-# keeps the paper's default; grinding/scenarios/paper.yaml keeps the noiseless sensors.
+# The paper's scenario with the F/T sensor, radars and encoders of real parts.
+#
+# Every field but the sensors keeps the paper's default; paper.yaml keeps the noiseless
+# sensors.
 #
 # Frames: the F/T reading is [torque (N m); force (N)] in the sensor frame S, whose x is the
 # disc axis (the thrust), so S's x is the transducer's z (Fz, Tz) and S's y, z its x, y.
