@@ -154,9 +154,10 @@ class Linearization:
     def frequency_response(self, omega) -> np.ndarray:
         """G(e^{j omega h}) = C (zI - A)^-1 B + D at ``omega`` (rad/s), shape
         (outputs, inputs, len(omega))."""
-        eye = np.eye(len(self.A))
-        return np.stack([self.C @ np.linalg.solve(z * eye - self.A, self.B) + self.D
-                         for z in np.exp(1j * np.asarray(omega) * self.period)], axis=-1)
+        z = np.exp(1j * np.asarray(omega, float) * self.period)
+        # One batched solve over all frequencies: (len(omega), n, n) @ (n, inputs).
+        X = np.linalg.solve(z[:, None, None] * np.eye(len(self.A)) - self.A, self.B)
+        return np.moveaxis(self.C @ X + self.D, 0, -1)
 
 
 def leaves(system, path: str = ""):

@@ -15,7 +15,12 @@ the force ramp over, the disc sliding at the feed. While it slides, Coulomb fric
 a smooth function of the slip velocity; on the dwell before, the disc sticks, and
 friction in stick has no derivative (linearized there, the slow modes moved with the
 difference step).
-The grinding torque's noise and impacts are off (they are inputs, not part of the loop).
+The grinding torque's noise and impacts are off (they are inputs, not part of the loop),
+and so are the sensors' noise and rounding in the world (``quiet_sensors``): rounding has a
+derivative of 0 almost everywhere and a jump between (differenced, it opens the loops
+through the F/T sensor and the encoders), so, as in a quantizer's usual linear model, it is
+an additive noise of unit gain, not part of the loop. The controller keeps the noise figures
+it is configured from (its estimators' gains), the sensors their sample periods.
 
 Held, not in the model: the radars between their 100 Hz samples (the map is that of a
 tick at which they hold), hence the radar loop (radars -> the wall estimator ->
@@ -80,14 +85,29 @@ def linearization_point(scenario: Scenario) -> OperatingPoint:
                                                                 impact=0.0)))
 
 
+def quiet_sensors(scenario: Scenario) -> Scenario:
+    """``scenario`` with its sensors' noise and rounding off (their sample periods, the
+    F/T bias and the radars' range kept): the world the loops are linearized in."""
+    ss = scenario.sensors
+    ft, encoders = ss.force_torque, ss.encoders
+    sensors = dc.replace(
+        ss, force_torque=dc.replace(ft, noise_std=[0.0] * len(ft.noise_std),
+                                    resolution=[0.0] * len(ft.resolution)),
+        radars=dc.replace(ss.radars, noise_std=0.0),
+        encoders=dc.replace(encoders, position_resolution=0.0, velocity_noise_std=0.0))
+    return dc.replace(scenario, sensors=sensors)
+
+
 def loop_diagram(point: OperatingPoint, extra_delay: int = 0):
     """(diagram, built): ``build_diagram`` at ``point`` with each of LOOPS fed through an
     injection, u = y + d (input ``name`` = d, 0 closes the loop as built; output ``name`` =
     y through a ZeroOrderHold, i.e. the value the updates of a tick read), and
-    ``extra_delay`` samples of delay on the F/T reading (world.wrench)."""
+    ``extra_delay`` samples of delay on the F/T reading (world.wrench); the world's sensors
+    are ``quiet_sensors``."""
     h = point.scenario.controller.control_period
     opened = LOOPS + ((WRENCH,) if extra_delay else ())
-    built = build_diagram(point, open_signals=opened)
+    built = build_diagram(point, open_signals=opened,
+                          world_scenario=quiet_sensors(point.scenario))
     builder = DiagramBuilder()
     inner = builder.AddNamedSystem("grinding", built.diagram)
     if extra_delay:
@@ -346,4 +366,4 @@ def spectral_radius(A) -> float:
 
 __all__ = ["FORCE_COMMAND", "LOOPS", "Operating", "WRIST_TORQUE", "linear_model",
            "linearization_point", "loop", "loop_diagram", "loop_margins", "modes", "on_wall",
-           "settle", "settle_time", "spectral_radius", "variant", "with_gains"]
+           "quiet_sensors", "settle", "settle_time", "spectral_radius", "variant", "with_gains"]

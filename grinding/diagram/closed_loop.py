@@ -92,7 +92,8 @@ def add_drive_stop(builder: DiagramBuilder, op: OperatingPoint, world, controlle
 
 
 def build_diagram(op_or_scenario, meshcat=None, lcm: str | None = None,
-                  *, open_signals=(), replace: dict | None = None) -> Built:
+                  *, open_signals=(), replace: dict | None = None,
+                  world_scenario=None) -> Built:
     """World + controller + grinding process + one logger, wired by name, for an operating
     point (or a scenario's, checked: ``operating_point``); with a
     ``pydrake.geometry.Meshcat``, also the scene and contact forces drawn in it
@@ -101,7 +102,10 @@ def build_diagram(op_or_scenario, meshcat=None, lcm: str | None = None,
     connections from the outputs named in ``open_signals`` (``"world.wrench"``, or inside
     the controller ``"force_limiter.f_cmd"``) are left open, exported as an input and an
     output of the diagram of that name (``open_wiring``; direct wiring only); ``replace``:
-    the user's blocks in the controller (``build_controller``)."""
+    the user's blocks in the controller (``build_controller``); ``world_scenario``: the
+    scenario the world is built from (default the operating point's; the margins build it
+    with the sensors' noise and rounding off while the controller keeps the figures it is
+    configured from)."""
     op = as_operating_point(op_or_scenario)
     top = ("world.", "controller.")
     inner = [name for name in open_signals if not name.startswith(top)]
@@ -109,7 +113,7 @@ def build_diagram(op_or_scenario, meshcat=None, lcm: str | None = None,
     if open_signals and lcm not in (None, NULL_URL):
         raise ValueError("open_signals: only with the controller wired directly (no lcm)")
     builder = DiagramBuilder()
-    world = builder.AddNamedSystem("world", build_world(op.scenario))
+    world = builder.AddNamedSystem("world", build_world(world_scenario or op.scenario))
     controller = builder.AddNamedSystem("controller", build_controller(
         op, open_signals=inner, replace=replace))
     for name in inner:
