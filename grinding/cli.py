@@ -419,6 +419,39 @@ def _add_margins_and_check(sub) -> None:
     p.set_defaults(func=cmd_check)
 
 
+def _add_tune(sub) -> None:
+    """``grinding tune``: gains with guaranteed margins over a range of walls."""
+
+    def cmd_tune(args) -> int:
+        from grinding.analysis.tune_run import tune_command
+
+        return tune_command(args.scenario, args.out, args.stiffness, args.curvature,
+                            args.workers, args.scheduler, args.end_time)
+
+    p = sub.add_parser("tune", help="choose the force, position and wrist gains that "
+                                    "maximise the force loop's bandwidth with guaranteed "
+                                    "margins on every wall of a range (tune.json, tuned.yaml)")
+    _scenario_argument(p)
+    p.add_argument("--out", required=True, help="folder for tune.json, tuned.yaml, the figure "
+                                                "and the linearizations; the same folder "
+                                                "resumes a tune")
+    p.add_argument("--stiffness", default="0.1:100", metavar="LOW:HIGH",
+                   help="wall stiffness range, times the scenario's contact."
+                        "pressure_stiffness (default 0.1:100; one wall per decade)")
+    p.add_argument("--curvature", default=None, metavar="LOW:HIGH",
+                   help="wall curvature range, 1/m: each end a vertical column of radius "
+                        "1/curvature (0: flat; default: the scenario's wall)")
+    p.add_argument("--workers", type=_workers, default=None, metavar="N",
+                   help="local worker processes (default: one per core)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="run on the Dask cluster whose scheduler is at ADDRESS "
+                        "(tcp://host:port) instead of local processes")
+    p.add_argument("--end-time", type=_positive_seconds, default=None, metavar="S",
+                   help="simulate the validation runs only S seconds (default: the whole "
+                        "path)")
+    p.set_defaults(func=cmd_tune)
+
+
 def parser() -> argparse.ArgumentParser:
     """The ``grinding`` command's parser: one subcommand per kind of work."""
     result = argparse.ArgumentParser(
@@ -427,7 +460,7 @@ def parser() -> argparse.ArgumentParser:
                     "(Mohy El Dine et al., ROBIO 2017) on Drake.")
     sub = result.add_subparsers(dest="command", required=True)
     for add in (_add_run_and_compare, _add_bridge_commands, _add_graph, _add_faults,
-                _add_sweep, _add_margins_and_check):
+                _add_sweep, _add_margins_and_check, _add_tune):
         add(sub)
     return result
 
