@@ -249,10 +249,11 @@ def wrist_score(reports: list, period: float) -> float:
 
 
 def search(families: list, start: dict, names=FORCE_GAINS, maxiter: int = 20,
-           seed: int = 0) -> dict:
+           seed: int = 0, wrist_floor: float = 0.0) -> dict:
     """The gains ``names`` (of ``start``'s K_PF, K_IF, K_Dn, position_bandwidth) that
     maximise the smallest force bandwidth over ``families`` (one per wall) subject to every
-    ``slacks`` >= 0 on every wall, by scipy's differential evolution (seeded with
+    ``slacks`` >= 0 on every wall (the wrist's >= ``wrist_floor``, < 0 where the wrist
+    cannot meet them: no worse than that), by scipy's differential evolution (seeded with
     ``start``). Returns the gains, the objective, whether the requirements are met and the
     evaluations made."""
     from scipy.optimize import NonlinearConstraint, differential_evolution
@@ -268,6 +269,7 @@ def search(families: list, start: dict, names=FORCE_GAINS, maxiter: int = 20,
             gains = {**start, **dict(zip(names, x))}
             reports = [loop_report(f.at(gains), omega) for f in families]
             worst = [min(slacks(r, period)[k] for r in reports)
+                     - (wrist_floor if k.startswith("wrist") else 0.0)
                      for k in slacks(reports[0], period)]
             cache[key] = (min(r["force"]["bandwidth_rad_s"] for r in reports), worst)
         return cache[key]

@@ -122,28 +122,26 @@ class Linearizations:
 
 
 def choose_wrist(lins: Linearizations, walls: list, gains: dict, period: float) -> tuple:
-    """(omega_pd, {omega_pd: score}): the fastest inner PD of the wrist (eq. 19, rad/s) in
-    ``tune.BOUNDS`` at which the wrist loops meet their requirements on every wall
-    (``tune.wrist_score`` >= 0), by scipy's Brent root search; where the score does not
-    change sign in the bounds, the better end."""
-    from scipy.optimize import brentq
+    """(omega_pd, {omega_pd: score}): the wrist's inner PD (eq. 19, rad/s) in
+    ``tune.BOUNDS`` with the largest ``tune.wrist_score`` over the walls (>= 0: the wrist
+    loops meet their requirements), by scipy's bounded scalar search in log omega_pd; the
+    scenario's unless another scores higher."""
+    from scipy.optimize import minimize_scalar
 
     scores = {}
 
-    def score(f):
+    def score(w):
         reports = [T.loop_report(lin) for lin in
-                   lins.get([(w, {**gains, "omega_pd": f}) for w in walls])]
-        scores[f] = T.wrist_score(reports, period)
-        return scores[f]
+                   lins.get([(y, {**gains, "omega_pd": w}) for y in walls])]
+        scores[w] = T.wrist_score(reports, period)
+        return scores[w]
 
-    low, high = T.BOUNDS["omega_pd"]
-    if score(high) >= 0:
-        return high, scores
-    if score(low) < 0:
-        return max(scores, key=scores.get), scores
-    found = brentq(score, low, high, xtol=1.0)
-    best = max((f for f, v in scores.items() if v >= 0 and f <= found), default=low)
-    return best, scores
+    score(gains["omega_pd"])
+    low, high = (math.log(b) for b in T.BOUNDS["omega_pd"])
+    minimize_scalar(lambda u: -score(math.exp(u)), bounds=(low, high), method="bounded",
+                    options={"xatol": 0.05, "maxiter": 8})
+    best = max(scores, key=scores.get)
+    return (best if scores[best] > scores[gains["omega_pd"]] else gains["omega_pd"]), scores
 
 
 def wall_rows(walls: list, lins: list, period: float) -> list:
@@ -229,7 +227,10 @@ def tune(scenario: Scenario, out, stiffness=(0.1, 100.0), curvature=None, worker
         families = []
         for w in yamls:
             families.append(T.make_family(points, lins.get([(w, g) for g in points])))
-        found = T.search(families, points[0], maxiter=maxiter)
+        # Where no inner PD meets the wrist's requirements, the search keeps the wrist's
+        # margins at the best one reached (and says the requirements are not met).
+        found = T.search(families, points[0], maxiter=maxiter,
+                         wrist_floor=min(0.0, wrist_scores[gain]))
         tuned_gains = found["gains"]
         say(f"search: {found['evaluations']} candidates, omega_B {found['bandwidth_rad_s']:.4g}"
             f" rad/s, {'feasible' if found['feasible'] else 'INFEASIBLE'}")
