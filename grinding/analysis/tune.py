@@ -9,7 +9,8 @@ sample of delay on the F/T reading (``grinding.analysis.margins``'s linear model
   ``GAIN_MARGIN_DB`` (6 dB, above and, where the loop has one, below): the classical
   robust-control margins (Skogestad & Postlethwaite, Multivariable Feedback Control, 2nd ed.,
   Sec. 2.4.3: GM > 2 and PM > 30-45 deg are typical requirements; the stricter ends are
-  taken);
+  taken), and on the force loop the peaks M_S <= ``PEAK_S`` and M_T <= ``PEAK_T`` (the same
+  source's typical requirements; M_T bounds the overshoot);
 - the closed loop's spectral radius <= ``SPECTRAL_RADIUS_MAX``: every mode decays by 1/e
   within the 0.5 s after the force ramp after which the metrics judge the steady force
   (``grinding.analysis.metrics.SETTLE_AFTER_RAMP_S``), rho <= exp(-h / 0.5 s).
@@ -46,6 +47,13 @@ PHASE_MARGIN_DEG = 45.0
 """deg: Skogestad & Postlethwaite, Sec. 2.4.3 (module docstring)."""
 GAIN_MARGIN_DB = 6.0
 """dB (a factor of 2): Skogestad & Postlethwaite, Sec. 2.4.3."""
+PEAK_S = 2.0
+"""The force loop's sensitivity peak M_S = max |S| (Skogestad & Postlethwaite, Sec. 2.4.3:
+M_S < 2 typical)."""
+PEAK_T = 1.25
+"""The force loop's complementary sensitivity peak M_T = max |L / (1 + L)|, which bounds
+the overshoot of its step response (Skogestad & Postlethwaite, Sec. 2.4.3: M_T < 1.25
+typical)."""
 SETTLE_S = SETTLE_AFTER_RAMP_S
 """s: every mode decays by 1/e within this (module docstring)."""
 BOUNDS = {"K_PF": (0.0, 0.95), "K_IF": (0.0, 200.0), "K_Dn": (0.0, 600.0),
@@ -211,7 +219,8 @@ def margins(L: np.ndarray, omega: np.ndarray) -> dict:
         i = above[0] - 1
         t = (1 / math.sqrt(2) - s[i]) / (s[i + 1] - s[i])
         w_b = float(omega[i] * (omega[i + 1] / omega[i]) ** t)
-    return {"gain_margin_dB": 20 * math.log10(min(up)) if up else None,
+    return {"peak_S": float(np.max(s)), "peak_T": float(np.max(np.abs(L) * s)),
+            "gain_margin_dB": 20 * math.log10(min(up)) if up else None,
             "lower_gain_margin_dB": 20 * math.log10(max(down)) if down else None,
             "phase_margin_deg": min(pm) if pm else None, "bandwidth_rad_s": w_b}
 
@@ -231,7 +240,9 @@ def slacks(report: dict, period: float) -> dict:
     """Each requirement's margin on one wall, scaled by its bound (>= 0: met): name ->
     value. A loop without a crossover has no margin to lose there (1)."""
     rho_max = spectral_radius_max(period)
-    out = {"spectral_radius": (rho_max - report["spectral_radius"]) / (1 - rho_max)}
+    out = {"spectral_radius": (rho_max - report["spectral_radius"]) / (1 - rho_max),
+           "force_peak_S": (PEAK_S - report["force"]["peak_S"]) / PEAK_S,
+           "force_peak_T": (PEAK_T - report["force"]["peak_T"]) / PEAK_T}
     for name, m in [("force", report["force"])] + [(f"wrist_joint_{4 + j}", m)
                                                    for j, m in enumerate(report["wrist"])]:
         pm, gm, low = m["phase_margin_deg"], m["gain_margin_dB"], m["lower_gain_margin_dB"]
@@ -288,7 +299,7 @@ def search(families: list, start: dict, names=FORCE_GAINS, maxiter: int = 20,
             "evaluations": len(cache), "message": str(result.message)}
 
 
-__all__ = ["AFFINE", "BOUNDS", "FORCE_GAINS", "Family", "GAIN_MARGIN_DB", "PHASE_MARGIN_DEG",
+__all__ = ["AFFINE", "BOUNDS", "FORCE_GAINS", "Family", "GAIN_MARGIN_DB", "PEAK_S", "PEAK_T", "PHASE_MARGIN_DEG",
            "SETTLE_S", "family_points", "loop_report", "make_family", "margins",
            "parse_range", "search", "siso_response", "slacks", "spectral_radius_max",
            "stiffness_points", "wrist_score"]

@@ -156,18 +156,22 @@ def wall_rows(walls: list, lins: list, period: float) -> list:
 
 def validate(pool, out: Path, tuned: Scenario, corners: list, end_time) -> list:
     """The tuned scenario simulated on each corner wall, with its own sensors, rows in
-    validation.csv (kept: a rerun simulates only the missing corners), each judged against
+    validation.csv (kept: a rerun simulates only the corners missing or run with other
+    gains), each judged against
     ``PAPER_BOUNDS``."""
-    results = Results(out / "validation.csv", ["case", "stiffness_factor", "curvature_per_m"])
+    results = Results(out / "validation.csv",
+                      ["case", "digest", "stiffness_factor", "curvature_per_m"])
     futures = {}
     for i, (stiffness, curvature, scenario) in enumerate(corners):
-        if i not in results.rows:
-            futures[pool.submit(run_case, yaml_dump_typed(scenario), end_time)] = (
-                i, stiffness, curvature)
+        text = yaml_dump_typed(scenario)
+        digest = hashlib.sha256(f"{text}{end_time}".encode()).hexdigest()[:16]
+        if results.rows.get(i, {}).get("digest") != digest:  # not run, or other gains
+            futures[pool.submit(run_case, text, end_time)] = (i, digest, stiffness, curvature)
     for future in cf.as_completed(futures):
-        i, stiffness, curvature = futures[future]
+        i, digest, stiffness, curvature = futures[future]
         m = future.result()["metrics"]
-        results.add({"case": i, "stiffness_factor": stiffness, "curvature_per_m": curvature,
+        results.add({"case": i, "digest": digest, "stiffness_factor": stiffness,
+                     "curvature_per_m": curvature,
                      "completed": m["completed"], "failure": m["failure"],
                      **{k: m.get(k) for k in PAPER_BOUNDS}, "cop_offset_max_mm":
                      m.get("cop_offset_max_mm")})
