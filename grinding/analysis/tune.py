@@ -63,8 +63,11 @@ within the scenario loader's ranges (K_PF < 1, K_IF <= 0.5 / h, K_Dn < 1 / h,
 position_bandwidth <= 0.5 / h at 1 kHz)."""
 AFFINE = ("K_PF", "K_IF", "K_Dn", "K_Pr", "K_Dr")
 """The parameters the closed loop's matrices are affine in (module docstring)."""
-FORCE_GAINS = ("K_PF", "K_IF", "K_Dn", "position_bandwidth")
-"""The gains the family's search chooses."""
+FORCE_GAINS = ("K_PF", "K_IF", "position_bandwidth")
+"""The gains the family's search chooses. Not K_Dn: the settled contact's model does not see
+the impact, which K_Dn damps (the arm model's, from ``controller.force_damping_ratio``);
+searched too, it fell to 30-34 1/s and the force overshot the paper's 5 N at impact by
+15-58 N in the validation runs."""
 
 
 def spectral_radius_max(period: float) -> float:

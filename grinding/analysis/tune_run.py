@@ -10,13 +10,13 @@ one extra F/T sample. Every linearization is kept in ``DIR/linearizations`` as i
 run again on the same folder, the tune reuses them (the search itself, from them, takes
 seconds) and the validation runs already in ``DIR/validation.csv``.
 
-Stages: the wrist's inner PD (``choose_wrist``: the fastest whose loops meet the
-requirements, scipy's Brent search on ``tune.wrist_score``), one
-linearization per wall per candidate; then, at that gain,
-a ``tune.Family`` per wall and the differential evolution of ``tune.search`` for K_PF,
-K_IF, K_Dn and the position bandwidth; the winner linearized directly on every wall (the
-requirements checked on that model, not on the family's) and simulated, with the
-scenario's sensors, on the range's corners (``grinding.analysis.sweep_run.run_case``),
+Stages: the wrist's inner PD (``choose_wrist``: scipy's bounded scalar search for the
+largest ``tune.wrist_score``), one linearization per wall per candidate; then, at that
+omega_pd, a ``tune.Family`` per wall and the differential evolution of ``tune.search`` for
+K_PF, K_IF and the position bandwidth (K_Dn kept, ``tune.FORCE_GAINS``); the winner
+linearized directly on every wall (the requirements checked on that model, not on the
+family's) and simulated, with the scenario's sensors, on the range's corners
+(``grinding.analysis.sweep_run.run_case``),
 judged against the paper's bounds (``grinding.analysis.sweep_report.PAPER_BOUNDS``).
 """
 
@@ -45,8 +45,8 @@ from grinding.model.operating_point import checked
 from grinding.scenario import Scenario, ScenarioError, load_scenario, writable_dir
 
 GAINS = ("K_PF", "K_IF", "K_Dn", "position_bandwidth", "omega_pd")
-"""The gains ``grinding tune`` chooses (controller fields; omega_pd, the wrist's inner PD of
-eq. 19, is controller.wrist's)."""
+"""The gains ``grinding tune`` reports and writes (controller fields; omega_pd, the wrist's
+inner PD of eq. 19, is controller.wrist's); it chooses all but K_Dn (``tune.FORCE_GAINS``)."""
 _CONTACTS = {}
 """A worker's settled contacts, by the wall scenario's digest."""
 
