@@ -184,10 +184,13 @@ def validate(pool, out: Path, tuned: Scenario, corners: list, end_time) -> list:
 
 def range_figure(before: list, after: list) -> Figure:
     """The requirements across the range, the scenario's gains against the tuned ones."""
-    fig = Figure(figsize=(13, 3.8))
-    axes = fig.subplots(1, 4)
+    fig = Figure(figsize=(16, 3.8))
+    axes = fig.subplots(1, 5)
     x = [r["stiffness_factor"] for r in before]
     panels = [("force loop phase margin (deg)", lambda r: r["force"]["phase_margin_deg"],
+               T.PHASE_MARGIN_DEG),
+              ("smallest wrist phase margin (deg)",
+               lambda r: min(m["phase_margin_deg"] or np.inf for m in r["wrist"]),
                T.PHASE_MARGIN_DEG),
               ("smallest wrist gain margin (dB)",
                lambda r: min(m["gain_margin_dB"] or np.inf for m in r["wrist"]), T.GAIN_MARGIN_DB),
@@ -201,7 +204,7 @@ def range_figure(before: list, after: list) -> Figure:
         ax.set_title(title, fontsize=9)
         ax.set_xlabel("wall stiffness (x the scenario's)")
         ax.grid(True, which="both", alpha=0.3)
-    axes[2].axhline(T.spectral_radius_max(before[0]["period_s"]), color="r", ls="--", lw=1)
+    axes[3].axhline(T.spectral_radius_max(before[0]["period_s"]), color="r", ls="--", lw=1)
     axes[0].legend(fontsize=7)
     fig.suptitle("Requirements with one extra F/T sample", fontsize=10)
     fig.tight_layout()
