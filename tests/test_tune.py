@@ -1,7 +1,6 @@
 """The tune on a reduced range: one wall, the paper's contact settled once with one extra F/T
 sample, its family of linearizations shared by every test."""
 
-import dataclasses as dc
 
 import numpy as np
 import pytest

@@ -249,7 +249,8 @@ def slacks(report: dict, period: float) -> dict:
     for name, m in [("force", report["force"])] + [(f"wrist_joint_{4 + j}", m)
                                                    for j, m in enumerate(report["wrist"])]:
         pm, gm, low = m["phase_margin_deg"], m["gain_margin_dB"], m["lower_gain_margin_dB"]
-        out[f"{name}_phase_margin"] = 1.0 if pm is None else (pm - PHASE_MARGIN_DEG) / PHASE_MARGIN_DEG
+        out[f"{name}_phase_margin"] = (1.0 if pm is None
+                                       else (pm - PHASE_MARGIN_DEG) / PHASE_MARGIN_DEG)
         out[f"{name}_gain_margin"] = 1.0 if gm is None else (gm - GAIN_MARGIN_DB) / GAIN_MARGIN_DB
         out[f"{name}_lower_gain_margin"] = (1.0 if low is None
                                             else (-low - GAIN_MARGIN_DB) / GAIN_MARGIN_DB)
@@ -302,7 +303,8 @@ def search(families: list, start: dict, names=FORCE_GAINS, maxiter: int = 20,
             "evaluations": len(cache), "message": str(result.message)}
 
 
-__all__ = ["AFFINE", "BOUNDS", "FORCE_GAINS", "Family", "GAIN_MARGIN_DB", "PEAK_S", "PEAK_T", "PHASE_MARGIN_DEG",
+__all__ = ["AFFINE", "BOUNDS", "FORCE_GAINS", "Family", "GAIN_MARGIN_DB", "PEAK_S", "PEAK_T",
+           "PHASE_MARGIN_DEG",
            "SETTLE_S", "family_points", "loop_report", "make_family", "margins",
            "parse_range", "search", "siso_response", "slacks", "spectral_radius_max",
            "stiffness_points", "wrist_score"]
