@@ -3,16 +3,26 @@
 ``kernel`` is ``numba.njit(cache=True)``: a kernel is compiled the first time it is called
 with new argument types and kept in numba's on-disk cache, so later processes load it in
 milliseconds (the first compilation of every kernel takes tens of seconds; ``grinding
-check`` runs each, and ``setup.sh`` runs it once after installing). numba keeps the cache
-in ``__pycache__`` beside the source; where that folder cannot be written (a package
-installed read-only) and ``NUMBA_CACHE_DIR`` is unset, the cache goes to
-``$XDG_CACHE_HOME/grinding/numba`` (default ``~/.cache``), else to the temporary folder.
+check`` runs each, and ``setup.sh`` runs it once after installing).
+
+numba recompiles a kernel when its own file changes, not when a kernel it calls in another
+file does; the kernels of ``SHARED`` are called from other files, so the cache folder is
+named after their text: a change to them starts a fresh cache. The folder is
+``grinding/__pycache__/numba/<stamp>`` beside the package, or where that cannot be written
+(a package installed read-only) ``$XDG_CACHE_HOME/grinding/numba/<stamp>`` (default
+``~/.cache``), else the temporary folder; under ``NUMBA_CACHE_DIR`` if that is set.
 """
 
+import hashlib
 import os
+import shutil
 import sys
 import tempfile
 from pathlib import Path
+
+_PACKAGE = Path(__file__).parent
+SHARED = ("model/arm_terms.py",)
+"""The files (in the package) whose kernels other files' kernels call."""
 
 
 def _writable(folder: Path) -> bool:
@@ -24,16 +34,30 @@ def _writable(folder: Path) -> bool:
         return False
 
 
+def stamp() -> str:
+    """The cache's name: a digest of the SHARED files' text."""
+    digest = hashlib.sha1()
+    for name in SHARED:
+        digest.update((_PACKAGE / name).read_bytes())
+    return digest.hexdigest()[:12]
+
+
 def cache_dir() -> Path | None:
-    """Where the kernels are cached when not beside their source (None: beside it, or as
-    ``NUMBA_CACHE_DIR`` says)."""
-    if os.environ.get("NUMBA_CACHE_DIR") or _writable(Path(__file__).parent / "__pycache__"):
-        return None
+    """Where the kernels are cached (None: nowhere writable; numba then compiles in memory
+    and warns)."""
+    name = stamp()
+    user = os.environ.get("NUMBA_CACHE_DIR")
+    if user:  # the user's folder, or ours as a parent process chose it
+        folder = Path(user) if Path(user).name == name else Path(user) / name
+        return folder if _writable(folder) else None
     home = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
-    for folder in (home / "grinding" / "numba",
-                   Path(tempfile.gettempdir()) / f"grinding-numba-{os.getuid()}"):
-        if _writable(folder):
-            return folder
+    for base in (_PACKAGE / "__pycache__" / "numba", home / "grinding" / "numba",
+                 Path(tempfile.gettempdir()) / f"grinding-numba-{os.getuid()}"):
+        if _writable(base / name):
+            for old in base.iterdir():  # the caches of earlier SHARED texts
+                if old.is_dir() and old.name != name:
+                    shutil.rmtree(old, ignore_errors=True)
+            return base / name
     return None
 
 

@@ -9,13 +9,14 @@ from pydrake.multibody.tree import (JacobianWrtVariable, RotationalInertia, Spat
 
 from grinding.model.robot import TCP_FRAME, TOOL_BODY, add_arm, make_arm_model
 from grinding.scenario import load_scenario
-from grinding.model.arm_dynamics import LAYOUT, ArmDynamics, supports
+from grinding.model.arm_dynamics import ArmDynamics, supports
+from grinding.model.arm_terms import LAYOUT, PARTS, SIZE
 
 KUKA = "grinding/scenarios/kuka_kr16_2_paper.yaml"
 
 
 def drake_terms(plant, pointing, x):
-    """The LAYOUT terms by Drake's calls at x = [q; v]."""
+    """The LAYOUT terms by Drake's calls at x = [q; v] (q and v: x's)."""
     context = plant.CreateDefaultContext()
     plant.SetPositionsAndVelocities(context, x)
     W, kV = plant.world_frame(), JacobianWrtVariable.kV
@@ -30,7 +31,7 @@ def drake_terms(plant, pointing, x):
             context, kV, tcp, np.zeros((3, 1)), W, W)[:, 0],
         R_WS=sensor.CalcPoseInWorld(context).rotation().matrix(),
         J_WS=plant.CalcJacobianSpatialVelocity(context, kV, sensor, np.zeros(3), W, W),
-        R_WP=pointing.CalcPoseInWorld(context).rotation().matrix())
+        R_WP=pointing.CalcPoseInWorld(context).rotation().matrix(), q=x[:6], v=x[6:])
 
 
 def dynamics(plant, pointing_body="link_4"):
@@ -45,12 +46,20 @@ def states(count=20, seed=1):
             for _ in range(count)]
 
 
+def evaluated(kernel, x):
+    """{name: term} of the kernel's buffer at x, or None."""
+    out = np.full(SIZE, np.nan)
+    if not kernel.evaluate(x, out):
+        return None
+    return {name: out[start:stop].reshape(shape) for name, (start, stop, shape) in PARTS.items()}
+
+
 def assert_equal_to_drake(plant, pointing_body="link_4"):
     kernel = dynamics(plant, pointing_body)
     pointing = plant.GetBodyByName(pointing_body).body_frame()
     for x in states():
-        terms, expected = kernel.evaluate(x), drake_terms(plant, pointing, x)
-        assert list(terms) == [name for name, _ in LAYOUT]
+        terms, expected = evaluated(kernel, x), drake_terms(plant, pointing, x)
+        assert list(expected) == [name for name, _ in LAYOUT]
         for name, value in expected.items():
             np.testing.assert_allclose(terms[name], value, rtol=0.0, atol=1e-9,
                                        err_msg=name)
@@ -81,16 +90,14 @@ def test_reflected_inertia_and_a_welded_branch_equal_drake():
     assert_equal_to_drake(plant)
 
 
-def test_non_finite_state_gives_none_and_terms_are_read_only():
+def test_non_finite_state_writes_nothing():
     kernel = dynamics(make_arm_model())
     x = states(1)[0]
-    terms = kernel.evaluate(x)
-    with pytest.raises(ValueError):
-        terms["H"][0, 0] = 0.0
-    x[3] = np.nan
-    assert kernel.evaluate(x) is None
-    x[3] = np.inf
-    assert kernel.evaluate(x) is None
+    for bad in (np.nan, np.inf):
+        x[3] = bad
+        out = np.full(SIZE, 7.0)
+        assert not kernel.evaluate(x, out)
+        assert np.all(out == 7.0)
 
 
 def test_supports_only_six_revolute_joints():

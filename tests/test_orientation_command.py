@@ -17,7 +17,7 @@ from grinding.model.robot import make_arm_model, set_arm_positions
 from grinding.scenario import Arm, Pose, load_scenario
 from grinding.model.arm_state import wrist_roles
 from grinding.systems.paper.orientation_command import (OrientationCommand, pointing_angles,
-                                                  pointing_solver, wall_normal_in_tool)
+                                                  wall_normal_in_tool)
 
 H_S = 1e-3
 KUKA = Path(__file__).resolve().parents[1] / "grinding" / "scenarios" / "kuka_kr16_2_paper.yaml"
@@ -81,15 +81,6 @@ def test_pointing_angles_inverts_two_rotations(seed):
     assert pointing_angles(w1, w2, p, q, near) == pytest.approx((t1, t2), abs=1e-9)
     o1, o2 = pointing_angles(w1, w2, p, q, (t1, -t2 + 2 * np.arctan2(*w2[:2]) + 3.0))
     np.testing.assert_allclose(_rotation(w1, o1) @ _rotation(w2, o2) @ p, q, atol=1e-9)
-
-
-@pytest.mark.parametrize("seed", range(3))
-def test_the_folded_solver_is_pointing_angles(seed):
-    rng = np.random.default_rng(seed)
-    w1, w2, p, q = (v / np.linalg.norm(v) for v in rng.normal(size=(4, 3)))
-    near = tuple(rng.uniform(-3, 3, 2))
-    assert pointing_solver(w1, w2, p)(q, near) == pytest.approx(
-        pointing_angles(w1, w2, p, q, near), abs=1e-12)
 
 
 def test_pointing_angles_of_the_project_wrist_in_closed_form():

@@ -3,8 +3,8 @@
 ``ArmDynamics(plant, ...)`` reads, once, what a finalized MultibodyPlant of the arm holds:
 its bodies (in a tree, each hung from its parent by a revolute or a weld joint), their
 spatial inertias, the joints' fixed frames and axes, the actuators' reflected inertia and
-gravity. ``evaluate(x, out)`` then computes, at the joint state x = [q; v], in a single
-call of a numba kernel, what ``CalcMassMatrix``, ``CalcBiasTerm``,
+gravity. ``evaluate(x, out)`` then writes into ``out`` (``grinding.model.arm_terms``' layout),
+at the joint state x = [q; v], in a single call of a numba kernel, what ``CalcMassMatrix``, ``CalcBiasTerm``,
 ``CalcGravityGeneralizedForces``, ``CalcPoseInWorld``, ``CalcJacobianTranslationalVelocity``,
 ``CalcBiasTranslationalAcceleration`` and ``CalcJacobianSpatialVelocity`` give for the
 frames it was built with (tests/test_arm_dynamics.py checks each against Drake's to 1e-9).
@@ -29,14 +29,9 @@ import numpy as np
 from pydrake.multibody.tree import JointIndex, RevoluteJoint, WeldJoint
 
 from grinding.compiled import kernel
+from grinding.model import arm_terms
 
 NUM_JOINTS = 6
-LAYOUT = (("H", (6, 6)), ("Cv", (6,)), ("tau_g", (6,)), ("R_WT", (3, 3)), ("p_WT", (3,)),
-          ("v_WT", (3,)), ("J_WT", (3, 6)), ("Jdot_v_WT", (3,)), ("R_WS", (3, 3)),
-          ("J_WS", (6, 6)), ("R_WP", (3, 3)))
-"""The terms ``evaluate`` writes into its buffer, in this order, each C-ordered; the names
-and frames of ``grinding.model.arm_state.ArmState``."""
-SIZE = sum(int(np.prod(shape)) for _, shape in LAYOUT)
 # Per body, in ``reals``: R_PF (9), p_PF (3), axis in F (3), R_MB (9), p_MB (3), mass (1),
 # p_BoBcm in B (3), I about Bcm in B (9).
 _PER_BODY = 40
@@ -107,27 +102,11 @@ class ArmDynamics:
             if not np.allclose(frame.GetFixedPoseInBodyFrame().GetAsMatrix4(), np.eye(4)):
                 raise ValueError(f"ArmDynamics: {frame.name()!r} must be a body frame")
 
-    def evaluate(self, x):
-        """{name: term} (read-only arrays, LAYOUT's names and shapes, views of one buffer)
-        at the joint state ``x`` = [q (rad); v (rad/s)] (12), or None when ``x`` has a
-        non-finite entry."""
-        buffer = np.empty(SIZE)
-        if not _evaluate(x, self._ints, self._reals, buffer):
-            return None
-        buffer.setflags(write=False)
-        return {name: buffer[start:stop].reshape(shape) for name, start, stop, shape in _PARTS}
-
-
-def _parts():
-    parts, start = [], 0
-    for name, shape in LAYOUT:
-        size = int(np.prod(shape))
-        parts.append((name, start, start + size, shape))
-        start += size
-    return tuple(parts)
-
-
-_PARTS = _parts()
+    def evaluate(self, x, out) -> bool:
+        """Writes the terms at the joint state ``x`` = [q (rad); v (rad/s)] (12) into
+        ``out`` (``arm_terms.SIZE``, ``arm_terms.LAYOUT``); False (``out`` unspecified) when
+        ``x`` has a non-finite entry."""
+        return _evaluate(x, self._ints, self._reals, out)
 
 
 @kernel
@@ -321,15 +300,25 @@ def _evaluate(x, ints, reals, out):
     _cross(w_T, r, t1)
     _cross(w_T, t1, t2)
     _cross(al_T, r, t3)
-    for i in range(n):
-        for jj in range(n):
-            out[n * i + jj] = H[i, jj]
-            out[93 + n * i + jj] = J_WS[i, jj]
-        out[36 + i], out[42 + i] = Cv[i], tau_g[i]
-    for i in range(9):
-        out[48 + i], out[84 + i], out[129 + i] = R_WT[i], R[sensor, i], R[pointing, i]
+    _write(out, H, Cv, tau_g, R_WT, p_WT, v_WT, J_WT, J_WS, R[sensor], R[pointing], x)
+    Jdot = arm_terms.Jdot_v_WT(out)
     for i in range(3):
-        out[57 + i], out[60 + i], out[81 + i] = p_WT[i], v_WT[i], a_T[i] + t3[i] + t2[i]
-        for jj in range(n):
-            out[63 + n * i + jj] = J_WT[i, jj]
+        Jdot[i] = a_T[i] + t3[i] + t2[i]
     return True
+
+
+@kernel
+def _write(out, H, Cv, tau_g, R_WT, p_WT, v_WT, J_WT, J_WS, R_WS, R_WP, x):
+    """The terms into ``out`` at their places (``arm_terms``); rotations row by row (9)."""
+    arm_terms.H(out)[:, :] = H
+    arm_terms.Cv(out)[:] = Cv
+    arm_terms.tau_g(out)[:] = tau_g
+    arm_terms.R_WT(out)[:, :] = R_WT.reshape((3, 3))
+    arm_terms.p_WT(out)[:] = p_WT
+    arm_terms.v_WT(out)[:] = v_WT
+    arm_terms.J_WT(out)[:, :] = J_WT
+    arm_terms.R_WS(out)[:, :] = R_WS.reshape((3, 3))
+    arm_terms.J_WS(out)[:, :] = J_WS
+    arm_terms.R_WP(out)[:, :] = R_WP.reshape((3, 3))
+    arm_terms.q(out)[:] = x[:6]
+    arm_terms.v(out)[:] = x[6:12]

@@ -14,6 +14,7 @@ import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable
 
+from grinding.model import arm_terms
 from grinding.model.arm_dynamics import ArmDynamics, supports
 from grinding.model.robot import TCP_FRAME, TOOL_BODY, arm_joints, set_arm_positions
 
@@ -83,10 +84,13 @@ def wrist_roles(plant, q=None) -> WristRoles:
                       tuple(joint.name() for joint in joints))
 
 
-def _read_only(*arrays):
-    for array in arrays:
-        array.setflags(write=False)
-    return arrays
+def _term(name):
+    start, stop, shape = arm_terms.PARTS[name]
+    always = name in ("q", "v")
+
+    def view(self):
+        return self.terms[start:stop].reshape(shape) if always or self.finite else None
+    return property(view)
 
 
 class ArmState:
@@ -109,21 +113,37 @@ class ArmState:
     - ``R_WS`` (3x3), ``J_WS`` (6x6): S's orientation, and its spatial velocity Jacobian at
       So in W, rows [angular; translational].
     - ``R_WP`` (3x3): P's orientation.
+    - ``terms``: all of them in one read-only buffer (``grinding.model.arm_terms``; NaN but
+      q and v when not finite), what compiled kernels take; each term above is a view of it.
     """
 
-    __slots__ = ("finite", "q", "v", "H", "Cv", "tau_g", "R_WT", "p_WT", "v_WT", "J_WT",
-                 "Jdot_v_WT", "R_WS", "J_WS", "R_WP")
+    __slots__ = ("finite", "terms")
 
     def __init__(self, q, v, H=None, Cv=None, tau_g=None, R_WT=None, p_WT=None, v_WT=None,
                  J_WT=None, Jdot_v_WT=None, R_WS=None, J_WS=None, R_WP=None):
-        self.q, self.v = _read_only(np.array(q, dtype=float), np.array(v, dtype=float))
+        terms = np.full(arm_terms.SIZE, np.nan)
         self.finite = H is not None
-        if self.finite:
-            _read_only(H, Cv, tau_g, R_WT, p_WT, v_WT, J_WT, Jdot_v_WT, R_WS, J_WS, R_WP)
-        self.H, self.Cv, self.tau_g = H, Cv, tau_g
-        self.R_WT, self.p_WT, self.v_WT, self.J_WT, self.Jdot_v_WT = (
-            R_WT, p_WT, v_WT, J_WT, Jdot_v_WT)
-        self.R_WS, self.J_WS, self.R_WP = R_WS, J_WS, R_WP
+        values = dict(H=H, Cv=Cv, tau_g=tau_g, R_WT=R_WT, p_WT=p_WT, v_WT=v_WT, J_WT=J_WT,
+                      Jdot_v_WT=Jdot_v_WT, R_WS=R_WS, J_WS=J_WS, R_WP=R_WP) \
+            if self.finite else {}
+        for name, value in dict(values, q=q, v=v).items():
+            start, stop, _ = arm_terms.PARTS[name]
+            terms[start:stop] = np.ravel(value)
+        terms.setflags(write=False)
+        self.terms = terms
+
+    @classmethod
+    def of(cls, terms):
+        """The (finite) state whose buffer is ``terms`` (read-only, ``arm_terms``' layout),
+        kept as it is."""
+        state = cls.__new__(cls)
+        state.terms, state.finite = terms, True
+        return state
+
+    q, v, H, Cv, tau_g = (_term(name) for name in ("q", "v", "H", "Cv", "tau_g"))
+    R_WT, p_WT, v_WT, J_WT, Jdot_v_WT = (
+        _term(name) for name in ("R_WT", "p_WT", "v_WT", "J_WT", "Jdot_v_WT"))
+    R_WS, J_WS, R_WP = (_term(name) for name in ("R_WS", "J_WS", "R_WP"))
 
 
 class ArmStateEvaluator:
@@ -182,9 +202,11 @@ class ArmStateEvaluator:
     def at(self, x) -> ArmState:
         """The ``ArmState`` at the reading ``x`` = [q; v] (joint order) by the compiled
         call; only when ``compiled``."""
-        q, v = x[:self.n], x[self.n:]
-        terms = self._dynamics.evaluate(x)
-        return ArmState(q, v) if terms is None else ArmState(q, v, **terms)
+        terms = np.empty(arm_terms.SIZE)
+        if not self._dynamics.evaluate(x, terms):
+            return ArmState(x[:self.n], x[self.n:])
+        terms.setflags(write=False)
+        return ArmState.of(terms)
 
     def evaluate(self, q, v) -> ArmState:
         """The ``ArmState`` at joint positions ``q`` (rad) and velocities ``v`` (rad/s), in

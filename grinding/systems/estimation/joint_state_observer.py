@@ -5,8 +5,9 @@ import math
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem
-from scipy.linalg import lapack
 
+from grinding.compiled import kernel
+from grinding.model import arm_terms
 from grinding.model.arm_state import ArmState
 from grinding.model.estimation import observer_gain
 from grinding.model.robot import NUM_JOINTS, arm_joints
@@ -114,41 +115,59 @@ class JointStateObserver(LeafSystem):
 
     def _calc(self, context, output):
         z = self._measured_port.Eval(context)
-        x = context.get_discrete_state(self._state).get_value()
-        if self._pass_through or x[-1] < 0.5:
+        if self._pass_through:
             output.SetFromVector(z)
-            return
-        q, v = x[:_N], x[_N:2 * _N]
-        if not all(map(math.isfinite, z.tolist())):
-            output.SetFromVector(x[:2 * _N])
-            return
-        (l11, l12), (l21, l22) = self._gain.tolist()
-        e_q, e_v = z[:_N] - q, z[_N:] - v
-        output.SetFromVector(np.concatenate([q + l11 * e_q + l12 * e_v,
-                                             v + l21 * e_q + l22 * e_v]))
+        else:
+            _correct(z, context.get_discrete_state(self._state).get_value(), self._gain,
+                     output.get_mutable_value())
 
     def _update(self, context, discrete_state):
-        x = self._output.Eval(context)
         arm = self._arm_port.Eval(context)
-        tau = self._tau_port.Eval(context)
-        if not (arm.finite and all(map(math.isfinite, x.tolist()))
-                and all(map(math.isfinite, tau.tolist()))):
-            return  # hold: no prediction without a state and the torques
-        q, v = x[:_N], x[_N:]
-        state = context.get_discrete_state(self._state).get_value()
-        wrench = self._wrench_port.Eval(context)
-        if all(map(math.isfinite, wrench.tolist())):
-            R_WS = arm.R_WS
-            tau_ext = arm.J_WS.T @ np.concatenate([R_WS @ wrench[:3], R_WS @ wrench[3:]])
-        else:
-            tau_ext = state[2 * _N:3 * _N]  # a dropped sample: the last one's
-        rhs = tau + tau_ext + arm.tau_g - arm.Cv - self._damping * v
-        _, a, info = lapack.dposv(arm.H, rhs)
-        if info != 0:
-            return
-        h = self._h
-        discrete_state.set_value(self._state, np.concatenate(
-            [q + h * v + (0.5 * h * h) * a, v + h * a, tau_ext, [1.0]]))
+        if arm.finite:  # else hold: no prediction without a state
+            _predict(self._output.Eval(context), arm.terms, self._tau_port.Eval(context),
+                     self._wrench_port.Eval(context), self._damping, self._h,
+                     discrete_state.get_mutable_value(self._state))
+
+
+@kernel
+def _correct(z, x, gain, out):
+    """out = the estimate after the reading z = [q; v]: the prediction x[:12] corrected by
+    the gain L (2x2, per joint); the reading itself before the first prediction, the
+    prediction alone for a reading with a non-finite entry."""
+    if x[-1] < 0.5:
+        out[:] = z
+        return
+    if not np.isfinite(np.sum(z)):
+        out[:] = x[:2 * _N]
+        return
+    for i in range(_N):
+        e_q, e_v = z[i] - x[i], z[_N + i] - x[_N + i]
+        out[i] = x[i] + gain[0, 0] * e_q + gain[0, 1] * e_v
+        out[_N + i] = x[_N + i] + gain[1, 0] * e_q + gain[1, 1] * e_v
+
+
+@kernel
+def _predict(x, a, tau, wrench, damping, h, state):
+    """The prediction for the next period, in place in ``state`` [q- (6), v- (6), held
+    external joint torques (6), predicted (0/1)]: the model's acceleration H^-1 (tau +
+    tau_ext + tau_g - C v - D v) at the estimate x, with tau_ext = J_WS^T [R_WS t; R_WS f]
+    of the wrench (the last one's for a dropped sample); held on a non-finite estimate or
+    torque."""
+    if not (np.isfinite(np.sum(x)) and np.isfinite(np.sum(tau))):
+        return
+    tau_ext = state[2 * _N:3 * _N].copy()  # a dropped sample: the last one's
+    if np.isfinite(np.sum(wrench)):
+        R_WS, J_WS = arm_terms.R_WS(a), arm_terms.J_WS(a)
+        spatial = np.concatenate((R_WS @ wrench[:3], R_WS @ wrench[3:]))
+        tau_ext = J_WS.T @ spatial
+    v = x[_N:]
+    rhs = tau + tau_ext + arm_terms.tau_g(a) - arm_terms.Cv(a) - damping * v
+    L = np.linalg.cholesky(arm_terms.H(a))
+    acceleration = np.linalg.solve(L.T, np.linalg.solve(L, rhs))
+    state[:_N] = x[:_N] + h * v + (0.5 * h * h) * acceleration
+    state[_N:2 * _N] = v + h * acceleration
+    state[2 * _N:3 * _N] = tau_ext
+    state[-1] = 1.0
 
 
 __all__ = ["JointStateObserver"]

@@ -5,9 +5,10 @@ import math
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
+from pydrake.systems.framework import LeafSystem, ValueProducer
 
 from grinding.compiled import kernel
+from grinding.model import arm_terms
 from grinding.model.arm_state import ArmState
 from grinding.model.estimation import SECANT_FORCE, model_noise
 from grinding.scenario import Controller
@@ -116,52 +117,44 @@ class NormalForceEstimator(LeafSystem):
                                                 update=self._update)
         self._estimate = self.DeclareCacheEntry(
             description="the estimator's state after this period's reading",
-            value_producer=ValueProducer(allocate=AbstractValue.Make(BasicVector(8)).Clone,
+            value_producer=ValueProducer(allocate=AbstractValue.Make(np.zeros(8)).Clone,
                                          calc=self._calc),
             prerequisites_of_calc={self.xd_ticket(), self._wrench_port.ticket(),
                                    self._normal_port.ticket(), self._arm_port.ticket()})
         self.DeclareVectorOutputPort(
             name="f_normal", size=1, prerequisites_of_calc={self._estimate.ticket()},
             calc=lambda context, output: output.SetAtIndex(
-                0, self._estimate.Eval(context).GetAtIndex(0)))
+                0, self._estimate.Eval(context)[0]))
         self.DeclareStateOutputPort("stiffness", self._k_index)  # slow: a period old
 
     def _calc(self, context, value):
-        state = context.get_discrete_state(self._state).get_value()
-        reading = -float(self._wrench_port.Eval(context)[3])
         arm = self._arm_port.Eval(context)
-        if arm.finite:
-            estimate = _estimate(state, reading, True, self._normal_port.Eval(context),
-                                 arm.R_WT, arm.v_WT, arm.p_WT, self._parameters)
-        else:
-            estimate = _estimate(state, reading, False, _NO_NORMAL, _NO_POSE, _NO_NORMAL,
-                                 _NO_NORMAL, self._parameters)
-        value.get_mutable_value().SetFromVector(estimate)
+        _estimate(context.get_discrete_state(self._state).get_value(),
+                  self._wrench_port.Eval(context), arm.finite, self._normal_port.Eval(context),
+                  arm.terms, self._parameters, value.get_mutable_value())
 
     def _update(self, context, discrete_state):
-        estimate = self._estimate.Eval(context).value()
+        estimate = self._estimate.Eval(context)
         discrete_state.set_value(self._state, estimate)
         discrete_state.set_value(self._k_index, estimate[2:3])
 
 
-_NO_NORMAL = np.full(3, np.nan)
-_NO_POSE = np.full((3, 3), np.nan)
-
-
 @kernel
-def _estimate(state, reading, moving, normal, R_WT, v_WT, p_WT, parameters):
-    """The state after this period's reading (the class's docstring): [F, P, k, v_n, F_ref,
-    p_ref (3)]; ``moving``: whether the arm's state (R_WT, v_WT, p_WT) is known.
-    parameters: [R, speed_std, q_model, contact force, k_min, k_max, secant force,
-    gate^2, h]."""
+def _estimate(state, wrench, moving, normal, a, parameters, out):
+    """Writes into ``out`` the state after this period's reading (the class's docstring):
+    [F, P, k, v_n, F_ref, p_ref (3)], from the reading -wrench[3] and the ArmState's
+    ``terms`` a when ``moving`` (the arm's state is known). parameters: [R, speed_std,
+    q_model, contact force, k_min, k_max, secant force, gate^2, h]."""
     R, speed_std, q_model, contact, k_min, k_max, secant, gate, h = parameters
+    reading = -wrench[3]
     F, P, k, v_last, F_ref = state[0], state[1], state[2], state[3], state[4]
     p_ref = state[5:8]
     n, v_n, p = normal, v_last, p_ref
     if moving:
         if not (np.isfinite(normal[0]) and np.isfinite(normal[1]) and np.isfinite(normal[2])):
-            n = R_WT[:, 0]
-        v_n, p = n[0] * v_WT[0] + n[1] * v_WT[1] + n[2] * v_WT[2], p_WT
+            n = arm_terms.R_WT(a)[:, 0]
+        v_WT = arm_terms.v_WT(a)
+        v_n, p = n[0] * v_WT[0] + n[1] * v_WT[1] + n[2] * v_WT[2], arm_terms.p_WT(a)
     if R == 0.0:  # an ideal sensor: the reading is the force
         F = reading if np.isfinite(reading) else F
     else:
@@ -185,10 +178,8 @@ def _estimate(state, reading, moving, normal, R_WT, v_WT, p_WT, parameters):
         if (F - F_ref) * dx > 0.0:
             k = min(max(k + 0.5 * ((F - F_ref) / dx - k), k_min), k_max)
         F_ref, p_ref = F, p
-    estimate = np.empty(8)
-    estimate[0], estimate[1], estimate[2], estimate[3], estimate[4] = F, P, k, v_n, F_ref
-    estimate[5:] = p_ref
-    return estimate
+    out[0], out[1], out[2], out[3], out[4] = F, P, k, v_n, F_ref
+    out[5], out[6], out[7] = p_ref[0], p_ref[1], p_ref[2]
 
 
 __all__ = ["NormalForceEstimator"]

@@ -66,22 +66,24 @@ class WrenchFilter(LeafSystem):
 
     def _update(self, context, discrete_state):
         y = self._output_port.Eval(context)  # the value the readers got: computed once
-        if all(map(math.isfinite, y.tolist())):
+        if math.isfinite(y.sum()):
             discrete_state.set_value(self._state_index, y)
 
     def _calc_output(self, context, output):
-        output.SetFromVector(_low_pass(
-            self._wrench_port.Eval(context),
-            context.get_discrete_state(self._state_index).get_value(), self._a))
+        _low_pass(self._wrench_port.Eval(context),
+                  context.get_discrete_state(self._state_index).get_value(), self._a,
+                  output.get_mutable_value())
 
 
 @kernel
-def _low_pass(u, x, a):
-    """x + a (u - x), or six NaN when u has a non-finite entry."""
+def _low_pass(u, x, a, out):
+    """out = x + a (u - x), or six NaN when u has a non-finite entry."""
     for value in u:
         if not np.isfinite(value):
-            return np.full(6, np.nan)
-    return x + a * (u - x)
+            out[:] = np.nan
+            return
+    for i in range(6):
+        out[i] = x[i] + a * (u[i] - x[i])
 
 
 __all__ = ["WrenchFilter"]

@@ -2,8 +2,10 @@
 
 import math
 
+import numpy as np
 from pydrake.systems.framework import LeafSystem
 
+from grinding.compiled import kernel
 from grinding.systems.arguments import number
 
 
@@ -143,6 +145,9 @@ class ForceLoop(LeafSystem):
         self._h = number(control_period_s, "control_period_s", above=0.0, unit="s")
         self._loss_s = number(contact_loss_s, "contact_loss_s", above=0.0, unit="s")
         self._r_f = (self._f_final - self._f_0) / self._w  # corrected rate of eq. (14)
+        self._constants = np.array([
+            self._f_0, self._f_final, self._w, self._r_f, self._integral_limit,
+            self._s_f_contact, self._force_threshold, self._h, self._loss_s])
 
         self._force_port = self.DeclareVectorInputPort(name="normal_force_measured", size=1)
         self._s_f_port = self.DeclareVectorInputPort(name="s_f", size=1)
@@ -173,75 +178,95 @@ class ForceLoop(LeafSystem):
 
     def force_reference(self, t, t_impact):
         """F_d(t) of eq. (14) (corrected) for a contact time ``t_impact`` (NaN = none)."""
-        if math.isnan(t_impact) or t < t_impact:
-            return 0.0
-        elapsed = t - t_impact
-        if elapsed <= self._w:
-            return self._f_0 + self._r_f * elapsed
-        return self._f_final
+        return _force_reference(t, t_impact, self._constants)
 
     def _update(self, context, discrete_state):
-        t = context.get_time()
-        state = context.get_discrete_state
-        t_impact = state(self._t_impact_index).GetAtIndex(0)
-        integral = state(self._integral_index).GetAtIndex(0)
-        t_seek, t_lost, _ = state(self._memo_index).get_value()
+        state = discrete_state.get_mutable_value  # (the state as it is, written in place)
+        memo = state(self._memo_index)
         force = self._force_port.Eval(context)[0]
+        # The blender's outputs only where the law reads them (NaN: not read).
         touching = math.isfinite(force) and force >= self._force_threshold
-        gone = not touching and self._wall_seen_port.Eval(context)[0] < 0.5
-        if gone and math.isnan(t_impact):
-            # The wall out of the radars' view before contact (the blender's blind hold
-            # gives S_f = 1 then): seek only once S_f, from the radars, puts it at the disc.
-            t_seek = math.nan
-        elif math.isnan(t_seek):
-            if self._s_f_port.Eval(context)[0] >= self._s_f_contact or touching:
-                t_seek = t
-        if math.isnan(t_impact):
-            # With F_0 = 0 nothing would close the last gap: the ramp starts with S_f = 1
-            # (the paper). With F_0 > 0 the tool seeks the wall at F_0 and the ramp starts
-            # when the measured force shows contact. The integral starts from 0 here.
-            if not math.isnan(t_seek) and not gone and (self._f_0 == 0.0 or touching):
-                t_impact, t_lost = t, math.nan
-        elif touching:
-            t_lost = math.nan
-            if t - t_impact >= self._w:  # not the ramp's lag: it would overshoot at its end
-                error = self._f_final - force
-                integral = min(max(integral + self._h * error, -self._integral_limit),
-                               self._integral_limit)
-        elif math.isnan(t_lost):
-            t_lost = t  # the force fell away: a hole, a step, a sensor glitch
-        elif t - t_lost >= self._loss_s:
-            # Contact lost: seek again at F_0 rather than push with F_final into nothing
-            # (the tool would lunge); the ramp restarts from F_0 at the next contact.
-            t_impact, t_lost, integral = math.nan, math.nan, 0.0
-        # The integral holds while nothing is measured or nothing resists (no windup).
-        set_value = discrete_state.set_value
-        set_value(self._t_impact_index, [t_impact])
-        set_value(self._integral_index, [integral])
-        set_value(self._memo_index, [t_seek, t_lost, float(gone)])
-        # F_d at the next sample time as Drake's periodic event computes it (offset 0).
-        t_next = (round(t / self._h) + 1) * self._h
-        set_value(self._f_d_index, [self._f_d(t_next, t_impact, t_seek, gone)])
-
-    def _f_d(self, t, t_impact, t_seek, gone):
-        if math.isnan(t_seek) or gone:
-            return 0.0  # free space, or the wall is gone: no push, the axis holds (damped)
-        if math.isnan(t_impact):
-            return self._f_0  # seeking the wall
-        return self.force_reference(t, t_impact)
+        wall_seen = 1.0 if touching else self._wall_seen_port.Eval(context)[0]
+        s_f = self._s_f_port.Eval(context)[0] if math.isnan(memo[0]) else math.nan
+        _step(context.get_time(), force, wall_seen, s_f, state(self._t_impact_index),
+              state(self._integral_index), memo, state(self._f_d_index), self._constants)
 
     def _calc_f_cmd(self, context, output):
-        state = context.get_discrete_state
-        t_seek, _, gone = state(self._memo_index).get_value()
-        if math.isnan(t_seek) or gone > 0.5:
-            output.SetAtIndex(0, 0.0)  # no force command in free space (DESIGN 4b)
-            return
-        f_d = state(self._f_d_index).GetAtIndex(0)
-        f_cmd = f_d + self._K_IF * state(self._integral_index).GetAtIndex(0)
-        force = self._force_port.Eval(context)[0]
-        if math.isfinite(force):
-            f_cmd += self._K_PF * (f_d - force)  # eq. (7)
-        output.SetAtIndex(0, f_cmd)
+        state = context.get_discrete_state()
+        output.SetAtIndex(0, _f_cmd(
+            state.get_value(self._memo_index), state.get_value(self._f_d_index),
+            state.get_value(self._integral_index), self._force_port.Eval(context)[0],
+            self._K_IF, self._K_PF))
+
+
+@kernel
+def _force_reference(t, t_impact, constants):
+    """F_d(t) of eq. (14), corrected: from F_0 at t_impact to F_final over the ramp's
+    duration w (constants: the class's, ``ForceLoop._constants``)."""
+    f_0, f_final, w, r_f = constants[0], constants[1], constants[2], constants[3]
+    if np.isnan(t_impact) or t < t_impact:
+        return 0.0
+    elapsed = t - t_impact
+    if elapsed <= w:
+        return f_0 + r_f * elapsed
+    return f_final
+
+
+@kernel
+def _step(t, force, wall_seen, s_f, t_impact, integral, memo, f_d, constants):
+    """The update at t (the class's docstring), in place: t_impact, the integral, memo
+    [t_seek, t_lost, gone] and F_d at the next sample. constants: [F_0, F_final, w, r_f,
+    integral limit, s_f in contact, force threshold, h, contact loss time]."""
+    f_0, f_final, w = constants[0], constants[1], constants[2]
+    limit, s_f_contact, threshold = constants[4], constants[5], constants[6]
+    h, loss_s = constants[7], constants[8]
+    t_0, t_seek, t_lost = t_impact[0], memo[0], memo[1]
+    touching = np.isfinite(force) and force >= threshold
+    gone = not touching and wall_seen < 0.5
+    if gone and np.isnan(t_0):
+        # The wall out of the radars' view before contact (the blender's blind hold
+        # gives S_f = 1 then): seek only once S_f, from the radars, puts it at the disc.
+        t_seek = np.nan
+    elif np.isnan(t_seek):
+        if s_f >= s_f_contact or touching:
+            t_seek = t
+    if np.isnan(t_0):
+        # With F_0 = 0 nothing would close the last gap: the ramp starts with S_f = 1
+        # (the paper). With F_0 > 0 the tool seeks the wall at F_0 and the ramp starts
+        # when the measured force shows contact. The integral starts from 0 here.
+        if not np.isnan(t_seek) and not gone and (f_0 == 0.0 or touching):
+            t_0, t_lost = t, np.nan
+    elif touching:
+        t_lost = np.nan
+        if t - t_0 >= w:  # not the ramp's lag: it would overshoot at its end
+            integral[0] = min(max(integral[0] + h * (f_final - force), -limit), limit)
+    elif np.isnan(t_lost):
+        t_lost = t  # the force fell away: a hole, a step, a sensor glitch
+    elif t - t_lost >= loss_s:
+        # Contact lost: seek again at F_0 rather than push with F_final into nothing
+        # (the tool would lunge); the ramp restarts from F_0 at the next contact.
+        t_0, t_lost, integral[0] = np.nan, np.nan, 0.0
+    # The integral holds while nothing is measured or nothing resists (no windup).
+    t_impact[0], memo[0], memo[1], memo[2] = t_0, t_seek, t_lost, 1.0 if gone else 0.0
+    # F_d at the next sample time as Drake's periodic event computes it (offset 0).
+    t_next = (np.round(t / h) + 1) * h
+    if np.isnan(t_seek) or gone:
+        f_d[0] = 0.0  # free space, or the wall is gone: no push, the axis holds (damped)
+    elif np.isnan(t_0):
+        f_d[0] = f_0  # seeking the wall
+    else:
+        f_d[0] = _force_reference(t_next, t_0, constants)
+
+
+@kernel
+def _f_cmd(memo, f_d, integral, force, K_IF, K_PF):
+    """F_cmd, eq. (7) with the integral: no force command in free space (DESIGN 4b)."""
+    if np.isnan(memo[0]) or memo[2] > 0.5:
+        return 0.0
+    f_cmd = f_d[0] + K_IF * integral[0]
+    if np.isfinite(force):
+        f_cmd += K_PF * (f_d[0] - force)  # eq. (7)
+    return f_cmd
 
 
 __all__ = ["ForceLoop"]

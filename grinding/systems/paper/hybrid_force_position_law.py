@@ -6,6 +6,7 @@ from pydrake.systems.framework import LeafSystem
 
 from grinding.compiled import kernel
 from grinding.model.robot import joint_limits
+from grinding.model import arm_terms
 from grinding.model.arm_state import ArmState, ArmStateEvaluator
 from grinding.systems.arguments import number
 
@@ -120,6 +121,8 @@ class HybridForcePositionLaw(LeafSystem):
         joints = [plant.GetJointByName(name) for name in arm_joints]
         self._damping = np.array([j.default_damping_vector()[0] for j in joints])
         self._effort_limit = joint_limits(plant, arm_joints)["effort"]
+        # The kernel's constants: [damping (3), effort limit (3), K_Dn, max condition].
+        self._constants = np.r_[self._damping, self._effort_limit, self._K_Dn, self._max_cond]
 
         self._state_port = self.DeclareAbstractInputPort(
             "arm_state", AbstractValue.Make(ArmState(np.zeros(_NUM_JOINTS),
@@ -165,14 +168,10 @@ class HybridForcePositionLaw(LeafSystem):
 
     def _update(self, context, discrete_state):
         arm = self._state_port.Eval(context)
-        if not arm.finite:
-            return  # hold the previous torque (the discrete state as it was)
-        tau = np.empty(_N)
-        if _law(arm.J_WT, arm.H, arm.Cv, arm.v, arm.tau_g, arm.Jdot_v_WT, arm.R_WT, arm.v_WT,
-                self._alpha_v_port.Eval(context), self._f_cmd_port.Eval(context)[0],
-                self._s_f_port.Eval(context)[0], self._s_v_port.Eval(context)[0],
-                self._damping, self._K_Dn, self._max_cond, self._effort_limit, tau):
-            discrete_state.set_value(self._tau_state, tau)
+        if arm.finite:  # else hold the previous torque (the discrete state as it was)
+            _law(arm.terms, self._alpha_v_port.Eval(context), self._f_cmd_port.Eval(context),
+                 self._s_f_port.Eval(context), self._s_v_port.Eval(context), self._constants,
+                 discrete_state.get_mutable_value(self._tau_state))
 
 
 @kernel
@@ -207,45 +206,48 @@ def _operational_inertia(J_inv, H):
 
 
 @kernel
-def _law(J_WT, H, Cv, v, tau_g, Jdot_v_WT, R_WT, v_WT, alpha_v, f_cmd, s_f, s_v, damping,
-         K_Dn, max_cond, limit, tau):
-    """Writes tau (eq. 6, saturated at limit) and returns True, or returns False (tau
-    unspecified) to hold: a non-finite input or result, or J_a singular or worse
-    conditioned than max_cond (the class's docstring)."""
+def _law(a, alpha_v, f_cmd, s_f, s_v, constants, tau):
+    """Writes into ``tau`` eq. (6) saturated at the effort limits, from the ArmState's
+    ``terms`` a and the inputs; leaves it as it is (the update holds) on a non-finite
+    input or result, or J_a singular or worse conditioned than the maximum (the class's
+    docstring). constants: [damping (3), effort limit (3), K_Dn, max condition]."""
+    f_cmd, s_f, s_v = f_cmd[0], s_f[0], s_v[0]
     if not (np.isfinite(f_cmd) and np.isfinite(s_f) and np.isfinite(s_v)):
-        return False
+        return
     for k in range(3):
         if not np.isfinite(alpha_v[k]):
-            return False
+            return
+    J_WT, v = arm_terms.J_WT(a), arm_terms.v(a)
     J_inv, condition = _inverse(J_WT)
-    if not condition <= max_cond:
-        return False
-    Lambda = _operational_inertia(J_inv, H)
-    n = R_WT[:, 0]
+    if not condition <= constants[7]:
+        return
+    Lambda = _operational_inertia(J_inv, arm_terms.H(a))
+    n, v_WT, Jdot_v = arm_terms.R_WT(a)[:, 0], arm_terms.v_WT(a), arm_terms.Jdot_v_WT(a)
+    Cv, tau_g = arm_terms.Cv(a), arm_terms.tau_g(a)
     n_alpha = n[0] * alpha_v[0] + n[1] * alpha_v[1] + n[2] * alpha_v[2]
     n_v = n[0] * v_WT[0] + n[1] * v_WT[1] + n[2] * v_WT[2]
     # S_v alpha_v = alpha_v + (s_v - 1) (n . alpha_v) n; the damping along n (DESIGN 4b)
-    scale = (s_v - 1.0) * n_alpha - s_f * K_Dn * n_v
+    scale = (s_v - 1.0) * n_alpha - s_f * constants[6] * n_v
     # mu and eta (eqs. 3-5) together: J_a^-T (C v + D v - tau_g) - Lambda Jdot v
-    w0 = Cv[0] + damping[0] * v[0] - tau_g[0]
-    w1 = Cv[1] + damping[1] * v[1] - tau_g[1]
-    w2 = Cv[2] + damping[2] * v[2] - tau_g[2]
+    w0 = Cv[0] + constants[0] * v[0] - tau_g[0]
+    w1 = Cv[1] + constants[1] * v[1] - tau_g[1]
+    w2 = Cv[2] + constants[2] * v[2] - tau_g[2]
     h_c = np.empty(3)
     for r in range(3):
         mu_eta = (J_inv[0, r] * w0 + J_inv[1, r] * w1 + J_inv[2, r] * w2
-                  - (Lambda[r, 0] * Jdot_v_WT[0] + Lambda[r, 1] * Jdot_v_WT[1]
-                     + Lambda[r, 2] * Jdot_v_WT[2]))
+                  - (Lambda[r, 0] * Jdot_v[0] + Lambda[r, 1] * Jdot_v[1]
+                     + Lambda[r, 2] * Jdot_v[2]))
         h_c[r] = (Lambda[r, 0] * (alpha_v[0] + scale * n[0])
                   + Lambda[r, 1] * (alpha_v[1] + scale * n[1])
                   + Lambda[r, 2] * (alpha_v[2] + scale * n[2])
                   + s_f * f_cmd * n[r] + mu_eta)  # eq. (1)
-    J_a = J_WT[:, :3]
+    result = np.empty(3)
     for r in range(3):
-        tau_r = J_a[0, r] * h_c[0] + J_a[1, r] * h_c[1] + J_a[2, r] * h_c[2]  # eq. (6)
-        if not np.isfinite(tau_r):  # (h_c is finite where tau is: J_a is regular)
-            return False
-        tau[r] = min(max(tau_r, -limit[r]), limit[r])
-    return True
+        result[r] = J_WT[0, r] * h_c[0] + J_WT[1, r] * h_c[1] + J_WT[2, r] * h_c[2]  # eq. (6)
+        if not np.isfinite(result[r]):  # (h_c is finite where tau is: J_a is regular)
+            return
+    for r in range(3):
+        tau[r] = min(max(result[r], -constants[3 + r]), constants[3 + r])
 
 
 __all__ = ["HybridForcePositionLaw"]

@@ -7,6 +7,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem
 
 from grinding.compiled import kernel
+from grinding.model import arm_terms
 from grinding.model.arm_state import ArmState, check_wrist_model, wrist_roles
 from grinding.model.robot import TCP_FRAME
 from grinding.systems.arguments import number
@@ -29,20 +30,39 @@ def _normal_in_tool(theta_y, theta_z):
     return n / np.sqrt(n @ n)
 
 
-def _dot(a, b):
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-
-
-def _cross(a, b):
-    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
-
-
+@kernel
 def _rotate(axis, angle, v):
-    """Rot(axis, angle) v (Rodrigues; ``axis`` a unit 3-tuple), as a tuple."""
-    c, s = math.cos(angle), math.sin(angle)
-    k = (1.0 - c) * _dot(axis, v)
-    w = _cross(axis, v)
-    return tuple(v[i] * c + w[i] * s + axis[i] * k for i in range(3))
+    """Rot(axis, angle) v (Rodrigues; ``axis`` a unit 3-vector)."""
+    c, s = np.cos(angle), np.sin(angle)
+    k = (1.0 - c) * (axis[0] * v[0] + axis[1] * v[1] + axis[2] * v[2])
+    return v * c + np.cross(axis, v) * s + axis * k
+
+
+@kernel
+def _pointing(w1, w2, p, q, near1, near2):
+    """``pointing_angles`` on 3-vectors (numpy arrays), near = (near1, near2)."""
+    c12 = w1 @ w2
+    w12 = np.cross(w1, w2)
+    s2 = 1.0 - c12 * c12
+    w2p, w1q = w2 @ p, w1 @ q
+    a = (c12 * w2p - w1q) / -s2
+    b = (c12 * w1q - w2p) / -s2
+    g = np.sqrt(max((p @ p - a * a - b * b - 2.0 * a * b * c12) / s2, 0.0))
+    # The side of the measured wrist: the sign of w12 . Rot(w2, near2) p.
+    if w12 @ _rotate(w2, near2, p) < 0.0:
+        g = -g
+    z = a * w1 + b * w2 + g * w12
+    theta2 = np.arctan2(w2 @ np.cross(p, z), p @ z - w2p * (w2 @ z))
+    theta1 = np.arctan2(w1 @ np.cross(z, q), z @ q - (w1 @ z) * w1q)
+    return (near1 + _remainder(theta1 - near1, 2.0 * np.pi),
+            near2 + _remainder(theta2 - near2, 2.0 * np.pi))
+
+
+@kernel
+def _remainder(x, y):
+    """IEEE remainder (``math.remainder``): x - n y with n the integer nearest x / y, ties
+    to even."""
+    return x - y * np.round(x / y)
 
 
 def pointing_angles(w1, w2, p, q, near):
@@ -54,59 +74,9 @@ def pointing_angles(w1, w2, p, q, near):
 
     The intermediate direction z = Rot(w2, theta2) p = Rot(-w1, theta1) q has w2 . z =
     w2 . p, w1 . z = w1 . q and |z| = |p|, so z = a w1 + b w2 + g (w1 x w2) in closed form;
-    each angle then turns one direction onto another about one axis (subproblem 1).
-    All 3-tuples, plain floats: a few microseconds."""
-    c12 = _dot(w1, w2)
-    w12 = _cross(w1, w2)
-    s2 = 1.0 - c12 * c12
-    w2p, w1q = _dot(w2, p), _dot(w1, q)
-    a = (c12 * w2p - w1q) / -s2
-    b = (c12 * w1q - w2p) / -s2
-    g = math.sqrt(max((_dot(p, p) - a * a - b * b - 2.0 * a * b * c12) / s2, 0.0))
-    # The side of the measured wrist: the sign of w12 . Rot(w2, near[1]) p.
-    if _dot(w12, _rotate(w2, near[1], p)) < 0.0:
-        g = -g
-    z = tuple(a * w1[i] + b * w2[i] + g * w12[i] for i in range(3))
-    theta2 = math.atan2(_dot(w2, _cross(p, z)), _dot(p, z) - w2p * _dot(w2, z))
-    theta1 = math.atan2(_dot(w1, _cross(z, q)), _dot(z, q) - _dot(w1, z) * w1q)
-    return (near[0] + math.remainder(theta1 - near[0], 2.0 * math.pi),
-            near[1] + math.remainder(theta2 - near[1], 2.0 * math.pi))
-
-
-def pointing_solver(w1, w2, p):
-    """``pointing_angles`` for fixed w1, w2, p: a function (q, near) -> (theta1, theta2)
-    with every product of the constants computed once (about 2 us a call)."""
-    w1, w2, p = (tuple(float(x) for x in v) for v in (w1, w2, p))  # floats, not numpy's
-    c12 = _dot(w1, w2)
-    w12 = _cross(w1, w2)
-    s2 = 1.0 - c12 * c12
-    w2p, pp = _dot(w2, p), _dot(p, p)
-    w2xp = _cross(w2, p)
-    # w12 . Rot(w2, t) p = cos t (w12 . p) + sin t (w12 . (w2 x p)): the measured side.
-    g_cos, g_sin = _dot(w12, p), _dot(w12, w2xp)
-    (ax, ay, az), (bx, by, bz), (cx, cy, cz) = w1, w2, w12
-    (px, py, pz), (ex, ey, ez) = p, w2xp
-    cos, sin, atan2, sqrt, remainder = math.cos, math.sin, math.atan2, math.sqrt, math.remainder
-    tau = 2.0 * math.pi
-
-    def solve(q, near):
-        qx, qy, qz = q
-        n1, n2 = near
-        w1q = ax * qx + ay * qy + az * qz
-        a = (w1q - c12 * w2p) / s2
-        b = (w2p - c12 * w1q) / s2
-        g = sqrt(max((pp - a * a - b * b - 2.0 * a * b * c12) / s2, 0.0))
-        if cos(n2) * g_cos + sin(n2) * g_sin < 0.0:
-            g = -g
-        zx, zy, zz = a * ax + b * bx + g * cx, a * ay + b * by + g * cy, a * az + b * bz + g * cz
-        # theta2 turns p onto z about w2: w2 . (p x z) = z . (w2 x p)
-        t2 = atan2(zx * ex + zy * ey + zz * ez,
-                   px * zx + py * zy + pz * zz - w2p * (bx * zx + by * zy + bz * zz))
-        # theta1 turns z onto q about w1: w1 . (z x q) = q . (w1 x z)
-        t1 = atan2(qx * (ay * zz - az * zy) + qy * (az * zx - ax * zz) + qz * (ax * zy - ay * zx),
-                   zx * qx + zy * qy + zz * qz - (ax * zx + ay * zy + az * zz) * w1q)
-        return n1 + remainder(t1 - n1, tau), n2 + remainder(t2 - n2, tau)
-    return solve
+    each angle then turns one direction onto another about one axis (subproblem 1)."""
+    w1, w2, p, q = (np.asarray(x, dtype=float) for x in (w1, w2, p, q))
+    return _pointing(w1, w2, p, q, float(near[0]), float(near[1]))
 
 
 class OrientationCommand(LeafSystem):
@@ -162,12 +132,12 @@ class OrientationCommand(LeafSystem):
         roles = wrist_roles(plant) if roles is None else roles
         self._axle, (i, j) = roles.axle, roles.pointing
         self._i, self._j = i, j
-        self._q_lower = np.array([w.position_lower_limits()[0] for w in joints])
-        self._q_upper = np.array([w.position_upper_limits()[0] for w in joints])
+        self._q_limits = np.array([[w.position_lower_limits()[0] for w in joints],
+                                   [w.position_upper_limits()[0] for w in joints]])
         self._gain = number(gain, "gain", above=0.0, unit="1/s")
         self._max_rate = number(max_rate, "max_rate", above=0.0, allow_inf=True, unit="rad/s")
         self._h = number(control_period_s, "control_period_s", above=0.0, unit="s")
-        self._step_fraction = -math.expm1(-self._gain * self._h)
+        self._lag = np.array([-math.expm1(-self._gain * self._h), self._max_rate * self._h])
         self._kinematics(plant, joints)
 
         self._theta_port = self.DeclareVectorInputPort(name="theta", size=2)
@@ -185,7 +155,9 @@ class OrientationCommand(LeafSystem):
         self.DeclareStateOutputPort("axis_W", self._axis_index)
 
     def _kinematics(self, plant, joints):
-        """The fixed parts of the pointing problem, from the model at q = 0."""
+        """The fixed parts of the pointing problem, from the model at q = 0: w1, and w2 and
+        p as A Rot(a_k, q_k) b with the axle joint k's rotation where it sits between i and
+        j (for w2) or after j (for p), else constant (A = I, no turn)."""
         context = plant.CreateDefaultContext()
         i, j, k = self._i, self._j, self._axle
 
@@ -195,95 +167,90 @@ class OrientationCommand(LeafSystem):
 
         F = [w.frame_on_parent() for w in joints]
         M = [w.frame_on_child() for w in joints]
-        a = [tuple(w.revolute_axis()) for w in joints]
-        tcp = plant.GetFrameByName(TCP_FRAME)
-        x = np.array([1.0, 0.0, 0.0])
+        a = [w.revolute_axis() for w in joints]
+        u = R(M[j], plant.GetFrameByName(TCP_FRAME)) @ [1.0, 0.0, 0.0]  # the disc axis
         # n_d in F_i = R_PF_i^T R_WP^T n_d, P the body joint i is mounted on (ArmState.R_WP).
         R_PF = R(joints[i].parent_body().body_frame(), F[i])
-        self._R_FP = np.eye(3) if np.allclose(R_PF, np.eye(3), atol=1e-15) else R_PF
-        self._w1 = a[i]
-        self._a_k = a[k]
+        R_FP = np.eye(3) if np.allclose(R_PF, np.eye(3), atol=1e-15) else R_PF
         # w2 = C a_j and p = C u, with C = R_{M_i F_j}; the axle's rotation enters C where it
         # sits between i and j (C = R_{M_i F_k} Rot(a_k, q_k) R_{M_k F_j}) and u where it
-        # sits after j (u = R_{M_j F_k} Rot(a_k, q_k) u_k): (A, b) with w2 or p = A Rot b.
+        # sits after j (u = R_{M_j F_k} Rot(a_k, q_k) u_k).
+        eye = np.eye(3)
         if i < k < j:
             A, B = R(M[i], F[k]), R(M[k], F[j])
-            self._w2 = (A, tuple(B @ a[j]))
-            self._p = (A, tuple(B @ R(M[j], tcp) @ x))
+            w2, p = (A, B @ a[j], True), (A, B @ u, True)
         elif k > j:
             C = R(M[i], F[j])
-            self._w2 = tuple(C @ a[j])
-            self._p = (C @ R(M[j], F[k]), tuple(R(M[k], tcp) @ x))
+            w2 = (eye, C @ a[j], False)
+            p = (C @ R(M[j], F[k]), R(M[k], plant.GetFrameByName(TCP_FRAME)) @ [1, 0, 0], True)
         else:
             C = R(M[i], F[j])
-            self._w2, self._p = tuple(C @ a[j]), tuple(C @ R(M[j], tcp) @ x)
-        # Constant where the axle's rotation leaves the vector where it is (u along it).
-        for name in ("_w2", "_p"):
-            value = getattr(self, name)
-            if isinstance(value[0], np.ndarray) and \
-                    math.hypot(*_cross(self._a_k, value[1])) < 1e-12:
-                setattr(self, name, tuple(value[0] @ value[1]))
-        # Both fixed (the axle before the pointing joints, or after them along the axle):
-        # the solver with its constants folded in.
-        self._solver = (pointing_solver(self._w1, self._w2, self._p)
-                        if not isinstance(self._w2[0], np.ndarray)
-                        and not isinstance(self._p[0], np.ndarray) else None)
-
-    def _axle_rotated(self, value, q_k):
-        if not isinstance(value[0], np.ndarray):
-            return value
-        return tuple(value[0] @ _rotate(self._a_k, q_k, value[1]))
+            w2, p = (eye, C @ a[j], False), (eye, C @ u, False)
+        # Constant where the axle's rotation leaves the vector where it is (b along it).
+        w2, p = ((eye, A @ b, False) if turns and np.linalg.norm(np.cross(a[k], b)) < 1e-12
+                 else (A, b, turns) for A, b, turns in (w2, p))
+        # The kernel's constants: [w1; a_k], the matrices [A_w2, A_p, R_FP], the vectors
+        # [b_w2, b_p] and which of them turn with the axle, [i, j, k].
+        self._axes = np.array([a[i], a[k]], dtype=float)
+        self._frames = np.array([w2[0], p[0], R_FP], dtype=float)
+        self._vectors = np.array([w2[1], p[1]], dtype=float)
+        self._turns = np.array([w2[2], p[2]])
+        self._joints = np.array([i, j, k])
 
     def _update(self, context, discrete_state, turn=True):
         arm = self._state_port.Eval(context)
-        if not arm.finite:
-            return  # hold everything
-        q_axle, initialized = context.get_discrete_state(self._axle_index).get_value()
-        n_d = context.get_discrete_state(self._axis_index).get_value()
-        R_WT = arm.R_WT
-        q_w = arm.q[3:].tolist()
-        if initialized < 0.5:  # first finite measurement: hold the tool where it is
-            n_d, q_axle = R_WT[:, 0].copy(), q_w[self._axle]
-            discrete_state.set_value(self._axle_index, [q_axle, 1.0])
-        theta = self._theta_port.Eval(context)
-        turn = turn and self._valid_port.Eval(context)[0] > 0.5
-        n_d, n_F = _axis_command(n_d, R_WT, arm.R_WP, self._R_FP, theta, turn,
-                                 self._step_fraction, self._max_rate * self._h)
-        n_F = n_F.tolist()
-        i, j, k = self._i, self._j, self._axle
-        if self._solver is not None:
-            q_i, q_j = self._solver(n_F, (q_w[i], q_w[j]))
-        else:
-            q_i, q_j = pointing_angles(self._w1, self._axle_rotated(self._w2, q_w[k]),
-                                       self._axle_rotated(self._p, q_w[k]), n_F,
-                                       (q_w[i], q_w[j]))
-        q_cmd = [0.0] * _N
-        q_cmd[i], q_cmd[j], q_cmd[k] = q_i, q_j, q_axle
-        discrete_state.set_value(self._axis_index, n_d)
-        discrete_state.set_value(
-            self._q_cmd_index, np.minimum(np.maximum(q_cmd, self._q_lower), self._q_upper))
+        if arm.finite:  # else hold everything
+            state = discrete_state.get_mutable_value  # (the state as it is, written in place)
+            _command(arm.terms, self._theta_port.Eval(context), self._valid_port.Eval(context),
+                     turn, state(self._axis_index), state(self._axle_index),
+                     state(self._q_cmd_index), self._axes, self._frames, self._vectors,
+                     self._turns, self._joints, self._lag, self._q_limits)
+
+
+@kernel
+def _command(a, theta, valid, turn, n_d, axle, q_cmd, axes, frames, vectors, turns, joints,
+             lag, q_limits):
+    """The update (the class's docstring) at the ArmState's ``terms`` a: n_d, the axle's
+    [command, initialized] and q_cmd written in place. The constants: ``_kinematics``'s;
+    lag: [the lag's step fraction, the largest turn a period (rad)]; q_limits: the wrist's
+    [lower; upper] (rad)."""
+    q_w = arm_terms.q(a)[3:]
+    R_WT = arm_terms.R_WT(a)
+    i, j, k = joints[0], joints[1], joints[2]
+    if axle[1] < 0.5:  # first finite measurement: hold the tool where it is
+        n_d[:] = R_WT[:, 0]
+        axle[0], axle[1] = q_w[k], 1.0
+    turn = turn and valid[0] > 0.5
+    n_F = _axis_command(n_d, R_WT, arm_terms.R_WP(a), frames[2], theta, turn, lag[0], lag[1])
+    w2, p = vectors[0], vectors[1]
+    if turns[0]:
+        w2 = frames[0] @ _rotate(axes[1], q_w[k], w2)
+    if turns[1]:
+        p = frames[1] @ _rotate(axes[1], q_w[k], p)
+    q_i, q_j = _pointing(axes[0], w2, p, n_F, q_w[i], q_w[j])
+    q_cmd[i], q_cmd[j], q_cmd[k] = q_i, q_j, axle[0]
+    for m in range(3):
+        q_cmd[m] = min(max(q_cmd[m], q_limits[0, m]), q_limits[1, m])
 
 
 @kernel
 def _axis_command(n_d, R_WT, R_WP, R_FP, theta, turn, step_fraction, limit):
-    """(n_d, n_d in F_i): the desired disc axis n_d (W) turned, when ``turn`` and theta is
-    finite, towards the radars' wall normal R_WT wall_normal_in_tool(theta) by the lag's
-    ``step_fraction``, the turn limited to ``limit`` (rad); and it in the frame F_i of the
-    first pointing joint, R_FP^T R_WP^T n_d."""
+    """n_d in the frame F_i of the first pointing joint, R_FP^T R_WP^T n_d, after turning
+    the desired disc axis n_d (W, in place), when ``turn`` and theta is finite, towards the
+    radars' wall normal R_WT wall_normal_in_tool(theta) by the lag's ``step_fraction``, the
+    turn limited to ``limit`` (rad)."""
     if turn and np.isfinite(theta[0]) and np.isfinite(theta[1]):
         n_wall = R_WT @ _normal_in_tool(theta[0], theta[1])
         target = n_d + step_fraction * (n_wall - n_d)
         target /= np.sqrt(target @ target)
         cosine = n_d @ target
         if np.arccos(max(-1.0, min(1.0, cosine))) <= limit:
-            n_d = target
+            n_d[:] = target
         else:  # rotate n_d towards target by the limit, in their common plane
             ortho = target - cosine * n_d
             ortho /= np.sqrt(ortho @ ortho)
-            n_d = np.cos(limit) * n_d + np.sin(limit) * ortho
-    else:
-        n_d = n_d.copy()
-    return n_d, R_FP.T @ (R_WP.T @ n_d)
+            n_d[:] = np.cos(limit) * n_d + np.sin(limit) * ortho
+    return R_FP.T @ (R_WP.T @ n_d)
 
 
-__all__ = ["OrientationCommand", "pointing_angles", "pointing_solver", "wall_normal_in_tool"]
+__all__ = ["OrientationCommand", "pointing_angles", "wall_normal_in_tool"]

@@ -77,16 +77,16 @@ class PositionLoop(LeafSystem):
         return self._K_Dr.copy()
 
     def _calc_alpha_v(self, context, output):
-        output.SetFromVector(_alpha_v(
-            self._r_d_port.Eval(context), self._dr_d_port.Eval(context),
-            self._ddr_d_port.Eval(context), self._p_port.Eval(context),
-            self._v_port.Eval(context), self._K_Pr, self._K_Dr))
+        _alpha_v(self._r_d_port.Eval(context), self._dr_d_port.Eval(context),
+                 self._ddr_d_port.Eval(context), self._p_port.Eval(context),
+                 self._v_port.Eval(context), self._K_Pr, self._K_Dr, output.get_mutable_value())
 
 
 @kernel
-def _alpha_v(r_d, dr_d, ddr_d, p, v, K_Pr, K_Dr):
-    """eq. (8)"""
-    return ddr_d + K_Dr * (dr_d - v) + K_Pr * (r_d - p)
+def _alpha_v(r_d, dr_d, ddr_d, p, v, K_Pr, K_Dr, out):
+    """out = eq. (8)"""
+    for i in range(_N):
+        out[i] = ddr_d[i] + K_Dr[i] * (dr_d[i] - v[i]) + K_Pr[i] * (r_d[i] - p[i])
 
 
 __all__ = ["PositionLoop"]

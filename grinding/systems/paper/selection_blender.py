@@ -2,8 +2,10 @@
 
 import math
 
+import numpy as np
 from pydrake.systems.framework import LeafSystem
 
+from grinding.compiled import kernel
 from grinding.systems.arguments import number
 
 _MODES = ("smooth", "direct")
@@ -133,6 +135,9 @@ class SelectionBlender(LeafSystem):
         self._release_gap = number(release_gap, "release_gap", above=0.0, unit="m")
         self._k_a = math.log(s_f_final / s_f0) / (d_final - d_initial)  # corrected (12)
         self._log_s_f0 = math.log(s_f0)
+        # The kernels' constants: [ln s_f0, k_a, d_initial, d_final, smooth (1/0)].
+        self._constants = np.array([self._log_s_f0, self._k_a, d_initial, d_final,
+                                    float(mode == "smooth")])
 
         self._d_wall_port = self.DeclareVectorInputPort(name="d_wall", size=1)
         self._force_port = self.DeclareVectorInputPort(name="normal_force_measured", size=1)
@@ -148,20 +153,18 @@ class SelectionBlender(LeafSystem):
         if mode == "smooth":
             prerequisites |= blind | {self._d_wall_port.ticket()}
         self._s_f_port = self.DeclareVectorOutputPort(
-            name="s_f", size=1, calc=self._calc_s_f, prerequisites_of_calc=prerequisites
-        )
-        self._s_v_port = self.DeclareVectorOutputPort(
-            name="s_v", size=1, calc=self._calc_s_v, prerequisites_of_calc=prerequisites
-        )
+            name="s_f", size=1, prerequisites_of_calc=prerequisites,
+            calc=lambda context, out: out.SetAtIndex(0, self._outputs(context, 0)))
+        self._s_v_port = self.DeclareVectorOutputPort(  # eq. (11), from S_f's value
+            name="s_v", size=1, prerequisites_of_calc=prerequisites,
+            calc=lambda context, out: out.SetAtIndex(0, 1.0 - self._s_f_port.Eval(context)[0]))
         self._wall_seen_port = self.DeclareVectorOutputPort(
             name="wall_seen", size=1,
-            calc=lambda context, out: out.SetAtIndex(0, float(
-                self._d_wall_port.Eval(context)[0] <= self._d_final
-                and not self._blind(context))),
+            calc=lambda context, out: out.SetAtIndex(0, self._outputs(context, 1)),
             prerequisites_of_calc=blind | {self._d_wall_port.ticket()})
         self._pause_port = self.DeclareVectorOutputPort(
             name="pause", size=1,
-            calc=lambda context, out: out.SetAtIndex(0, float(self._blind(context))),
+            calc=lambda context, out: out.SetAtIndex(0, self._outputs(context, 2)),
             prerequisites_of_calc=blind)
 
     @property
@@ -179,46 +182,56 @@ class SelectionBlender(LeafSystem):
 
         A pure function: +inf and NaN give 0, ranges below d_initial are clipped to 1.
         """
-        d_wall = float(d_wall)
-        if math.isnan(d_wall):
-            return 0.0  # no radar return
-        # ln S_f = ln s_f0 + k_a (d - d_initial); evaluated in log space so that very
-        # short (even negative) ranges cannot overflow exp().
-        exponent = self._log_s_f0 + self._k_a * (d_wall - self._d_initial)
-        if exponent >= 0.0:
-            return 1.0
-        return math.exp(exponent)  # exp(-inf) = 0 for d_wall = +inf
+        return _smooth_s_f(float(d_wall), self._constants)
 
     def _update_latch(self, context, discrete_state):
-        latched = context.get_discrete_state(self._latch_index).GetAtIndex(0)
+        latched = discrete_state.get_mutable_value(self._latch_index)
         force = self._force_port.Eval(context)[0]
-        if latched < 0.5 and force > self._force_threshold:  # False for NaN
-            discrete_state.set_value(self._latch_index, [1.0])
-        elif latched > 0.5 and self._mode == "smooth" and not force > self._force_threshold:
+        if latched[0] < 0.5 and force > self._force_threshold:  # False for NaN
+            latched[0] = 1.0
+        elif latched[0] > 0.5 and self._mode == "smooth" and not force > self._force_threshold:
             d_wall = self._d_wall_port.Eval(context)[0]
             if self._d_initial + self._release_gap < d_wall <= self._d_final:
                 # Off the wall (a step down) with the wall in view: approach it again
                 # along the smooth law. A wall out of view (a hole, the edge) keeps S_f.
-                discrete_state.set_value(self._latch_index, [0.0])
+                latched[0] = 0.0
 
-    def _blind(self, context):
-        """Before the first contact, without the wall's plane from the radars."""
-        return (context.get_discrete_state(self._latch_index).GetAtIndex(0) < 0.5
-                and not self._valid_port.Eval(context)[0] >= 0.5)  # NaN: blind
+    def _outputs(self, context, part):
+        """(S_f, wall_seen, pause)[part] from the latch, the radars' validity and the range,
+        each read only where it matters: the valid flag before the first contact, the range
+        for wall_seen and for S_f in smooth mode."""
+        latched = context.get_discrete_state(self._latch_index).get_value()[0]
+        valid = self._valid_port.Eval(context)[0] if latched < 0.5 else 1.0
+        ranged = part == 1 or (part == 0 and self._mode == "smooth")
+        d_wall = self._d_wall_port.Eval(context)[0] if ranged else math.inf
+        return _outputs(latched, valid, d_wall, self._constants)[part]
 
-    def _s_f_value(self, context):
-        latched = context.get_discrete_state(self._latch_index).GetAtIndex(0)
-        if self._mode == "smooth":
-            if self._blind(context):
-                return 1.0  # hold: the force loop only damps the normal axis
-            return max(latched, self.smooth_s_f(self._d_wall_port.Eval(context)[0]))
-        return latched
 
-    def _calc_s_f(self, context, output):
-        output.SetAtIndex(0, self._s_f_value(context))
+@kernel
+def _smooth_s_f(d_wall, constants):
+    """S_f of the smooth law: ln S_f = ln s_f0 + k_a (d - d_initial), evaluated in log space
+    so that very short (even negative) ranges cannot overflow exp(); 0 for NaN."""
+    if np.isnan(d_wall):
+        return 0.0  # no radar return
+    exponent = constants[0] + constants[1] * (d_wall - constants[2])
+    if exponent >= 0.0:
+        return 1.0
+    return np.exp(exponent)  # exp(-inf) = 0 for d_wall = +inf
 
-    def _calc_s_v(self, context, output):
-        output.SetAtIndex(0, 1.0 - self._s_f_value(context))  # eq. (11)
+
+@kernel
+def _outputs(latched, valid, d_wall, constants):
+    """(S_f, wall_seen, pause): blind (before the first contact, the radars' plane not
+    valid) holds S_f = 1 (the force loop only damps the normal axis) and pauses the path."""
+    blind = latched < 0.5 and not valid >= 0.5  # (NaN: blind)
+    seen = 1.0 if d_wall <= constants[3] and not blind else 0.0
+    if constants[4] == 0.0:  # direct switching
+        s_f = latched
+    elif blind:
+        s_f = 1.0
+    else:
+        s_f = max(latched, _smooth_s_f(d_wall, constants))
+    return s_f, seen, 1.0 if blind else 0.0
 
 
 __all__ = ["SelectionBlender"]

@@ -4,9 +4,8 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem
 
+from grinding.model import arm_terms
 from grinding.model.arm_state import ArmState
-
-_NAN3 = np.full(3, np.nan)
 
 
 class ToolKinematics(LeafSystem):
@@ -45,16 +44,14 @@ class ToolKinematics(LeafSystem):
         self._state_port = self.DeclareAbstractInputPort(
             "arm_state", AbstractValue.Make(ArmState(np.zeros(6), np.zeros(6))))
         prerequisites = {self._state_port.ticket()}
-        for name, part in (("p_tcp", lambda s: s.p_WT), ("v_tcp", lambda s: s.v_WT),
-                           ("x_tool", lambda s: s.R_WT[:, 0])):
+        # Each a slice of the ArmState's terms (NaN there for a non-finite reading).
+        R_WT, p_WT, v_WT = (arm_terms.PARTS[name][0] for name in ("R_WT", "p_WT", "v_WT"))
+        for name, part in (("p_tcp", slice(p_WT, p_WT + 3)), ("v_tcp", slice(v_WT, v_WT + 3)),
+                           ("x_tool", slice(R_WT, R_WT + 9, 3))):
             self.DeclareVectorOutputPort(
                 name=name, size=3, prerequisites_of_calc=prerequisites,
                 calc=lambda context, output, part=part: output.SetFromVector(
-                    self._part(context, part)))
-
-    def _part(self, context, part):
-        state = self._state_port.Eval(context)
-        return part(state) if state.finite else _NAN3
+                    self._state_port.Eval(context).terms[part]))
 
 
 __all__ = ["ToolKinematics"]

@@ -73,21 +73,21 @@ class _Segment:
 
     def at(self, tau):
         """(p, v, a) at time tau (s) after departure, 0 <= tau <= duration."""
-        p, v, a = _segment_at(self.row(), tau)
-        return p, v, a
+        out = np.empty((3, 3))
+        _segment_into(self.row(), tau, out)
+        return out[0], out[1], out[2]
 
 
 _ROW = 45
 
 
 @kernel
-def _segment_at(row, tau):
-    """[p; v; a] (3x3) of the segment ``row`` (``_Segment.row``) at tau (s) after
+def _segment_into(row, tau, out):
+    """out = [p; v; a] (3x3) of the segment ``row`` (``_Segment.row``) at tau (s) after
     departure: the constant-jerk phase k that holds tau, from its start's state."""
     k = min(max(np.searchsorted(row[:8], tau, side="right") - 1, 0), 6)
     h = tau - row[k]
     s, ds, dds, j = row[8 + k], row[16 + k], row[24 + k], row[32 + k]
-    out = np.empty((3, 3))
     arc = s + h * (ds + h * (dds / 2.0 + h * j / 6.0))
     speed = ds + h * (dds + h * j / 2.0)
     acceleration = dds + h * j
@@ -96,18 +96,39 @@ def _segment_at(row, tau):
         out[0, i] = row[39 + i] + arc * u
         out[1, i] = speed * u
         out[2, i] = acceleration * u
-    return out
 
 
 @kernel
-def _plan_at(t, t_depart, rows, waypoints):
-    """[r; dr; ddr] (3x3) of the plan at time t (``TrajectorySource.evaluate``)."""
+def _plan_into(t, t_depart, rows, waypoints, out):
+    """out = [r; dr; ddr] (3x3) of the plan at time t (``TrajectorySource.evaluate``)."""
     i = np.searchsorted(t_depart, t, side="right") - 1
     if i < 0 or t - t_depart[i] >= rows[i, 7]:
-        out = np.zeros((3, 3))
+        out[:, :] = 0.0
         out[0] = waypoints[0] if i < 0 else waypoints[i + 1]
-        return out
-    return _segment_at(rows[i], t - t_depart[i])
+    else:
+        _segment_into(rows[i], t - t_depart[i], out)
+
+
+@kernel
+def _step(t, h, pause, clock, r, dr, ddr, t_depart, rows, waypoints):
+    """The periodic update at t: the clock [lag, tau_hold] after the ``pause`` input and
+    the outputs r, dr, ddr at the next sample time as Drake's periodic event computes it
+    (offset 0), in place; with ``h`` = 0 the outputs at t and the clock as it is (the
+    initialization)."""
+    if h > 0.0:
+        held = pause >= 0.5  # False for NaN: runs
+        if held and np.isnan(clock[1]):
+            clock[1] = t - clock[0]
+        elif not held and not np.isnan(clock[1]):
+            clock[0], clock[1] = t - clock[1], np.nan
+        t = (np.round(t / h) + 1) * h
+    out = np.empty((3, 3))
+    if np.isnan(clock[1]):
+        _plan_into(t - clock[0], t_depart, rows, waypoints, out)
+    else:  # held where the clock stopped, at rest
+        _plan_into(clock[1], t_depart, rows, waypoints, out)
+        out[1:] = 0.0
+    r[:], dr[:], ddr[:] = out[0], out[1], out[2]
 
 
 def _non_negative_array(name, value, shape):
@@ -298,30 +319,16 @@ class TrajectorySource(LeafSystem):
         return segment
 
     def _update_clock(self, context, discrete_state):
-        lag, tau_hold = context.get_discrete_state(self._clock_index).get_value().tolist()
-        t = context.get_time()
-        pause = self._pause_port.Eval(context)[0] >= 0.5  # False for NaN: runs
-        if pause and math.isnan(tau_hold):
-            tau_hold = t - lag
-        elif not pause and not math.isnan(tau_hold):
-            lag, tau_hold = t - tau_hold, np.nan
-        discrete_state.set_value(self._clock_index, [lag, tau_hold])
-        # The next sample time as Drake's periodic event computes it, offset 0.
-        t_next = (round(t / self._h) + 1) * self._h
-        self._write_outputs(discrete_state, t_next, lag, tau_hold)
+        self._step(context, discrete_state, self._h, self._pause_port.Eval(context)[0])
 
     def _initialize_outputs(self, context, discrete_state):
-        lag, tau_hold = context.get_discrete_state(self._clock_index).get_value().tolist()
-        self._write_outputs(discrete_state, context.get_time(), lag, tau_hold)
+        self._step(context, discrete_state, 0.0, 0.0)
 
-    def _write_outputs(self, discrete_state, t, lag, tau_hold):
-        if math.isnan(tau_hold):
-            values = self.evaluate(t - lag)
-        else:
-            rest = np.zeros(3)
-            values = self.evaluate(tau_hold)[0], rest, rest
-        for index, value in zip(self._output_indices, values):
-            discrete_state.set_value(index, value)
+    def _step(self, context, discrete_state, h, pause):
+        state = discrete_state.get_mutable_value  # (the state as it is, written in place)
+        r, dr, ddr = self._output_indices
+        _step(context.get_time(), h, pause, state(self._clock_index), state(r), state(dr),
+              state(ddr), self._t_depart, self._rows, self._waypoints)
 
     def duration(self):
         """Total time (s) from t = 0 to rest on the last waypoint, delays and dwells included
@@ -334,5 +341,6 @@ class TrajectorySource(LeafSystem):
 
     def evaluate(self, t):
         """Desired (r, dr, ddr) in W at time t (s): three arrays of shape (3,)."""
-        r, dr, ddr = _plan_at(float(t), self._t_depart, self._rows, self._waypoints)
-        return r, dr, ddr
+        out = np.empty((3, 3))
+        _plan_into(float(t), self._t_depart, self._rows, self._waypoints, out)
+        return out[0], out[1], out[2]

@@ -7,6 +7,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem
 
 from grinding.compiled import kernel
+from grinding.model import arm_terms
 from grinding.model.arm_state import ArmState, check_wrist_model, wrist_roles
 from grinding.model.gains import admittance_zoh
 from grinding.model.robot import TCP_FRAME
@@ -195,81 +196,82 @@ class WristAdmittance(LeafSystem):
         arm = self._state_port.Eval(context)
         if not arm.finite:
             return  # hold tau, the admittance state and tau_reac (discrete state unchanged)
-        state = context.get_discrete_state
-        out = np.empty(5 * _N)
-        if not _admittance(
-                arm.J_WS, arm.R_WS, arm.q, arm.v, arm.H, arm.Cv, arm.tau_g,
-                self._wrench_port.Eval(context), self._q_cmd_port.Eval(context),
-                state(self._q_ref_index).get_value(), state(self._qdot_ref_index).get_value(),
-                state(self._held_index).get_value(), self._pointing, self._p_S_tcp_cross,
-                self._held_lag, self._K_reac, self._A_d_q, self._A_d_qdot, self._B_d,
-                self._gains, self._effort_limit, out):
-            return  # hold
-        set_value = discrete_state.set_value
-        set_value(self._q_ref_index, out[:_N])
-        set_value(self._qdot_ref_index, out[_N:2 * _N])
-        set_value(self._tau_index, out[2 * _N:3 * _N])
-        set_value(self._tau_reac_index, out[3 * _N:4 * _N])
-        set_value(self._held_index, out[4 * _N:])
+        state = discrete_state.get_mutable_value  # (the state as it is, written in place)
+        _admittance(
+            arm.terms, self._wrench_port.Eval(context), self._q_cmd_port.Eval(context),
+            state(self._q_ref_index), state(self._qdot_ref_index), state(self._tau_index),
+            state(self._tau_reac_index), state(self._held_index), self._pointing,
+            self._p_S_tcp_cross, self._held_lag, self._K_reac, self._A_d_q, self._A_d_qdot,
+            self._B_d, self._gains, self._effort_limit)
 
 
 @kernel
-def _admittance(J_WS, R_WS, q, v, H, Cv, tau_g, wrench, q_cmd, q_ref, qdot_ref, held,
-                pointing, p_S_tcp_cross, held_lag, K_reac, A_d_q, A_d_qdot, B_d, gains, limit,
-                out):
-    """Steps 1-6 of the class's docstring: out = [q_ref, qdot_ref, tau, tau_reac, held] at
-    the next sample and True, or False (out unspecified) to hold: a non-finite wrench,
-    q_cmd or torque. gains: the rows D, K, M, K_p, K_d (3 each)."""
+def _admittance(a, wrench, q_cmd, q_ref, qdot_ref, tau, tau_reac, held, pointing,
+                p_S_tcp_cross, held_lag, K_reac, A_d_q, A_d_qdot, B_d, gains, limit):
+    """Steps 1-6 of the class's docstring from the ArmState's ``terms`` a: q_ref, qdot_ref,
+    tau, tau_reac and held (the state) at the next sample, written in place; all left as
+    they are (the update holds) on a non-finite wrench, q_cmd or torque. gains: the rows D,
+    K, M, K_p, K_d (3 each)."""
     for k in range(6):
         if not np.isfinite(wrench[k]):
-            return False
+            return
     for k in range(_N):
         if not np.isfinite(q_cmd[k]):
-            return False
+            return
+    J_WS, R_WS = arm_terms.J_WS(a), arm_terms.R_WS(a)
+    q, v, H = arm_terms.q(a), arm_terms.v(a), arm_terms.H(a)
+    Cv, tau_g = arm_terms.Cv(a), arm_terms.tau_g(a)
     D, K, M, K_p, K_d = gains[0], gains[1], gains[2], gains[3], gains[4]
     t_S, f_S = wrench[:3], wrench[3:]
     t_W, f_W = R_WS @ t_S, R_WS @ f_S
-    # The contact's moment about the disc centre, in the disc plane, and the axle torque.
+    # 1. tau_reac = J_w^T F_Se_W (the wrench at So, in W). What each joint yields to, and
+    # what it holds (adds to its torque) instead: the pointing joints yield to the contact's
+    # moment about the disc centre in the disc plane (the pressure off centre: yielding to
+    # it lays the disc flat) and hold the rest; the axle joint yields to the axle torque's
+    # fluctuations (the shock absorber of Fig. 16) and holds its low-passed mean. What is
+    # held is fed forward low-passed: against a stiff wall the joint torque comes straight
+    # back in the reading, and at full bandwidth it would close a loop of gain 1.
     m_tcp_S = t_S - p_S_tcp_cross @ f_S
     m_plane_W = R_WS[:, 1] * m_tcp_S[1] + R_WS[:, 2] * m_tcp_S[2]
     m_axle_W = R_WS[:, 0] * t_S[0]
-    tau_ext = np.empty(_N)
+    reac, hold, tau_ext = np.empty(_N), np.empty(_N), np.empty(_N)
     for k in range(_N):
         j = 3 + k  # J_w: the sensor frame's Jacobian, [angular; translational], joints 4-6
-        tau_reac = (J_WS[0, j] * t_W[0] + J_WS[1, j] * t_W[1] + J_WS[2, j] * t_W[2]
-                    + J_WS[3, j] * f_W[0] + J_WS[4, j] * f_W[1] + J_WS[5, j] * f_W[2])
+        reac[k] = (J_WS[0, j] * t_W[0] + J_WS[1, j] * t_W[1] + J_WS[2, j] * t_W[2]
+                   + J_WS[3, j] * f_W[0] + J_WS[4, j] * f_W[1] + J_WS[5, j] * f_W[2])
         tau_cop = J_WS[0, j] * m_plane_W[0] + J_WS[1, j] * m_plane_W[1] \
             + J_WS[2, j] * m_plane_W[2]
         tau_axle = J_WS[0, j] * m_axle_W[0] + J_WS[1, j] * m_axle_W[1] \
             + J_WS[2, j] * m_axle_W[2]
-        target = tau_reac - tau_cop if pointing[k] else tau_axle
-        h = held[k] + held_lag[k] * (target - held[k])
-        tau_ext[k] = K_reac[k] * (tau_cop if pointing[k] else tau_reac - h)  # eq. (15)
-        out[3 * _N + k] = tau_reac
-        out[4 * _N + k] = h
-    for k in range(2 * _N):  # eqs. (16)-(17), exact ZOH step: x = (q_ref, qdot_ref)
+        target = reac[k] - tau_cop if pointing[k] else tau_axle
+        hold[k] = held[k] + held_lag[k] * (target - held[k])
+        tau_ext[k] = K_reac[k] * (tau_cop if pointing[k] else reac[k] - hold[k])  # 2. (15)
+    x_next = np.empty(2 * _N)
+    for k in range(2 * _N):  # 3. eqs. (16)-(17), exact ZOH step: x = (q_ref, qdot_ref)
         x_q, x_qdot, x_tau = 0.0, 0.0, 0.0
         for m in range(_N):
             x_q += A_d_q[k, m] * q_ref[m]
             x_qdot += A_d_qdot[k, m] * qdot_ref[m]
             x_tau += B_d[k, m] * tau_ext[m]
-        out[k] = x_q + x_qdot + x_tau
-    qddot_wrist_ref = np.empty(_N)
+        x_next[k] = x_q + x_qdot + x_tau
+    qddot_wrist_ref, torque = np.empty(_N), np.empty(_N)
     for k in range(_N):
-        qr, qdr = out[k], out[_N + k]
+        qr, qdr = x_next[k], x_next[_N + k]
         qddot_ref = (tau_ext[k] - D[k] * qdr - K[k] * qr) / M[k]
-        # eq. (19), signs consistent with tau_ext = the environment's torque on the joints
+        # 4. eq. (19), signs consistent with tau_ext = the environment's torque on the joints
         qddot_wrist_ref[k] = (qddot_ref + K_p[k] * (q_cmd[k] + qr - q[3 + k])
                               + K_d[k] * (qdr - v[3 + k]))
     for k in range(_N):
-        # eq. (20) plus the model's gravity and velocity-product torques
-        tau = (H[3 + k, 3] * qddot_wrist_ref[0] + H[3 + k, 4] * qddot_wrist_ref[1]
-               + H[3 + k, 5] * qddot_wrist_ref[2] + (Cv[3 + k] - tau_g[3 + k])
-               - out[4 * _N + k])
-        if not np.isfinite(tau):  # (x_next is finite where tau is)
-            return False
-        out[2 * _N + k] = min(max(tau, -limit[k]), limit[k])  # actuator saturation
-    return True
+        # 5. eq. (20) plus the model's gravity and velocity-product torques
+        torque[k] = (H[3 + k, 3] * qddot_wrist_ref[0] + H[3 + k, 4] * qddot_wrist_ref[1]
+                     + H[3 + k, 5] * qddot_wrist_ref[2] + (Cv[3 + k] - tau_g[3 + k])
+                     - hold[k])
+        if not np.isfinite(torque[k]):  # (x_next is finite where tau is)
+            return
+    for k in range(_N):
+        q_ref[k], qdot_ref[k] = x_next[k], x_next[_N + k]
+        tau[k] = min(max(torque[k], -limit[k]), limit[k])  # 6. actuator saturation
+        tau_reac[k], held[k] = reac[k], hold[k]
 
 
 __all__ = ["WristAdmittance"]

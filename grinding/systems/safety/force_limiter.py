@@ -1,9 +1,9 @@
 """Safety layer on the force axis: a ceiling on F_cmd and a reflex that backs the tool off."""
 
-import math
-
+import numpy as np
 from pydrake.systems.framework import LeafSystem
 
+from grinding.compiled import kernel
 from grinding.systems.arguments import number
 
 
@@ -84,6 +84,9 @@ class ForceLimiter(LeafSystem):
                              "reflex's loop gain against a stiff wall at high frequency")
         self._rate = number(recovery_rate, "recovery_rate", above=0.0, unit="N/s")
         self._max_pull = number(max_pull, "max_pull", minimum=0.0, unit="N")
+        # The kernels' constants: [f_trip, K_r, h K_ri, h recovery rate, max pull].
+        self._constants = np.array([self._f_trip, self._K_r, self._h * self._K_ri,
+                                    self._h * self._rate, self._max_pull])
 
         self._f_cmd_in = self.DeclareVectorInputPort(name="f_cmd", size=1)
         self._force = self.DeclareVectorInputPort(name="normal_force_measured", size=1)
@@ -95,38 +98,48 @@ class ForceLimiter(LeafSystem):
         inputs = {self.xd_ticket(), self._f_cmd_in.ticket(), self._force.ticket()}
         self.DeclareVectorOutputPort(
             name="f_cmd", size=1, prerequisites_of_calc=inputs,
-            calc=lambda context, out: out.SetAtIndex(0, self._command(context)[0]))
+            calc=lambda context, out: out.SetAtIndex(0, self._command(context, 0)))
         self.DeclareVectorOutputPort(
             name="active", size=2, prerequisites_of_calc=inputs,
-            calc=lambda context, out: out.SetFromVector(self._command(context)[1:]))
+            calc=lambda context, out: out.SetFromVector(
+                [self._command(context, 1), self._command(context, 2)]))
 
     @property
     def f_trip(self):
         """N: the measured force above which the reflex acts, f_limit - margin."""
         return self._f_trip
 
-    def _excess(self, context):
-        """e = F_res - f_trip (N), or None without a measurement."""
-        force = self._force.Eval(context)[0]
-        return force - self._f_trip if math.isfinite(force) else None
-
     def _update(self, context, discrete_state):
-        z = context.get_discrete_state(self._z).get_value()[0]
-        e = self._excess(context)
-        if e is not None:
-            z = min(max(z + self._h * self._K_ri * e, z - self._h * self._rate),
-                    self._f_trip + self._max_pull)
-        discrete_state.set_value(self._z, [max(z, 0.0)])
+        _reflex(discrete_state.get_mutable_value(self._z), self._force.Eval(context)[0],
+                self._constants)
 
-    def _command(self, context):
-        """[f_cmd out (N), command limited (0/1), reflex engaged (0/1)]."""
-        z = context.get_discrete_state(self._z).get_value()[0]
-        e = self._excess(context)
-        e_plus = max(e, 0.0) if e is not None else 0.0
-        f_in = self._f_cmd_in.Eval(context)[0]
-        ceiling = self._f_trip - self._K_r * e_plus - z
-        f_out = min(f_in, max(ceiling, -self._max_pull))
-        return f_out, float(f_out < f_in), float(e_plus > 0 or z > 0)
+    def _command(self, context, part):
+        """[f_cmd out (N), command limited (0/1), reflex engaged (0/1)][part]."""
+        return _limited(context.get_discrete_state(self._z).get_value()[0],
+                        self._f_cmd_in.Eval(context)[0], self._force.Eval(context)[0],
+                        self._constants)[part]
+
+
+@kernel
+def _reflex(z, force, constants):
+    """z at the next sample, in place (the class's docstring); held without a measurement.
+    constants: [f_trip, K_r, h K_ri, h recovery rate, max pull]."""
+    f_trip, step, recovery, max_pull = constants[0], constants[2], constants[3], constants[4]
+    if np.isfinite(force):
+        e = force - f_trip
+        z[0] = min(max(z[0] + step * e, z[0] - recovery), f_trip + max_pull)
+    z[0] = max(z[0], 0.0)
+
+
+@kernel
+def _limited(z, f_in, force, constants):
+    """(f_cmd out (N), command limited (0/1), reflex engaged (0/1))."""
+    f_trip, K_r, max_pull = constants[0], constants[1], constants[4]
+    e_plus = max(force - f_trip, 0.0) if np.isfinite(force) else 0.0
+    ceiling = f_trip - K_r * e_plus - z
+    f_out = min(f_in, max(ceiling, -max_pull))
+    return (f_out, 1.0 if f_out < f_in else 0.0,
+            1.0 if e_plus > 0 or z > 0 else 0.0)
 
 
 __all__ = ["ForceLimiter"]

@@ -8,12 +8,10 @@ from pydrake.multibody.tree import BodyIndex
 from pydrake.systems.framework import LeafSystem
 
 from grinding.compiled import kernel
+from grinding.model import arm_terms
 from grinding.model.arm_state import ArmState
 from grinding.model.robot import FT_JOINT
 from grinding.systems.arguments import number
-
-_NAN6 = np.full(6, np.nan)
-
 
 def tool_gravity(plant):
     """(6x3 matrix G, g_W): the weight of everything the F/T sensor carries, as the wrench
@@ -125,16 +123,9 @@ class FtTare(LeafSystem):
         discrete_state.set_value(self._tare, np.r_[tare[:6] / max(tare[6], 1.0), tare[6], 1.0])
 
     def _calc(self, context, output):
-        tare = context.get_discrete_state(self._tare).get_value()
-        if tare[7] == 0.0:
-            output.SetFromVector(np.zeros(6))  # taring: free space, nothing touches
-            return
         arm = self._arm.Eval(context)
-        if not arm.finite:
-            output.SetFromVector(_NAN6)
-            return
-        output.SetFromVector(_tared(self._wrench.Eval(context), self._G, self._g_W, arm.R_WS,
-                                    tare))
+        _tared(self._wrench.Eval(context), self._G, self._g_W, arm.terms, arm.finite,
+               context.get_discrete_state(self._tare).get_value(), output.get_mutable_value())
 
 
 @kernel
@@ -143,9 +134,15 @@ def _weight(G, g_W, R_WS):
 
 
 @kernel
-def _tared(u, G, g_W, R_WS, tare):
-    """u - W(R_WS) - b_hat, b_hat = tare[:6]."""
-    return u - _weight(G, g_W, R_WS) - tare[:6]
+def _tared(u, G, g_W, a, finite, tare, out):
+    """out = u - W(R_WS) - b_hat (b_hat = tare[:6]) at the ArmState's ``terms`` a; zeros
+    while taring (free space, nothing touches); NaN without an encoder reading."""
+    if tare[7] == 0.0:
+        out[:] = 0.0
+    elif not finite:
+        out[:] = np.nan
+    else:
+        out[:] = u - _weight(G, g_W, arm_terms.R_WS(a)) - tare[:6]
 
 
 __all__ = ["FtTare", "tool_gravity"]

@@ -6,6 +6,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem
 
 from grinding.compiled import kernel
+from grinding.model import arm_terms
 from grinding.model.arm_state import ArmState
 from grinding.model.robot import joint_limits
 from grinding.systems.arguments import number
@@ -118,45 +119,45 @@ class JointLimitGuard(LeafSystem):
         inputs = {self._tau_in.ticket(), self._state.ticket()}
         self.DeclareVectorOutputPort(
             name="tau", size=_N, prerequisites_of_calc=inputs,
-            calc=lambda c, out: out.SetFromVector(self._guarded(c)[:_N]))
+            calc=lambda c, out: self._guard(c, out.get_mutable_value(), np.empty(3)))
         self.DeclareVectorOutputPort(
             name="active", size=3, prerequisites_of_calc=inputs,
-            calc=lambda c, out: out.SetFromVector(self._guarded(c)[_N:]))
+            calc=lambda c, out: self._guard(c, np.empty(_N), out.get_mutable_value()))
 
     @property
     def position_limits(self):
         """(6 x 2, rad): the [lower, upper] limits the guard keeps; a copy."""
         return np.c_[self._lower, self._upper]
 
-    def _guarded(self, context):
-        """[guarded tau (6, N m); the active flags (3)]."""
-        tau = self._tau_in.Eval(context)
+    def _guard(self, context, tau, flags):
+        """Writes the guarded torques (6, N m) into ``tau`` and the active flags into
+        ``flags`` (3)."""
         arm = self._state.Eval(context)
-        out = np.empty(_N + 3)
-        if not arm.finite:  # no encoder reading: only the torques can be checked
-            _check_effort(tau, self._effort, out)
-        else:
-            _guard(tau, arm.q, arm.v, arm.H, self._limits, self._effort, self._T_v, self._h,
-                   out)
-        return out
+        if arm.finite:
+            _guard(self._tau_in.Eval(context), arm.terms, self._limits, self._effort,
+                   self._T_v, self._h, tau, flags)
+        else:  # no encoder reading: only the torques can be checked
+            _check_effort(self._tau_in.Eval(context), self._effort, tau, flags)
 
 
 @kernel
-def _check_effort(tau, effort, out):
-    """Steps 1 and 4 alone: out = [tau, finite or 0, clipped to effort; the effort flag
-    (set where a torque was replaced); 0, 0]."""
+def _check_effort(tau, effort, out, flags):
+    """Steps 1 and 4 alone: out = tau, finite or 0, clipped to effort; flags = [the effort
+    flag (set where a torque was replaced), 0, 0]."""
     clipped = False
     for i in range(_N):
         t = tau[i] if np.isfinite(tau[i]) else 0.0
         clipped |= not np.isfinite(tau[i]) or abs(t) > effort[i]
         out[i] = min(max(t, -effort[i]), effort[i])
-    out[_N], out[_N + 1], out[_N + 2] = 1.0 if clipped else 0.0, 0.0, 0.0
+    flags[0], flags[1], flags[2] = 1.0 if clipped else 0.0, 0.0, 0.0
 
 
 @kernel
-def _guard(tau, q, v, H, limits, effort, T_v, h, out):
-    """Steps 1-4 of the class's docstring: out = [guarded tau; effort, position, velocity
-    flags]. limits: rows [q_lower + d, q_upper - d, k, v_max, f v_max, d] per joint."""
+def _guard(tau, a, limits, effort, T_v, h, out, flags):
+    """Steps 1-4 of the class's docstring at the ArmState's ``terms`` a: out = the guarded
+    tau, flags = [effort, position, velocity]. limits: rows [q_lower + d, q_upper - d, k,
+    v_max, f v_max, d] per joint."""
+    q, v, H = arm_terms.q(a), arm_terms.v(a), arm_terms.H(a)
     lower_inner, upper_inner, k, v_max, v_guarded, d = (limits[0], limits[1], limits[2],
                                                         limits[3], limits[4], limits[5])
     m = 1.0 / np.diag(np.linalg.inv(H))  # each joint's effective inertia (kg m^2)
@@ -167,8 +168,8 @@ def _guard(tau, q, v, H, limits, effort, T_v, h, out):
                 and abs(v[i]) - v_guarded[i] <= 0.0 and low <= tau[i] <= high
                 and abs(tau[i]) <= effort[i])  # (False for a NaN tau)
     if far:  # far from every limit: the identity
-        out[:_N] = tau
-        out[_N:] = 0.0
+        out[:] = tau
+        flags[:] = 0.0
         return
     near_any, guarded_any, clipped_any = False, False, False
     for i in range(_N):
@@ -191,9 +192,9 @@ def _guard(tau, q, v, H, limits, effort, T_v, h, out):
         guarded_any |= excess > 0 or capped
         clipped_any |= not finite or abs(t) > effort[i]
         out[i] = min(max(t, -effort[i]), effort[i])
-    out[_N] = 1.0 if clipped_any else 0.0
-    out[_N + 1] = 1.0 if near_any else 0.0
-    out[_N + 2] = 1.0 if guarded_any else 0.0
+    flags[0] = 1.0 if clipped_any else 0.0
+    flags[1] = 1.0 if near_any else 0.0
+    flags[2] = 1.0 if guarded_any else 0.0
 
 
 __all__ = ["JointLimitGuard"]

@@ -7,9 +7,10 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import InputPortIndex, LeafSystem
 from pydrake.systems.primitives import PortSwitch
 
+from grinding.compiled import kernel
+from grinding.model.arm_state import ArmState
 from grinding.model.robot import NUM_JOINTS
 from grinding.systems.arguments import number
-from grinding.model.arm_state import ArmState
 
 CAUSES = ("ft_nonfinite", "ft_frozen", "encoders_nonfinite", "encoders_frozen", "radars_dark")
 """What tripped the supervisor; its ``status`` gives the cause's number, 1 + its index."""
@@ -183,6 +184,10 @@ class Supervisor(LeafSystem):
                         number(a_max, "a_max", above=0.0, unit="m/s^2"),
                         number(j_max, "j_max", above=0.0, unit="m/s^3")]
         self._T_b = backoff_duration(self._backoff, *self._limits)
+        # The watch's limits: [F/T non-finite samples, F/T frozen samples (0: off), encoder
+        # frozen samples, dark samples].
+        self._watch_limits = np.array([self._ft_samples, self._ft_frozen, self._enc_frozen,
+                                       self._dark_samples], dtype=float)
 
         self._x = self.DeclareVectorInputPort("measured_state", 2 * _N)
         self._u = self.DeclareVectorInputPort("wrench", 6)
@@ -210,39 +215,17 @@ class Supervisor(LeafSystem):
         self.DeclareStateOutputPort("status", self._status)
 
     def _update(self, context, state):
-        memory = context.get_discrete_state(self._memory).get_value()
+        memory = state.get_mutable_discrete_state(self._memory).get_mutable_value()
         if memory[0] != 0.0:
             if memory[0] not in ENCODER_CAUSES:
                 self._safe(context, state,
                            context.get_discrete_state(self._status).get_value()[1])
             return
-        x, u = self._x.Eval(context), self._u.Eval(context)
-        x_same = x.tobytes() == memory[5:17].tobytes()  # (the last one stored is finite)
-        u_same = u.tobytes() == memory[17:].tobytes()
-        x_finite = x_same or math.isfinite(x.sum())
-        u_finite = u_same or math.isfinite(u.sum())
-        _, ft_nan, ft_same, enc_bad, dark = memory[:5].tolist()
-        counts = (0.0 if u_finite else ft_nan + 1,
-                  ft_same + (not x_same) if u_same else 0.0,  # holds while the arm rests
-                  enc_bad + 1 if not x_finite or (x_same and self._moving(context, x))
-                  else 0.0,
-                  0.0 if (self._ranges.Eval(context) < math.inf).any()
-                  else dark + math.isfinite(self._t_impact.Eval(context)[0]))  # in contact
-        cause = (1 if counts[0] > self._ft_samples
-                 else 2 if self._ft_frozen and counts[1] >= self._ft_frozen
-                 else (3 if not x_finite else 4) if counts[2] >= self._enc_frozen
-                 else 5 if counts[3] > self._dark_samples else 0)
-        if not (x_same and u_same) or cause or counts != (ft_nan, ft_same, enc_bad, dark):
-            state.get_mutable_discrete_state(self._memory).SetFromVector(np.concatenate((
-                (cause,), counts, x if x_finite else memory[5:17],
-                u if u_finite else memory[17:])))
+        cause = _watch(self._x.Eval(context), self._u.Eval(context),
+                       self._ranges.Eval(context), self._t_impact.Eval(context)[0],
+                       self._command_in.Eval(context), memory, self._watch_limits)
         if cause:
             self._trip(context, state, cause)
-
-    def _moving(self, context, x):
-        """Whether the joints should move: the reading's own velocity, or the plan's."""
-        return bool(np.any(x[_N:] != 0.0)) or bool(
-            np.any(self._command_in.Eval(context)[3:6] != 0.0))
 
     def _trip(self, context, state, cause):
         t = context.get_time()
@@ -289,6 +272,45 @@ class Supervisor(LeafSystem):
             r, v, a, f, s_f, s_v = plan[8:11] + s * d, ds * d, dds * d, 0.0, 0.0, 1.0
         state.get_mutable_discrete_state(self._command).SetFromVector(
             np.r_[r, v, a, f, s_f, s_v])
+
+
+@kernel
+def _watch(x, u, ranges, t_impact, command, memory, limits):
+    """The cause that trips (1-5, ``CAUSES``; 0: healthy), the counts and the last finite
+    readings updated in ``memory`` [cause; F/T non-finite, F/T repeated, encoders bad, dark
+    in contact: samples in a row; encoders (12), F/T (6), bit for bit]. An encoder reading
+    repeated bit for bit while the joints should move (their own velocity or the plan's) is
+    frozen; the F/T's repeats count while the arm's reading changes."""
+    x_same = _same_bits(x, memory[5:17])  # (the last one stored is finite)
+    u_same = _same_bits(u, memory[17:23])
+    x_finite = x_same or np.isfinite(np.sum(x))
+    u_finite = u_same or np.isfinite(np.sum(u))
+    moving = False
+    for i in range(3):
+        moving |= x[_N + i] != 0.0 or x[_N + 3 + i] != 0.0 or command[3 + i] != 0.0
+    seen = False
+    for r in ranges:
+        seen |= r < np.inf
+    ft_nan = 0.0 if u_finite else memory[1] + 1
+    ft_same = memory[2] + (0.0 if x_same else 1.0) if u_same else 0.0
+    enc_bad = memory[3] + 1 if not x_finite or (x_same and moving) else 0.0
+    dark = 0.0 if seen else memory[4] + (1.0 if np.isfinite(t_impact) else 0.0)  # in contact
+    cause = (1 if ft_nan > limits[0]
+             else 2 if limits[1] and ft_same >= limits[1]
+             else (3 if not x_finite else 4) if enc_bad >= limits[2]
+             else 5 if dark > limits[3] else 0)
+    memory[0], memory[1], memory[2], memory[3], memory[4] = cause, ft_nan, ft_same, enc_bad, dark
+    if x_finite:
+        memory[5:17] = x
+    if u_finite:
+        memory[17:23] = u
+    return cause
+
+
+@kernel
+def _same_bits(a, b):
+    """Whether a and b hold the same floats bit for bit (NaN equal to the same NaN)."""
+    return np.all(a.view(np.int64) == b.view(np.int64))
 
 
 __all__ = ["CAUSES", "COMMAND", "COMMAND_SIZES", "HEALTHY", "SAFE", "Supervisor",
