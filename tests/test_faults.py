@@ -143,7 +143,9 @@ def test_ft_frozen_repeats_its_first_reading_in_the_window():
     t, plain, _ = held_readings(Faults(), ft_noise=noise)
     _, frozen, _ = held_readings(faults(ft_frozen=True), ft_noise=noise)
     inside, outside = window(t)
-    first = np.searchsorted(t, START)  # the sample at the window's start
+    # The sample taken at the window's start: a logger publishes before the updates of its
+    # time, so it logs it one sample later.
+    first = np.searchsorted(t, START) + 1
     np.testing.assert_array_equal(frozen[inside], np.tile(plain[first], (inside.sum(), 1)))
     np.testing.assert_array_equal(frozen[outside], plain[outside])
     assert np.all(np.diff(plain[inside], axis=0) != 0.0)  # the healthy reading moves

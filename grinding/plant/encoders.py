@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
 from grinding.random_draws import BlockDraws
 
@@ -13,7 +13,10 @@ class JointEncoders(LeafSystem):
 
     Positions are quantized to ``position_resolution`` (rad per count; 0 = ideal);
     velocities get Gaussian noise of ``velocity_noise_std``, redrawn every
-    ``sample_period`` from a stream seeded by ``seed``.
+    ``sample_period`` from a stream seeded by ``seed``. The draw is an unrestricted update,
+    as the plant's step is: the noise changes with the arm's state, so between two steps the
+    reading is one sample, the same for every reader (the controller's updates and the
+    actuation the plant applies next are computed from the same reading).
 
     ``faults`` (a ``grinding.scenario.Faults``, or None): with ``encoders_frozen``, the
     reading of the first sample taken inside its window, repeated bit for bit while the
@@ -41,7 +44,7 @@ class JointEncoders(LeafSystem):
         self._noise = self.DeclareDiscreteState(num_joints + 1)  # [noise (n), counter]
         self._frozen = self.DeclareDiscreteState(2 * num_joints + 1)  # [frozen, reading]
         if velocity_noise_std > 0:
-            self.DeclarePeriodicDiscreteUpdateEvent(sample_period, 0.0, self._draw)
+            self.DeclarePeriodicUnrestrictedUpdateEvent(sample_period, 0.0, self._draw)
         if self._faults is not None:
             self.DeclarePeriodicDiscreteUpdateEvent(sample_period, 0.0, self._freeze)
         self._output = self.DeclareVectorOutputPort(
@@ -51,7 +54,9 @@ class JointEncoders(LeafSystem):
     def _draw(self, context, state):
         k = context.get_discrete_state(self._noise).get_value()[-1]
         (normal,) = self._draws(k)
-        state.set_value(self._noise, np.append(self._noise_std * normal, k + 1))
+        state.get_mutable_discrete_state(self._noise).SetFromVector(
+            np.append(self._noise_std * normal, k + 1))
+        return EventStatus.Succeeded()
 
     def _freeze(self, context, state):
         frozen = context.get_discrete_state(self._frozen).get_value()[0] != 0.0

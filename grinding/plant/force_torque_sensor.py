@@ -7,7 +7,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import MultibodyPlant
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
 from grinding.plant import tool_state
 from grinding.model.robot import FT_JOINT, TOOL_BODY
@@ -33,7 +33,9 @@ class ForceTorqueSensor(LeafSystem):
     (``grinding.systems.safety.ft_tare``). Output = that in S plus bias and noise, with the
     noise redrawn every ``sample_period`` from a stream seeded by ``seed``, then rounded to
     the nearest multiple of ``resolution`` per component (the converter's step, [N m; N];
-    0 = not rounded): a step r leaves an error within +-r / 2.
+    0 = not rounded): a step r leaves an error within +-r / 2. The draws are an
+    unrestricted update, as the plant's step is: between two steps the reading is one
+    sample, the same for every reader.
 
     ``faults`` (a ``grinding.scenario.Faults``, or None) injects faults into the samples
     taken inside its window (a sample at t_k holds until t_k + ``sample_period``): the
@@ -103,29 +105,36 @@ class ForceTorqueSensor(LeafSystem):
         self._state = self.DeclareDiscreteState(15)
         self._frozen = self.DeclareDiscreteState(7)
         if np.any(self._noise_std > 0) or self._faults is not None:
-            self.DeclarePeriodicDiscreteUpdateEvent(sample_period, 0.0, self._draw_noise)
+            self.DeclarePeriodicUnrestrictedUpdateEvent(sample_period, 0.0, self._draw_noise)
+        if self._faults is not None and self._faults.ft_frozen:
+            self.DeclarePeriodicDiscreteUpdateEvent(sample_period, 0.0, self._freeze)
         self._wrench = self.DeclareVectorOutputPort(
             "wrench", 6, self._calc_wrench,
             prerequisites_of_calc={self.xd_ticket(), self._reactions.ticket(),
                                    self._tool_state.ticket()})
 
     def _draw_noise(self, context, state):
-        x = context.get_discrete_state(self._state).get_value()
-        k = x[0]
+        k = context.get_discrete_state(self._state).get_value()[0]
         normal, fault_normal, uniform = self._draws(k)
         noise = self._noise_std * normal
         faults = np.zeros(8)
-        frozen = context.get_discrete_state(self._frozen).get_value()
         if self._faults is not None and self._faults.in_window(context.get_time()):
             faults[:6] = self._fault_bias + self._fault_noise_std * fault_normal
             faults[6] = float(uniform < self._faults.ft_dropout_probability)
             faults[7] = float(self._faults.ft_saturation_N > 0)
-            if self._faults.ft_frozen and frozen[0] == 0.0:
-                # The reading this sample gives, held from now on.
+        state.get_mutable_discrete_state(self._state).SetFromVector(
+            np.concatenate([[k + 1], noise, faults]))
+        return EventStatus.Succeeded()
+
+    def _freeze(self, context, state):
+        """The reading of the first sample in the window (what the readers get at this
+        update), held from then on; released after the window."""
+        frozen = context.get_discrete_state(self._frozen).get_value()
+        if self._faults.in_window(context.get_time()):
+            if frozen[0] == 0.0:
                 state.set_value(self._frozen, np.r_[1.0, self._wrench.Eval(context)])
         elif frozen[0] != 0.0:
             state.set_value(self._frozen, np.zeros(7))
-        state.set_value(self._state, np.concatenate([[k + 1], noise, faults]))
 
     def _calc_wrench(self, context, output: BasicVector):
         if self._faults is not None:
