@@ -6,17 +6,22 @@ controller of ``build_controller``, unchanged, between a StatusReceiver and a Co
 (``add_controller_side``). Each process simulates its own Diagram on its own clock:
 
 - The robot, once a controller listens, starts its clock and publishes its status; it then
-  holds the arm (the driver's hold) until the first command arrives. Each cycle h it steps
-  the plant at t_k with the command of the status of t_{k-1}, takes the next command at
+  holds the arm (the driver's hold) until the first command arrives. Each cycle h (the
+  controller's period, a whole number of plant steps) it steps the plant from t_k with the
+  command of the status of t_{k-1}, holding it for the cycle, takes the next command at
   t_k + h/2 and publishes the status of t_{k+1}. In real time (the default) it paces itself
-  with ``Simulator.set_target_realtime_rate(1)``, takes whatever command has arrived, and
-  reports when it falls behind real time by more than its watchdog's timeout (a real robot
-  would not have waited). With ``lockstep`` it waits at t_k + h/2 for the command answering
-  t_k: deterministic, for tests.
+  with ``Simulator.set_target_realtime_rate`` at the scenario's ``bridge.real_time_rate``
+  r (1: real time; below 1 every simulated second takes 1/r s of wall clock), takes
+  whatever command has arrived, and reports when it falls behind that pace by more than
+  its watchdog's timeout (a real robot would not have waited). With ``lockstep`` it waits
+  at t_k + h/2 for the command answering t_k: deterministic, for tests.
 - The controller waits for the status of each t_k (in lockstep for as long as the robot
-  takes; in real time until a cycle after it is due at real-time pace from the newest
+  takes; in real time until a cycle after it is due at the robot's pace from the newest
   status, then it computes on what it has and its watchdog counts the age), computes, and
   sends the command.
+
+Both watchdogs count in simulated time, the robot's clock (the statuses' stamps), so a
+slower shared clock changes the wall-clock time each side has, not what a timeout means.
 
 A side that hears nothing from its peer for ``peer_timeout_s`` (wall clock) stops waiting:
 the robot runs on to its end time, its watchdog stopping the arm; the controller runs on
@@ -26,6 +31,7 @@ returns 0 for a run that ended without a watchdog trip, 1 otherwise. ``two_proce
 joins the two logs into a ``grinding.simulate.Run`` for ``compute_metrics``.
 """
 
+import gc
 import logging
 import signal
 import sys
@@ -58,7 +64,7 @@ def build_robot(op: OperatingPoint, bus):
     logs = add_robot_side(builder, op, world, bus)
     logs["disc_torque"] = add_grinding_process(builder, op, world)
     logs.update({name: world.GetOutputPort(name) for name in ROBOT_LOGS})
-    loggers = add_logger(builder, logs, op.scenario.plant.time_step)
+    loggers = add_logger(builder, logs, op.scenario.controller.control_period)  # a cycle
     diagram = builder.Build()
     diagram.set_name("robot")
     return diagram, world, loggers, diagram.GetSubsystemByName("command_receiver")
@@ -108,17 +114,19 @@ class _Peer:
 
 
 class _Pacing:
-    """Real-time bookkeeping of a loop: reports when it falls behind real time by more than
-    ``report_after_s`` and once a second while it stays behind."""
+    """Real-time bookkeeping of a loop at ``rate`` simulated seconds per second: reports
+    when it falls behind that pace by more than ``report_after_s`` (simulated) and once a
+    second while it stays behind."""
 
-    def __init__(self, label: str, report_after_s: float):
-        self.label, self.report_after_s = label, report_after_s
+    def __init__(self, label: str, report_after_s: float, rate: float = 1.0):
+        self.label, self.report_after_s, self.rate = label, report_after_s, rate
         self.start = time.monotonic()
         self.behind_since = None
         self.last_report = self.start
 
     def lag(self, t: float) -> float:
-        return time.monotonic() - self.start - t
+        """s (simulated): how far the loop at ``t`` is behind its pace."""
+        return self.rate * (time.monotonic() - self.start) - t
 
     def check(self, t: float) -> None:
         lag, now = self.lag(t), time.monotonic()
@@ -126,12 +134,12 @@ class _Pacing:
             return
         if self.behind_since is None:
             self.behind_since = t
-            log.warning("%s: behind real time by %.1f ms at t = %.3f s (more than the "
-                        "watchdog's %.0f ms)", self.label, 1e3 * lag, t,
+            log.warning("%s: behind its pace by %.1f ms (simulated) at t = %.3f s (more "
+                        "than the watchdog's %.0f ms)", self.label, 1e3 * lag, t,
                         1e3 * self.report_after_s)
         elif now - self.last_report >= 1.0:
-            log.warning("%s: t = %.2f s, %.2f s behind real time (real-time factor %.2f)",
-                        self.label, t, lag, t / (now - self.start))
+            log.warning("%s: t = %.2f s, %.2f s behind its pace (real-time factor %.2f of "
+                        "%.2f)", self.label, t, lag, t / (now - self.start), self.rate)
         else:
             return
         self.last_report = now
@@ -139,9 +147,9 @@ class _Pacing:
     def summary(self, t: float) -> str:
         wall = time.monotonic() - self.start
         text = f"{self.label}: simulated {t:.3f} s in {wall:.2f} s (real-time factor " \
-               f"{t / wall if wall > 0 else float('nan'):.2f})"
+               f"{t / wall if wall > 0 else float('nan'):.2f}, paced at {self.rate:g})"
         if self.behind_since is not None:
-            text += f"; behind real time from t = {self.behind_since:.3f} s"
+            text += f"; behind its pace from t = {self.behind_since:.3f} s"
         return text
 
 
@@ -168,8 +176,17 @@ def _received(receiver, t: float):
     return arrived
 
 
+def _settle() -> None:
+    """Before a side's clock runs: what set-up left collected, and the rest frozen out of
+    the collector's reach, so that no full collection of the set-up's objects lands in a
+    cycle (a real-time loop collects in its idle time, if at all)."""
+    gc.collect()
+    gc.freeze()
+
+
 def _steps(scenario, end_time) -> int:
-    return round(end_time / scenario.plant.time_step)
+    """Robot cycles (controller periods) to ``end_time``."""
+    return round(end_time / scenario.controller.control_period)
 
 
 def _report(progress, k: int, steps: int, h: float) -> None:
@@ -215,7 +232,7 @@ def run_robot(op: OperatingPoint, url: str, *, end_time: float, lockstep: bool =
     context = simulator.get_mutable_context()
     plant = world_plant(world)
     set_arm_positions(plant, plant.GetMyMutableContextFromRoot(context), op.q0)
-    h = scenario.plant.time_step
+    h = scenario.controller.control_period  # the robot's cycle: plant steps a command holds
     tripped = diagram.GetSubsystemByName("robot_watchdog").GetOutputPort("tripped")
     peer = _Peer(bus, connect_timeout_s, "the controller")
 
@@ -225,6 +242,7 @@ def run_robot(op: OperatingPoint, url: str, *, end_time: float, lockstep: bool =
             log.warning("robot: no controller listened within %.0f s", connect_timeout_s)
             return 1
         simulator.Initialize()
+        _settle()
         # The first step holds the arm (no command is due yet); done before the clock starts.
         # An AdvanceTo to the time the simulator is at would take the command due there.
         simulator.AdvanceTo(h / 2)
@@ -232,9 +250,10 @@ def run_robot(op: OperatingPoint, url: str, *, end_time: float, lockstep: bool =
             log.warning("robot: no command within %.0f s", connect_timeout_s)
             return 1
         peer.timeout_s = peer_timeout_s
-        pacing = _Pacing("robot", scenario.bridge.command_timeout_s)
+        rate = scenario.bridge.real_time_rate
+        pacing = _Pacing("robot", scenario.bridge.command_timeout_s, rate)
         if not lockstep:
-            simulator.set_target_realtime_rate(1.0)
+            simulator.set_target_realtime_rate(rate)
         simulator.ResetStatistics()
         steps = _steps(scenario, end_time)
         for k in range(steps):
@@ -278,16 +297,20 @@ def run_control(op: OperatingPoint, url: str, *, end_time: float, lockstep: bool
             return 1
         peer.timeout_s = peer_timeout_s
         simulator.Initialize()
+        _settle()
         anchor = (0.0, time.monotonic())  # (sample time, wall clock) of the newest status
         seen_trip = False
         steps = _steps(scenario, end_time)
+        rate = scenario.bridge.real_time_rate
         for k in range(steps):
             # In real time the status of t_k is due at the robot's pace since the newest one
             # came, and is waited for until a cycle later.
-            deadline = None if lockstep else anchor[1] + (k * h - anchor[0]) + h
+            deadline = None if lockstep else anchor[1] + (k * h - anchor[0] + h) / rate
             if peer.wait(_received(receiver, k * h), deadline):
                 anchor = (k * h, time.monotonic())
             simulator.AdvanceTo((k + 1) * h)
+            if k == 0:  # the robot's clock starts when the first command arrives
+                anchor = (0.0, time.monotonic())
             _report(progress, k, steps, h)
             if peer.gone and seen_trip:  # the trip latched (and was logged) in this step
                 log.warning("control: the robot is gone; stopping at t = %.3f s",

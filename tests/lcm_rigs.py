@@ -1,5 +1,5 @@
 """Two processes on 127.0.0.1 for the bridge's tests: ``grinding robot`` and ``grinding
-control`` in lockstep, started and always stopped by ``processes``."""
+control``, in lockstep unless asked, started and always stopped by ``processes``."""
 
 import contextlib
 import os
@@ -37,13 +37,14 @@ class Side:
     """One process; its stderr lines are collected by a thread (``lines``), and
     ``progress`` holds the newest simulated time it printed (s)."""
 
-    def __init__(self, side, url, out, end_time, extra=()):
+    def __init__(self, side, url, out, end_time, extra=(), lockstep=True):
         self.side = side
         self.lines = []
         self.progress = queue.Queue()
         env = dict(os.environ, PYTHONPATH=str(ROOT))
         self.process = subprocess.Popen(
-            [sys.executable, "-m", "grinding.cli", side, "--lcm", url, "--lockstep",
+            [sys.executable, "-m", "grinding.cli", side, "--lcm", url,
+             *(("--lockstep",) if lockstep else ()),
              "--end-time", str(end_time), "--out", str(out), *extra],
             cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
         self._reader = threading.Thread(target=self._read, daemon=True)
@@ -80,14 +81,14 @@ class Side:
 
 
 @contextlib.contextmanager
-def processes(tmp_path, end_time, extra=()):
+def processes(tmp_path, end_time, extra=(), lockstep=True):
     """(robot, control) on a fresh zmq://127.0.0.1 port pair, each writing into its own
     folder under ``tmp_path``; both are killed on the way out whatever happened."""
     url = f"zmq://127.0.0.1:{free_port_pair()}"
     sides = []
     try:
         for side in ("robot", "control"):
-            sides.append(Side(side, url, tmp_path / side, end_time, extra))
+            sides.append(Side(side, url, tmp_path / side, end_time, extra, lockstep))
         yield tuple(sides)
     finally:
         for s in sides:

@@ -12,6 +12,8 @@ from grinding.scenario import ScenarioError, load_scenario
     ("bridge: {command_timeout_s: 0.5}", ["bridge.command_timeout_s", "0.1]"]),
     ("bridge: {status_timeout_s: .nan}", ["bridge.status_timeout_s", "nan"]),
     ("bridge: {hold_time_constant_s: 0.0}", ["bridge.hold_time_constant_s", "1 - time_step"]),
+    ("bridge: {real_time_rate: 0.0}", ["bridge.real_time_rate", "[0.001, 1]"]),
+    ("bridge: {real_time_rate: 2.0}", ["bridge.real_time_rate", "1 = real time"]),
     ("bridge: {watchdog: 1}", ["bridge.watchdog", "unknown field"]),
 ])
 def test_bad_bridge_fields_are_named(text, words):
@@ -26,7 +28,9 @@ def test_defaults_are_the_issues():
 
 
 @pytest.mark.parametrize("text, words", [
-    ("controller: {control_period: 0.002}", ["controller.control_period", "plant.time_step"]),
+    ("controller: {control_period: 0.0015}",
+     ["controller.control_period", "whole number of plant.time_step"]),
+    ("controller: {control_period: 0.002}", ["sensors.force_torque.sample_period", "0.001"]),
     ("sensors: {radars: {sample_period: 0.0025}}",
      ["sensors.radars.sample_period", "whole number"]),
 ])
@@ -34,6 +38,12 @@ def test_over_lcm_the_rates_must_fit_the_robots_cycle(text, words):
     with pytest.raises(ScenarioError) as error:
         periods(load_scenario(text=text))
     assert all(w in str(error.value) for w in words), str(error.value)
+
+
+def test_a_cycle_of_whole_plant_steps_is_the_robots_cycle():
+    s = load_scenario(text="controller: {control_period: 0.002}\n"
+                           "sensors: {force_torque: {sample_period: 0.002}}")
+    assert periods(s) == (0.002, 0.002, s.sensors.radars.sample_period)
 
 
 @pytest.mark.parametrize("argv, words", [

@@ -6,7 +6,9 @@
 (c) the robot killed mid-contact: the controller's watchdog trips within 10 ms of the last
     status and sends no force;
 (d) the controller killed mid-contact: the robot's watchdog stops the arm within 10 ms and
-    the contact force falls below 10 N within 0.2 s.
+    the contact force falls below 10 N within 0.2 s;
+(e) the two live, not in lockstep, on a clock slow enough for a shared machine
+    (``bridge.real_time_rate``): no watchdog trips, both exit 0, every command on time.
 
 Processes are started by ``lcm_rigs.processes``, which kills what is left on the way out.
 """
@@ -201,3 +203,29 @@ def test_d_controller_killed_mid_contact_the_arm_goes_limp(tmp_path):
     below = np.nonzero((t >= t[i]) & (f < 10.0))[0]
     assert below.size and t[below[0]] - t[i] <= 0.2
     assert t[-1] - t[below[0]] >= 0.1 and np.all(f[below[0]:] < 10.0)  # and stays off
+
+
+SLOW_CLOCK = 0.005
+"""bridge.real_time_rate of (e): 200 ms of wall clock a cycle, the command due 100 ms into
+it, against the few milliseconds of a core each side needs: a machine that other jobs
+share (and whose scheduler leaves a process waiting tens of ms) still keeps it."""
+
+
+def test_e_live_at_a_slow_shared_clock_no_trip_and_no_late_command(tmp_path):
+    scenario = tmp_path / "slow_clock.yaml"
+    scenario.write_text(f"bridge:\n  real_time_rate: {SLOW_CLOCK}\n")
+    end = 0.03
+    with processes(tmp_path, end, (str(scenario),), lockstep=False) as (robot, control):
+        codes = robot.finish(WAIT_S), control.finish(WAIT_S)
+    assert codes == (0, 0), robot.text() + "\n" + control.text()
+    robot_logs = np.load(tmp_path / "robot" / "logs.npz")
+    control_logs = np.load(tmp_path / "control" / "logs.npz")
+    assert not np.any(robot_logs["robot_tripped"] > 0.5)
+    assert not np.any(control_logs["controller_tripped"] > 0.5)
+    # each cycle from the second command on applies the command answering the status of
+    # the cycle before: one cycle of transport delay, none late
+    t, answered = robot_logs["t"], robot_logs["command_time"][:, 0]
+    first = int(np.flatnonzero(np.isfinite(answered))[0])
+    h = SCENARIO.controller.control_period  # the robot's cycle
+    np.testing.assert_allclose(t[first + 1:] - answered[first + 1:], h, atol=1e-9)
+    assert t[-1] == pytest.approx(end)

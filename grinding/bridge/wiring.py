@@ -22,14 +22,17 @@ SENSORS = tuple(name for _, name, _ in CHANNELS)
 
 
 def periods(scenario: Scenario) -> tuple:
-    """(status, wrench, ranges) sample periods, s; ScenarioError (one line) unless the
-    controller runs at the robot's cycle (one command per status) and the sensors' periods
-    are whole numbers of it."""
-    cycle = scenario.plant.time_step
-    if abs(scenario.controller.control_period - cycle) > 1e-12:
+    """(status, wrench, ranges) sample periods, s; the first is the robot's cycle, the
+    controller's period (one command per status), which the driver holds for a whole number
+    of plant steps. ScenarioError (one line) unless the cycle is a whole number of
+    ``plant.time_step`` and the sensors' periods are whole numbers of the cycle."""
+    cycle, step = scenario.controller.control_period, scenario.plant.time_step
+    steps = round(cycle / step)
+    if steps < 1 or abs(steps * step - cycle) > 1e-9 * cycle:
         raise ScenarioError(
-            f"controller.control_period = {scenario.controller.control_period!r}: over LCM it "
-            f"must equal plant.time_step = {cycle!r} (one command per robot cycle)")
+            f"controller.control_period = {cycle!r}: over LCM it is the robot's cycle, which "
+            f"must be a whole number of plant.time_step = {step!r} (the driver holds each "
+            "command for its cycle)")
     result = (cycle, scenario.sensors.force_torque.sample_period,
               scenario.sensors.radars.sample_period)
     for field, period in zip(("sensors.force_torque.sample_period",

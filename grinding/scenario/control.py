@@ -184,8 +184,15 @@ class Safety:
 class Bridge:
     """The controller and the robot talking LCM (``grinding robot``,
     ``grinding control``, ``build_diagram(..., lcm=URL)``). Each watchdog counts on its own
-    side's clock (simulated time, real time when the side keeps it) and latches: once
-    tripped it holds until the process is restarted."""
+    side's clock (simulated time: the robot's, which both keep in real time at
+    ``real_time_rate``) and latches: once tripped it holds until the process is
+    restarted."""
+
+    real_time_rate: float = 1.0
+    """Simulated seconds per wall-clock second that ``grinding robot`` and ``grinding
+    control`` keep (without ``--lockstep``): 1 is real time; below 1 a slower clock that
+    both obey, for a machine on which the simulated robot (its plant, sensors and driver)
+    cannot step in real time. Give both sides the same scenario."""
 
     command_timeout_s: float = 0.01
     """s: the robot's watchdog. When the newest valid command answers a status sampled this

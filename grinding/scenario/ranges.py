@@ -388,13 +388,17 @@ def check_bridge(s: Scenario) -> None:
     """The LCM bridge's watchdog timeouts and hold."""
     finite = math.isfinite
     b, step, period = s.bridge, s.plant.time_step, s.controller.control_period
-    require(finite(b.command_timeout_s) and 2 * step <= b.command_timeout_s <= 0.1,
+    cycle = max(step, period)  # the robot's cycle over LCM: the controller's period
+    require(finite(b.command_timeout_s) and 2 * cycle <= b.command_timeout_s <= 0.1,
             "bridge.command_timeout_s", b.command_timeout_s,
-            f"in [2 x plant.time_step = {2 * step:g}, 0.1] s (a command normally answers the "
-            "status of the cycle before; 0.1 s is 100 cycles of running on a stale command)")
+            f"in [2 x the robot's cycle = {2 * cycle:g}, 0.1] s (a command normally answers "
+            "the status of the cycle before; 0.1 s is 100 ms of running on a stale command)")
     require(finite(b.status_timeout_s) and period <= b.status_timeout_s <= 0.1,
             "bridge.status_timeout_s", b.status_timeout_s,
             f"in [controller.control_period = {period:g}, 0.1] s")
+    require(finite(b.real_time_rate) and 1e-3 <= b.real_time_rate <= 1.0,
+            "bridge.real_time_rate", b.real_time_rate,
+            "in [0.001, 1] (simulated seconds per second; 1 = real time)")
     require(finite(b.hold_time_constant_s) and step <= b.hold_time_constant_s <= 1.0,
             "bridge.hold_time_constant_s", b.hold_time_constant_s,
             f"in [plant.time_step = {step:g}, 1] s (per step the hold scales the joint speeds "
