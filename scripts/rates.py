@@ -66,7 +66,9 @@ def case(job) -> dict:
             "force_phase_margin_deg": force["phase_margin_deg"],
             "force_crossover_rad_s": force["gain_crossover_rad_s"],
             "force_gain_margin_dB": force["gain_margin_dB"],
-            "wrist_phase_margin_min_deg": min(w["phase_margin_deg"] for w in wrist),
+            "wrist_phase_margin_min_deg": min(
+                (w["phase_margin_deg"] for w in wrist if w["phase_margin_deg"] is not None),
+                default=None),  # None: no gain crossover on any wrist axis
             "largest_stable_K_PF": report["boundaries"]["as_simulated"]["K_PF"]}
     return row
 

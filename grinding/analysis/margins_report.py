@@ -257,7 +257,7 @@ def run(scenario: Scenario, out: Path, with_map: bool = False, say=print) -> dic
     _save(bode_figure(lin), out / "bode.png")
     _save(nyquist_figure(lin), out / "nyquist.png")
     say(f"spectral radius {report['eigenvalues']['spectral_radius']:.5f}; "
-        f"force loop phase margin {report['loops']['force']['phase_margin_deg']:.1f} deg")
+        f"force loop phase margin {_g(report['loops']['force']['phase_margin_deg'])} deg")
     report["step_study"] = step_study(op)
     report["boundaries"] = {"as_simulated": S.boundaries(op),
                             "extra_F/T_sample": S.boundaries(
