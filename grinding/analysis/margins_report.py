@@ -264,7 +264,7 @@ def run(scenario: Scenario, out: Path, with_map: bool = False, say=print,
     _save(bode_figure(lin), out / "bode.png")
     _save(nyquist_figure(lin), out / "nyquist.png")
     say(f"spectral radius {report['eigenvalues']['spectral_radius']:.5f}; "
-        f"force loop phase margin {report['loops']['force']['phase_margin_deg']:.1f} deg")
+        f"force loop phase margin {_g(report['loops']['force']['phase_margin_deg'])} deg")
     progress_report(2, stages, "step study")
     report["step_study"] = step_study(op)
     progress_report(3, stages, "boundaries")
