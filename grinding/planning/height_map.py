@@ -18,6 +18,12 @@ import dataclasses as dc
 
 import numpy as np
 
+REACH = 0.012
+"""m: how far behind the surface under a disc a point may lie and still carry the disc's
+load: the thickness of its backing pad's cellular rubber layer (12 mm, a 3M AF890 pad).
+Points further behind (a window's frame, a face round an edge) are not the surface the
+disc grinds."""
+
 
 @dc.dataclass(frozen=True)
 class Grid:
@@ -63,15 +69,19 @@ class Grid:
 @dc.dataclass
 class HeightMap:
     """The information I (1/m^2) and eta (1/m) of each cell of ``grid`` (arrays of its
-    shape)."""
+    shape), and the information-weighted sums of the points' own places along u and v
+    (``eta_a``, ``eta_b``, 1/m): a cell's height belongs where its points were, not at its
+    centre (a radar's line 5 mm off a centre on a slope of 0.1 would be 0.5 mm off)."""
 
     grid: Grid
     information: np.ndarray
     eta: np.ndarray
+    eta_a: np.ndarray
+    eta_b: np.ndarray
 
     @classmethod
     def empty(cls, grid: Grid) -> "HeightMap":
-        return cls(grid, np.zeros(grid.shape), np.zeros(grid.shape))
+        return cls(grid, *(np.zeros(grid.shape) for _ in range(4)))
 
     def add(self, p_W, sigma) -> int:
         """Takes in points (k, 3, m in W) of the surface, each of standard deviation
@@ -81,9 +91,19 @@ class HeightMap:
         i, j = np.floor(a / self.grid.cell).astype(int), np.floor(b / self.grid.cell).astype(int)
         inside = (i >= 0) & (i < self.grid.shape[0]) & (j >= 0) & (j < self.grid.shape[1])
         w = np.broadcast_to(1.0 / np.square(sigma), h.shape)[inside]
-        np.add.at(self.information, (i[inside], j[inside]), w)
-        np.add.at(self.eta, (i[inside], j[inside]), w * h[inside])
+        cells = (i[inside], j[inside])
+        for total, value in ((self.information, 1.0), (self.eta, h[inside]),
+                             (self.eta_a, a[inside]), (self.eta_b, b[inside])):
+            np.add.at(total, cells, w * value)
         return int(np.count_nonzero(inside))
+
+    def places(self) -> tuple[np.ndarray, np.ndarray]:
+        """(a, b), m: where each cell's points were on average (its centre if none)."""
+        A, B = self.grid.centres()
+        seen = self.information > 0
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return (np.where(seen, self.eta_a / self.information, A),
+                    np.where(seen, self.eta_b / self.information, B))
 
     def heights(self) -> np.ndarray:
         """m along n from the plane, NaN where nothing was seen."""
@@ -95,26 +115,43 @@ class HeightMap:
         with np.errstate(divide="ignore"):
             return np.where(self.information > 0, 1.0 / np.sqrt(self.information), np.nan)
 
-    def footprint(self, a: float, b: float, radius: float):
+    def footprint(self, a: float, b: float, radius: float, reach: float = None):
         """The surface under a disc of ``radius`` centred at (a, b) on the grid, from the
-        cells seen whose centre lies under it, weighted by their information: a quadric
+        cells seen whose points lie under it (``places``), weighted by their information:
+        a quadric
         h = c0 + c1 da + c2 db + (k_aa da^2 + 2 k_ab da db + k_bb db^2) / 2 fitted to
-        them. Returns (height (m), unit normal into the wall (W), curvatures
-        (k_aa, k_ab, k_bb) (1/m, positive where the surface bulges towards the arm: it
-        recedes from the disc's plane away from the centre), the
-        fraction of the footprint's cells seen), or None with fewer than six cells seen."""
-        A, B = self.grid.centres()
+        them, from the cells within ``reach`` (m, default ``REACH``) of the nearest (the
+        tenth percentile of the heights), refitted with the cells within ``reach`` of the
+        fit and without those further behind it (the frame of a window, a face round an
+        edge: nothing the disc can press) until the set stays.
+        Returns (height (m), unit normal into the wall (W), curvatures (k_aa, k_ab, k_bb)
+        (1/m, positive where the surface bulges towards the arm: it recedes from the
+        disc's plane away from the centre), the share of the footprint's eight sectors
+        about its centre with a cell kept: 1 where the fit spans the disc, 0.5 for a disc
+        half over an edge), or None with fewer than six cells kept."""
+        reach = REACH if reach is None else reach
+        A, B = self.places()
         da, db = A - a, B - b
         under = (da**2 + db**2 <= radius**2)
         seen = under & (self.information > 0)
-        if np.count_nonzero(seen) < 6:
+        x, y, w, h = da[seen], db[seen], self.information[seen], self.heights()[seen]
+        if len(h) < 6:
             return None
-        x, y, w = da[seen], db[seen], self.information[seen]
-        X = np.c_[np.ones_like(x), x, y, 0.5 * x * x, x * y, 0.5 * y * y]
-        sw = np.sqrt(w)
-        c, *_ = np.linalg.lstsq(X * sw[:, None], self.heights()[seen] * sw, rcond=None)
+        # From the nearest layer (a tenth of the cells may lie nearer: a spike, noise): what
+        # the disc meets first.
+        keep = h <= np.percentile(h, 10) + reach
+        for _ in range(5):
+            if np.count_nonzero(keep) < 6:
+                return None
+            X = np.c_[np.ones_like(x), x, y, 0.5 * x * x, x * y, 0.5 * y * y]
+            sw = np.sqrt(w * keep)
+            c, *_ = np.linalg.lstsq(X * sw[:, None], h * sw, rcond=None)
+            behind = h - X @ c > reach
+            if np.array_equal(behind, ~keep):
+                break
+            keep = ~behind
         g = self.grid
         n = g.n_W - c[1] * g.u_W - c[2] * g.v_W  # h grows into the wall along n
         # A bulge towards the arm: the surface recedes (h grows) away from the centre.
-        return (float(c[0]), n / np.linalg.norm(n), (c[3], c[4], c[5]),
-                float(np.count_nonzero(seen) / np.count_nonzero(under)))
+        sectors = np.unique(np.floor(4 * np.arctan2(y[keep], x[keep]) / np.pi) % 8)
+        return float(c[0]), n / np.linalg.norm(n), (c[3], c[4], c[5]), len(sectors) / 8
