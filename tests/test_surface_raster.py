@@ -64,29 +64,95 @@ def test_on_the_flat_wall_the_one_pass_profile_and_the_spacing_it_asks():
     assert 0.5 * R < s < R
 
 
-def test_the_passes_follow_the_dome_with_its_normal_and_run_closer():
-    area = Area(origin=[1.5, -0.15, 1.32], along=[0.0, 0.3, 0.0], across=[0.0, 0.0, -0.18])
-    task = Task(area=area, overlap=0.0, pass_spacing=0.09)
-    g = Grid.around(area, [1.0, 0.0, 0.0], 0.005, margin=0.12)
-    A, B = g.centres()
-    centre = np.asarray(area.origin) + 0.15 * np.array([0, 1, 0]) + 0.09 * np.array([0, 0, -1])
-    rs = 1.5
+AREA = Area(origin=[1.5, -0.15, 1.32], along=[0.0, 0.3, 0.0], across=[0.0, 0.0, -0.18])
+UV = np.array([[-0.085, 0.085], [0.085, 0.085], [0.085, -0.085], [-0.085, -0.085]])
+"""The radars from the tcp along (+y) and across (-z) the area."""
+DOWN = np.array([0.0, 0.0, -1.0])
+
+
+def k_p(task):
+    """Preston's coefficient of the flat disc's calibration: 3 v d / (pi omega R^2) / p."""
+    return 3 * task.v_max * task.target_depth / (np.pi * 600.0 * R**2) / (F / (np.pi * R**2))
+
+
+def scanned(surface, lines=np.arange(-0.09, 0.2701, 0.045)):
+    """A map of ``surface(a, b)`` (m into the wall, a along, b across from the area's
+    origin) seen along lines across the area every 45 mm, as the scan sees it."""
+    g = Grid.around(AREA, [1.0, 0.0, 0.0], 0.01, margin=0.2)
     m = HeightMap.empty(g)
-    P = g.point(A.ravel(), B.ravel(), 0.0)
-    d = P - centre
-    m.add(P + ((d[:, 1] ** 2 + d[:, 2] ** 2) / (2 * rs))[:, None] * [1.0, 0, 0], 1e-4)
-    # k_p of the flat disc's calibration (3 v d / (pi omega R^2) / p): one pass on the
-    # dome's 68 mm patch asks passes 66 mm apart (the flat wall's 88).
-    k_p = 3 * task.v_max * task.target_depth / (np.pi * 600.0 * R**2) / (F / (np.pi * R**2))
-    passes = plan(m, task, radius=R, stiffness=K, omega=600.0, preston_k=k_p)
-    for points, normals in passes:
-        q = points - centre
+    a = np.arange(-0.2, 0.5, 0.002)
+    for b in lines:
+        h = surface(a, np.full_like(a, b))
+        keep = np.isfinite(h)
+        m.add(np.asarray(AREA.origin) + np.outer(a[keep], [0, 1, 0]) + b * DOWN
+              + np.outer(h[keep], [1, 0, 0]), 1e-4)
+    return m
+
+
+def planned(m, **task):
+    task = Task(area=AREA, **{"overlap": 0.09, "pass_spacing": 0.09, **task})
+    return task, plan(m, task, radius=R, stiffness=K, omega=600.0, preston_k=k_p(task),
+                      radar_uv=UV, stand_off=0.07)
+
+
+def passes_of(p):
+    """The passes (legs 1, 3, ...: after the approach, between the step-overs)."""
+    return p.legs[1::2]
+
+
+def test_on_the_flat_wall_four_passes_the_approach_first_and_the_legs_chained():
+    flat = scanned(lambda a, b: 0.0 * a)
+    task, p = planned(flat, coverage_target=1.0)
+    # For every cell the flat patch asks passes at most 88 mm apart: 0.18 m in three gaps
+    # of 60 mm; for 98 % of them 90 mm (the centre lines' 3 d / pi short): two gaps.
+    starts = [points[0] for points, _ in passes_of(p)]
+    np.testing.assert_allclose([(q - starts[0]) @ DOWN for q in starts], [0, 0.06, 0.12, 0.18],
+                               atol=1e-9)
+    starts = [points[0] for points, _ in passes_of(planned(flat)[1])]
+    np.testing.assert_allclose([(q - starts[0]) @ DOWN for q in starts], [0, 0.09, 0.18],
+                               atol=1e-9)
+    (approach, normals), first = p.legs[0], passes_of(p)[0][0]
+    # From 70 mm in front of the surface along the normal to the first point pushed 20 mm
+    # in; the first point: the first edge's start, overlap before the area.
+    np.testing.assert_allclose(approach, [[1.43, -0.24, 1.32], [1.52, -0.24, 1.32]], atol=1e-9)
+    np.testing.assert_allclose(normals, [[1.0, 0, 0]] * 2, atol=1e-9)
+    for (before, _), (after, _) in zip(p.legs, p.legs[1:]):
+        np.testing.assert_allclose(after[0], before[-1], atol=1e-12)
+    for points, _ in passes_of(p):
+        np.testing.assert_allclose(points[:, 0], 1.52, atol=1e-9)
+        assert abs(points[-1, 1] - points[0, 1]) == pytest.approx(0.48)
+
+
+def test_by_an_edge_the_approach_is_where_three_radars_see_the_wall():
+    # The wall ends at b = 0 (an outside corner): past it nothing returns. At the first
+    # edge's corners two radars look past it: the raster starts on the far edge.
+    _, p = planned(scanned(lambda a, b: np.where(b >= 0.0, 0.0, np.nan)))
+    firsts = [points[0] @ DOWN for points, _ in passes_of(p)]
+    assert firsts[0] - firsts[-1] == pytest.approx(0.18)  # the far edge first
+
+
+def test_a_frame_behind_an_opening_is_not_the_surface_under_the_disc():
+    # Past b = 0 the radars see a window's frame 150 mm behind the wall: the footprints on
+    # the edge fit the wall alone (height, normal), and the approach avoids the edge.
+    _, p = planned(scanned(lambda a, b: np.where(b >= 0.0, 0.0, 0.15)))
+    for points, normals in passes_of(p):
+        np.testing.assert_allclose(points[:, 0], 1.52, atol=1e-6)
+        np.testing.assert_allclose(normals, [[1.0, 0, 0]] * len(normals), atol=1e-6)
+    assert passes_of(p)[0][0][0] @ DOWN > passes_of(p)[-1][0][0] @ DOWN  # far edge first
+
+
+def test_the_passes_follow_the_dome_with_its_normal_and_run_closer():
+    rs = 1.5
+    centre = np.asarray(AREA.origin) + 0.15 * np.array([0, 1, 0]) + 0.09 * DOWN
+    task, p = planned(scanned(lambda a, b: ((a - 0.15) ** 2 + (b - 0.09) ** 2) / (2 * rs)))
+    for points, normals in passes_of(p):
+        q = points - centre - task.approach_depth * np.array([1.0, 0, 0])
         np.testing.assert_allclose(q[:, 0], (q[:, 1] ** 2 + q[:, 2] ** 2) / (2 * rs),
                                    atol=2e-4)  # on the dome (a quadric fits it exactly)
         expected = np.c_[np.full(len(q), rs), -q[:, 1], -q[:, 2]]
         expected /= np.linalg.norm(expected, axis=1, keepdims=True)
         np.testing.assert_allclose(normals, expected, atol=2e-3)
-    down = np.array([0.0, 0.0, -1.0])
-    offsets = [(points[0] - passes[0][0][0]) @ down for points, _ in passes]
-    assert offsets[1] == pytest.approx(0.066, abs=0.004)
-    assert offsets[-1] == pytest.approx(0.18, abs=1e-9) and len(passes) == 4
+    # The dome's 68 mm patch asks passes 66 mm apart (the flat wall's 88): three gaps of
+    # 60 mm over the 0.18 m.
+    starts = [points[0] @ DOWN for points, _ in passes_of(p)]
+    np.testing.assert_allclose(np.diff(starts), 0.06, atol=1e-9)

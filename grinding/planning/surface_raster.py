@@ -22,9 +22,12 @@ area's edge lines, which is why the target needs them closer.
 
 from __future__ import annotations
 
+import dataclasses as dc
+
 import numpy as np
 
-from grinding.planning.height_map import HeightMap
+from grinding.planning import raster
+from grinding.planning.height_map import REACH, HeightMap
 
 
 def patch(kappa, force: float, stiffness: float, radius: float, cell: float = 0.002):
@@ -57,55 +60,158 @@ def across(x, y, p, *, omega: float, feed: float, preston_k: float, cell: float 
     return 0.5 * (edges[1:] + edges[:-1]), depth
 
 
-def spacing(y, depth, target: float, cell: float = 0.002) -> float:
+def spacing(y, depth, target: float, coverage: float = 1.0, cell: float = 0.002) -> float:
     """m: the largest spacing s (in steps of ``cell``, from the smallest up) at which the
     depths of passes s apart (``across``'s profile, summed over every pass that reaches)
-    reach ``target`` everywhere between two passes."""
+    reach ``target`` over at least the share ``coverage`` of the width between two
+    passes (1: everywhere; sampled at a quarter of ``cell``)."""
     reach = np.max(np.abs(y))
     best = 0.0
     for s in np.arange(cell, 2 * reach + cell, cell):
-        between = np.arange(0.0, s + cell / 2, cell)
+        between = np.arange(0.0, s, cell / 4)
         k = np.arange(-int(np.ceil(reach / s)) - 1, int(np.ceil(reach / s)) + 2)
         total = np.sum(np.interp(between[None, :] - s * k[:, None], y, depth,
                                  left=0.0, right=0.0), axis=0)
-        if np.min(total) < target:
+        if np.mean(total >= target) < coverage:
             break
         best = s
     return best
 
 
+@dc.dataclass(frozen=True)
+class SurfacePlan:
+    """The plan made on the map, as the trajectory runs it: ``legs``, each a polyline of
+    targets (k x 3, m in W, k >= 2) with the disc's unit normal at each (k x 3, W), run one
+    after the other, each from rest to rest along its polyline (the trajectory source
+    interpolates the targets' offsets from the leg's chord along ``offset_W``, the map's
+    normal); the first is the approach from stand-off, then the passes and the
+    step-overs between them. No legs: not made yet."""
+
+    legs: tuple = ()
+    offset_W: np.ndarray = dc.field(default_factory=lambda: np.array([1.0, 0.0, 0.0]))
+
+    def __deepcopy__(self, memo):
+        return self  # not changed once made: a context's copy may share it
+
+
+def pass_offsets_on_map(footprints, width: float, widest: float) -> np.ndarray:
+    """m across the area: passes evenly spread from edge to edge, as far apart as the
+    narrowest spacing any of their points asks (``footprints(b)``: the spacings, m, of the
+    points of a pass at b; 0 where none reaches the target: left to the re-passes), at most
+    ``widest``."""
+    s = widest
+    for _ in range(5):  # closer passes see other points: until they ask no closer
+        offsets = raster.pass_offsets(width, s)
+        asked = [w for b in offsets for w in footprints(b) if w > 0]
+        if not asked or min(asked) >= s - 1e-9:
+            return offsets
+        s = min(asked)
+    return raster.pass_offsets(width, s)
+
+
 def plan(height_map: HeightMap, task, *, radius: float, stiffness: float, omega: float,
-         preston_k: float, step: float = 0.02):
-    """The passes over ``task.area`` on the map: a list of (points (k, 3), normals (k, 3)),
-    m and unit vectors in W, the tcp on the surface under the disc and the disc's normal
-    there, every ``step`` along u from ``task.overlap`` before the area to as far past
-    it, in the order run (a boustrophedon). The first pass runs on the area's edge b = 0;
-    each next one the spacing (``spacing``) of the worst point of the pass before it
-    further, at most ``task.pass_spacing`` (also where no spacing reaches the target: the
-    re-passes of the closed-loop coverage take it), until one runs on the far edge. A point where
-    the map saw too little keeps the previous point's height and normal."""
+         preston_k: float, radar_uv, stand_off: float, step: float = 0.02) -> SurfacePlan:
+    """The passes over ``task.area`` on the map, as a ``SurfacePlan``: every ``step`` along
+    u from ``task.overlap`` before the area to as far past it, the tcp on the surface under
+    the disc (the footprint's height) pushed ``task.approach_depth`` into it along the map's
+    normal, the disc's normal from the footprint; passes spread evenly from edge to edge
+    (``pass_offsets_on_map``: the spacing the predicted patch asks for
+    ``task.coverage_target`` of the area at ``task.target_depth``, ``spacing``, where the
+    map saw the disc's whole footprint, ``HeightMap.footprint``'s eight sectors), run as a boustrophedon with the step-overs
+    on the surface between them; the approach from ``stand_off`` (m) along the first
+    point's normal, at the corner of the raster where at least three radars (``radar_uv``,
+    k x 2, m along and across from the tcp) see the surface near the disc (``sees_wall``);
+    at the first corner if none does. A point where the map saw too little keeps the
+    previous point's height and normal."""
     g = height_map.grid
-    u, v = g.u_W, g.v_W
     o = np.asarray(task.area.origin, float) - g.corner_W
-    a0, b0 = o @ u, o @ v
+    a0, b0 = o @ g.u_W, o @ g.v_W
     length, width = np.linalg.norm(task.area.along), np.linalg.norm(task.area.across)
     along = np.arange(-task.overlap, length + task.overlap + step / 2, step)
-    passes, b = [], 0.0
-    while True:
-        points, normals, widths = [], [], []
-        h, n = 0.0, g.n_W
+    cache = {}
+
+    def footprint(a, b):
+        key = (round(a, 9), round(b, 9))
+        if key not in cache:
+            cache[key] = height_map.footprint(a0 + a, b0 + b, radius)
+        return cache[key]
+
+    def asked(b):
+        out = []
         for a in along:
-            seen = height_map.footprint(a0 + a, b0 + b, radius)
+            seen = footprint(a, b)
+            if seen is not None and seen[3] == 1.0:
+                x, y, p = patch(seen[2], task.force, stiffness, radius)
+                out.append(spacing(*across(x, y, p, omega=omega, feed=task.v_max,
+                                           preston_k=preston_k), task.target_depth,
+                                   task.coverage_target))
+        return out
+
+    offsets = pass_offsets_on_map(asked, width, task.pass_spacing)
+    corner = _approach_corner(height_map, footprint, (a0, b0), along, offsets, radar_uv,
+                              radius)
+    bs = offsets if corner[1] == 0 else offsets[::-1]
+    ends = along if corner[0] == 0 else along[::-1]
+    lines = [_on_surface(g, footprint, a0, b0, ends if k % 2 == 0 else ends[::-1], [b])
+             for k, b in enumerate(bs)]
+    push = task.approach_depth * g.n_W
+    legs = []
+    first, n_first = lines[0][0][0], lines[0][1][0]
+    legs.append((np.array([first - stand_off * n_first, first + push]),
+                 np.array([n_first, n_first])))
+    for k, (points, normals) in enumerate(lines):
+        if k > 0:
+            a_turn = ends[-1] if k % 2 == 1 else ends[0]
+            across_b = np.arange(bs[k - 1], bs[k], np.sign(bs[k] - bs[k - 1]) * step)
+            turn = _on_surface(g, footprint, a0, b0, [a_turn], np.r_[across_b, bs[k]])
+            legs.append((turn[0] + push, turn[1]))
+        legs.append((points + push, normals))
+    return SurfacePlan(tuple(legs), g.n_W.copy())
+
+
+def _on_surface(g, footprint, a0, b0, along, across_b):
+    """(points (k, 3), normals (k, 3)): the footprints' heights and normals at every
+    (a, b) of ``along`` x ``across_b`` (one of them a single value), in order; where the
+    map saw too little, the previous point's (the first: on the plane, the map's normal)."""
+    h, n = 0.0, g.n_W
+    points, normals = [], []
+    for a in along:
+        for b in across_b:
+            seen = footprint(a, b)
             if seen is not None:
-                h, n, kappa, _ = seen
-                x, y, p = patch(kappa, task.force, stiffness, radius)
-                widths.append(spacing(*across(x, y, p, omega=omega, feed=task.v_max,
-                                              preston_k=preston_k), task.target_depth))
+                h, n = seen[0], seen[1]
             points.append(g.point(a0 + a, b0 + b, h))
             normals.append(n)
-        order = slice(None) if len(passes) % 2 == 0 else slice(None, None, -1)
-        passes.append((np.array(points)[order], np.array(normals)[order]))
-        if b >= width - 1e-9:
-            return passes
-        s = min(widths, default=0.0) or task.pass_spacing  # 0: left to the re-passes
-        b = min(width, b + min(s, task.pass_spacing))
+    return np.array(points), np.array(normals)
+
+
+def sees_wall(height_map: HeightMap, fit, a: float, b: float, radar_uv, radius: float,
+              reach: float = REACH) -> int:
+    """How many of the radars (``radar_uv``, k x 2, m from the tcp at (a, b) on the grid)
+    look at the surface: a cell the map saw within ``radius`` / 3 of the radar's spot
+    (half the scan's gap between lines, ``grinding.planning.scan``) within ``reach`` (m) of
+    the surface ``fit`` (the footprint's height and normal at (a, b)) extends to there."""
+    g = height_map.grid
+    h0, n = fit[0], fit[1]
+    slope = -np.array([n @ g.u_W, n @ g.v_W]) / (n @ g.n_W)
+    heights = height_map.heights()
+    A, B = g.centres()
+    count = 0
+    for du, dv in np.asarray(radar_uv, float):
+        near = ((A - a - du) ** 2 + (B - b - dv) ** 2 <= (radius / 3) ** 2) & np.isfinite(heights)
+        expected = h0 + slope[0] * (A[near] - a) + slope[1] * (B[near] - b)
+        count += bool(np.any(np.abs(heights[near] - expected) <= reach))
+    return count
+
+
+def _approach_corner(height_map, footprint, origin, along, offsets, radar_uv, radius):
+    """(which end along: 0 first, 1 last; which edge across: 0 first, 1 last) of the
+    raster's first point: the first corner where three radars see the wall."""
+    a0, b0 = origin
+    for corner in ((0, 0), (1, 0), (0, 1), (1, 1)):
+        a, b = along[-corner[0]], offsets[-corner[1]]
+        fit = footprint(a, b)
+        if fit is not None and sees_wall(height_map, fit, a0 + a, b0 + b, radar_uv,
+                                         radius) >= 3:
+            return corner
+    return (0, 0)

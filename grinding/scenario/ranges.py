@@ -254,6 +254,8 @@ def check_area(t: Task) -> None:
         require(finite(v) and v > 0, f"task.{f}", v, "a positive length, m")
     require(finite(t.overlap) and t.overlap >= 0, "task.overlap", t.overlap,
             "a non-negative length, m")
+    require(finite(t.coverage_target) and 0 < t.coverage_target <= 1, "task.coverage_target",
+            t.coverage_target, "in (0, 1]")
     if t.area is None:
         return
     for f in ("origin", "along", "across"):

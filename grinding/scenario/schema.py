@@ -250,6 +250,10 @@ class Task:
     target_depth: float = 1e-3
     """m: the layer to remove; coverage counts the cells ground at least this deep. The
     default is eq. (24)'s depth of cut, the mean depth one pass removes across its swath."""
+    coverage_target: float = 0.98
+    """The share of the area's cells to grind at least ``target_depth`` deep: the planner
+    on the map spaces its passes for it (a line under each pass's centre, where the disc
+    barely moves against the wall, may stay a little short)."""
 
 
 @dc.dataclass
