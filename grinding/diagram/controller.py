@@ -66,6 +66,7 @@ LOOPS = (
     ("radar_orientation.d_wall", "selection_blender.d_wall"),
     ("radar_orientation.valid", "selection_blender.radars_valid"),
     ("selection_blender.pause", "trajectory_generator.pause"),
+    ("normal_force_estimator.stiffness", "force_control_loop.stiffness"),
     ("normal_force_estimator.f_normal", "selection_blender.normal_force_measured"),
     ("normal_force_estimator.f_normal", "force_control_loop.normal_force_measured"),
     ("normal_force_from_ft.y0", "force_limiter.normal_force_measured"),
@@ -211,7 +212,8 @@ def add_force_axis(builder: DiagramBuilder, op: OperatingPoint, add) -> None:
     add("force_control_loop", ForceLoop(
         f_final=task.force, ramp_duration_s=task.force_ramp_s, K_PF=c.K_PF, f_0=c.seek_force,
         K_IF=c.K_IF, integral_limit=0.5 * task.force / max(c.K_IF, 1e-9),
-        force_threshold=c.contact_force_threshold, control_period_s=period))
+        force_threshold=c.contact_force_threshold, control_period_s=period,
+        nominal_stiffness=op.nominal_stiffness))
     add("hybrid_force_position_law", HybridForcePositionLaw(
         op.model, K_Dn=op.K_Dn, control_period_s=period))
 
