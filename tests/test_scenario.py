@@ -75,6 +75,9 @@ def test_exponent_without_sign_is_a_float():
     ("task: {area: {origin: [1.5, 0.0]}}", ["task.area.origin", "3 finite"]),
     ("task: {overlap: -0.1}", ["task.overlap", "non-negative"]),
     ("task: {pass_spacing: 0.0}", ["task.pass_spacing", "positive"]),
+    ("task: {coverage_target: 0.0}", ["task.coverage_target", "(0, 1]"]),
+    ("controller: {plan_clock: {band: -1.0}}", ["controller.plan_clock.band", "positive"]),
+    ("controller: {plan_clock: {max_wait_s: .nan}}", ["controller.plan_clock.max_wait_s"]),
     ("removal: {cell_size: 0.1}", ["removal.cell_size", "0.05"]),
     ("removal: {sample_period: 0.0001}", ["removal.sample_period", "plant.time_step"]),
 ])

@@ -55,6 +55,22 @@ class Estimation:
 
 
 @dc.dataclass
+class PlanClock:
+    """When the plan moves on (``grinding.systems.planning.plan_clock``): after each contact
+    it holds the next departure until the force is in its band."""
+
+    band: float = 2.0
+    """N: the force error the task allows (the paper's Fig. 12b: "an error less than
+    2 N"): the slide starts only within it."""
+    settle_s: float = 0.05
+    """s: how long the force must stay in the band: four of the force loop's 12 ms time
+    constants on the design wall (the ramp's 2.1 N lag over its 180 N/s)."""
+    max_wait_s: float = 2.0
+    """s: the longest a contact holds the plan (four times the paper's 0.5 s ramp): then it
+    moves on in band or not, and the force error shows in the metrics."""
+
+
+@dc.dataclass
 class Controller:
     """The hybrid controller of Fig. 2. Gains are derived in the README's design notes."""
 
@@ -107,6 +123,7 @@ class Controller:
     approach from 70 mm reaches 40 mm after ~0.45 s."""
     wrist: Wrist = dc.field(default_factory=Wrist)
     estimation: Estimation = dc.field(default_factory=Estimation)
+    plan_clock: PlanClock = dc.field(default_factory=PlanClock)
 
 
 @dc.dataclass

@@ -191,6 +191,11 @@ def check_controller(s: Scenario) -> None:
             f"0 or above controller.contact_force_threshold = {c.contact_force_threshold} N "
             "(the ramp starts when the seek push is measured)")
     check_wrist(c.wrist, fastest)
+    p = c.plan_clock
+    for f, v, ok, allowed in (("band", p.band, p.band > 0, "positive, N"),
+                              ("settle_s", p.settle_s, p.settle_s >= 0, "non-negative, s"),
+                              ("max_wait_s", p.max_wait_s, p.max_wait_s > 0, "positive, s")):
+        require(finite(v) and ok, f"controller.plan_clock.{f}", v, allowed)
     e = c.estimation
     for f in ("joint_acceleration_std", "wall_memory_s", "outlier_sigmas"):
         v = getattr(e, f)

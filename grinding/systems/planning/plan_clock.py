@@ -1,0 +1,109 @@
+"""The plan's clock: the path waits for contact and for the force in its band before it
+slides, again after a re-contact; blind before contact it pauses."""
+
+import math
+
+from pydrake.systems.framework import LeafSystem
+
+from grinding.systems.arguments import number
+
+_TICK = 1e-9
+"""s: sample times that differ by less are the same (0.05 s after 1.6 s is 1.65 s)."""
+ON_PLAN = 2.0
+"""TrajectorySource's ``stage`` on the plan (not on the scan, nor waiting for the plan)."""
+
+
+class PlanClock(LeafSystem):
+    r"""When the trajectory may set off again (``hold``) and when it must stop (``pause``).
+
+    .. pydrake_system::
+
+        name: PlanClock
+        input_ports:
+        - normal_force
+        - f_d
+        - t_impact
+        - blind
+        - stage
+        output_ports:
+        - hold
+        - pause
+        - blind_hold
+
+    **Ports.** ``normal_force`` (1, N): the estimate the force loop uses. ``f_d`` (1, N):
+    the force loop's reference (eq. 14). ``t_impact`` (1, s): the force loop's contact time,
+    NaN out of contact (a contact lost resets it). ``blind`` (1): the selection blender's
+    ``pause``, 1 while blind before the first contact. ``stage`` (1): TrajectorySource's
+    (0 the scan, 1 waiting for the plan, 2 the plan). ``hold`` (1): 1 holds the trajectory's
+    next departure (TrajectorySource's ``hold``); state. ``pause`` (1): 1 stops the
+    trajectory's clock where it is: ``blind_hold``, or a re-contact not yet settled.
+    ``blind_hold`` (1): ``blind`` on the plan, 0 on the scan (at stand-off, parallel to the
+    wall, a radar past an edge is no danger: the scan is how the edge is found); direct
+    feedthrough, for the supervisor too.
+
+    **Settling.** From each contact (``t_impact`` finite) until the force has been in its
+    band for ``settle_s``: the force ramp of eq. (14) over (F_d at ``f_final``) and |F - F_d|
+    <= ``band``; at most ``max_wait_s`` from the contact: then the plan moves on, in band or
+    not (the force loop goes on working, the metrics show the error). The first contact
+    holds the departure (the approach runs on into the wall: under force control that is
+    no motion, and a dwell at the approach that lasts long enough is not lengthened); a
+    re-contact, the disc back on the wall after losing it, pauses the plan where it is.
+    Out of contact, a contact lost included (a hole under the disc), nothing waits: the
+    plan goes on to find the wall again.
+
+    State: [t_in_band (s, NaN while out of band), settled (0/1), a contact has settled
+    (0/1)], ``hold`` and the re-contact's pause.
+
+    Arguments: ``f_final`` (N, > 0: the task's force), ``band`` (N, > 0), ``settle_s`` (s,
+    >= 0), ``max_wait_s`` (s, > 0), ``control_period_s`` (s, > 0).
+    """
+
+    def __init__(self, f_final, band, settle_s, max_wait_s, control_period_s=1e-3):
+        super().__init__()
+        self._f_final = number(f_final, "f_final", above=0.0, unit="N")
+        self._band = number(band, "band", above=0.0, unit="N")
+        self._settle = number(settle_s, "settle_s", minimum=0.0, unit="s")
+        self._max_wait = number(max_wait_s, "max_wait_s", above=0.0, unit="s")
+        h = number(control_period_s, "control_period_s", above=0.0, unit="s")
+        self._force = self.DeclareVectorInputPort("normal_force", 1)
+        self._f_d = self.DeclareVectorInputPort("f_d", 1)
+        self._t_impact = self.DeclareVectorInputPort("t_impact", 1)
+        self._blind = self.DeclareVectorInputPort("blind", 1)
+        self._stage = self.DeclareVectorInputPort("stage", 1)
+        self._memo = self.DeclareDiscreteState([math.nan, 0.0, 0.0])
+        self._hold = self.DeclareDiscreteState(1)
+        self._waiting = self.DeclareDiscreteState(1)  # a re-contact settling
+        self.DeclarePeriodicDiscreteUpdateEvent(h, 0.0, self._update)
+        self.DeclareStateOutputPort("hold", self._hold)
+        inputs = {self._blind.ticket(), self._stage.ticket()}
+        self.DeclareVectorOutputPort(
+            "pause", 1, lambda context, out: out.SetAtIndex(0, float(
+                self._blind_hold(context)
+                or context.get_discrete_state(self._waiting).GetAtIndex(0) > 0.5)),
+            prerequisites_of_calc=inputs | {self.xd_ticket()})
+        self.DeclareVectorOutputPort(
+            "blind_hold", 1,
+            lambda context, out: out.SetAtIndex(0, float(self._blind_hold(context))),
+            prerequisites_of_calc=inputs)
+
+    def _blind_hold(self, context) -> bool:
+        return (self._blind.Eval(context)[0] >= 0.5
+                and self._stage.Eval(context)[0] == ON_PLAN)
+
+    def _update(self, context, discrete_state):
+        t = context.get_time()
+        t_in_band, settled, before = context.get_discrete_state(self._memo).get_value()
+        t_impact = self._t_impact.Eval(context)[0]
+        if not math.isfinite(t_impact):
+            t_in_band, settled = math.nan, 0.0  # out of contact: the next one waits again
+        elif not settled:
+            f_d = self._f_d.Eval(context)[0]
+            error = self._force.Eval(context)[0] - f_d
+            in_band = f_d >= self._f_final and abs(error) <= self._band  # NaN: not
+            t_in_band = (t_in_band if math.isfinite(t_in_band) else t) if in_band else math.nan
+            settled = float((in_band and t - t_in_band >= self._settle - _TICK)
+                            or t - t_impact >= self._max_wait - _TICK)
+        waiting = math.isfinite(t_impact) and not settled
+        discrete_state.set_value(self._hold, [float(waiting and not before)])
+        discrete_state.set_value(self._waiting, [float(waiting and bool(before))])
+        discrete_state.set_value(self._memo, [t_in_band, settled, float(before or settled)])

@@ -1,0 +1,92 @@
+"""PlanClock: the plan waits for the force in its band after each contact; blind it pauses on
+the plan, not on the scan."""
+
+import math
+
+import numpy as np
+import pytest
+
+from grinding.systems.planning.plan_clock import PlanClock
+
+H = 1e-3
+
+
+class Rig:
+    """The clock at 90 N, a 2 N band, 50 ms to settle, 2 s at most; every input fixed."""
+
+    def __init__(self):
+        self.block = PlanClock(90.0, 2.0, 0.05, 2.0, control_period_s=H)
+        self.context = self.block.CreateDefaultContext()
+        self.set(normal_force=0.0, f_d=0.0, t_impact=math.nan, blind=0.0, stage=2.0)
+
+    def set(self, **inputs):
+        for name, value in inputs.items():
+            self.block.GetInputPort(name).FixValue(self.context, [value])
+
+    def step(self, t, **inputs):
+        self.set(**inputs)
+        self.context.SetTime(t)
+        self.context.SetDiscreteState(self.block.EvalUniquePeriodicDiscreteUpdate(self.context))
+
+    def out(self, name):
+        return self.block.GetOutputPort(name).Eval(self.context)[0]
+
+
+def test_blind_pauses_the_plan_but_not_the_scan():
+    rig = Rig()
+    for stage, paused in ((0.0, 0.0), (1.0, 0.0), (2.0, 1.0)):
+        rig.set(blind=1.0, stage=stage)
+        assert rig.out("pause") == paused and rig.out("blind_hold") == paused
+    rig.set(blind=0.0)
+    assert rig.out("pause") == 0.0 and rig.out("blind_hold") == 0.0
+
+
+def test_the_first_contact_holds_the_departure_until_the_force_settles_in_its_band():
+    # Contact at 1.0 s; the ramp ends at 1.5 s (F_d = 90 N) with the force 3 N short: out of
+    # band; in band from 1.6 s: settled 50 ms later. The hold never pauses.
+    rig = Rig()
+    rig.step(0.999)
+    assert rig.out("hold") == 0.0
+    for k in range(700):
+        t = 1.0 + k * H
+        f_d = min(90.0, 180.0 * (t - 1.0))
+        force = f_d - (3.0 if t < 1.6 else 1.0)
+        rig.step(t, t_impact=1.0, f_d=f_d, normal_force=force)
+        assert rig.out("pause") == 0.0
+        assert rig.out("hold") == (1.0 if t < 1.65 - H / 2 else 0.0), t
+
+
+def test_a_recontact_pauses_until_settled_and_a_lost_contact_waits_for_nothing():
+    rig = Rig()
+    rig.step(1.0, t_impact=1.0, f_d=90.0, normal_force=90.0)
+    rig.step(1.1, t_impact=1.0, f_d=90.0, normal_force=90.0)  # settled (50 ms in band)
+    assert rig.out("hold") == 0.0
+    rig.step(2.0, t_impact=math.nan, f_d=1.5, normal_force=0.0)  # lost: the plan goes on
+    assert rig.out("hold") == 0.0 and rig.out("pause") == 0.0
+    rig.step(2.5, t_impact=2.5, f_d=1.5, normal_force=2.0)  # back on the wall
+    assert rig.out("pause") == 1.0 and rig.out("hold") == 0.0
+    rig.step(3.0, t_impact=2.5, f_d=90.0, normal_force=89.0)
+    rig.step(3.06, t_impact=2.5, f_d=90.0, normal_force=89.5)  # 60 ms in band
+    assert rig.out("pause") == 0.0
+
+
+def test_a_contact_that_never_settles_holds_at_most_max_wait():
+    rig = Rig()
+    rig.step(1.0, t_impact=1.0, f_d=90.0, normal_force=80.0)
+    rig.step(2.999, t_impact=1.0, f_d=90.0, normal_force=80.0)
+    assert rig.out("hold") == 1.0
+    rig.step(3.0, t_impact=1.0, f_d=90.0, normal_force=80.0)
+    assert rig.out("hold") == 0.0
+
+
+def test_ports_and_arguments():
+    block = PlanClock(90.0, 2.0, 0.05, 2.0)
+    for name in ("normal_force", "f_d", "t_impact", "blind", "stage"):
+        assert block.GetInputPort(name).size() == 1
+    blind, hold = block.GetInputPort("blind").get_index(), block.GetOutputPort("hold").get_index()
+    assert block.HasDirectFeedthrough(blind, block.GetOutputPort("pause").get_index())
+    assert not block.HasDirectFeedthrough(blind, hold)
+    with pytest.raises(ValueError, match="band"):
+        PlanClock(90.0, 0.0, 0.05, 2.0)
+    with pytest.raises(ValueError, match="max_wait_s"):
+        PlanClock(90.0, 2.0, 0.05, -1.0)
