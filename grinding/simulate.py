@@ -9,10 +9,14 @@ import numpy as np
 from pydrake.systems.analysis import Simulator
 
 from grinding.diagram import build_diagram, make_trajectory, read_log
+from grinding.diagram.controller import mapped
+from grinding.planning import raster
 from grinding.model.operating_point import OperatingPoint, as_operating_point
 from grinding.model.robot import set_arm_positions
 from grinding.plant.world import world_plant
 from grinding.scenario import Scenario
+from grinding.systems.paper.trajectory_source import TrajectorySource
+from grinding.systems.safety.supervisor import safe_state_s
 from grinding.visualization import recording
 
 
@@ -39,9 +43,34 @@ class Run:
 
 def duration(op_or_scenario) -> float:
     """s: the trajectory's length plus the scenario's settle time (of an operating point,
-    or a scenario's)."""
+    or a scenario's), as planned before the run: for an area planned on the map, the scan's
+    and the raster's on the nominal plane (the plan made on the map may take longer; a run
+    ``simulate`` ends by itself goes on to its path's end)."""
     op = as_operating_point(op_or_scenario)
-    return make_trajectory(op).duration() + op.scenario.task.settle_s
+    planned = make_trajectory(op).duration() + op.scenario.task.settle_s
+    if mapped(op):
+        waypoints, dwell = raster.path(op.scenario.task, op.p_start)
+        task = op.scenario.task
+        planned += TrajectorySource(waypoints[1:], task.v_max, task.a_max, task.j_max,
+                                    dwell_s=dwell[1:]).duration()
+    return planned
+
+
+def run_end(op: OperatingPoint, built, context) -> float:
+    """s: when the run in ``context`` (``built``'s, the root's) ends as known now:
+    ``task.settle_s`` after the trajectory's path ends (its ``path_end``: later by every
+    hold, +inf while held or waiting for its plan), or, after a safe stop, after the safe
+    state holds (the supervisor's trip plus ``safe_state_s``), whichever comes first."""
+    controller = built.controller
+
+    def output(system, name):
+        sub = controller.GetSubsystemByName(system)
+        return sub.GetOutputPort(name).Eval(sub.GetMyContextFromRoot(context))
+
+    settle = op.scenario.task.settle_s
+    cause, t_trip = output("supervisor", "status")
+    end = output("trajectory_generator", "path_end")[0] + settle
+    return min(end, t_trip + safe_state_s(op) + settle) if cause else end
 
 
 def simulate(op_or_scenario, *, end_time: float | None = None, progress=None,
@@ -61,13 +90,14 @@ def simulate(op_or_scenario, *, end_time: float | None = None, progress=None,
     user's blocks in the controller (``build_controller``).
     """
     op = as_operating_point(op_or_scenario)
-    end_time = duration(op) if end_time is None else end_time
     built, simulator = make_simulator(op, meshcat, lcm, replace)
+    end = ((lambda: run_end(op, built, simulator.get_context())) if end_time is None
+           else end_time)
     record = (contextlib.nullcontext() if meshcat is None
               else recording(meshcat, replay, live=live))
     with record:
         start = time.perf_counter()
-        failure = advance(simulator, end_time, progress)
+        failure = advance(simulator, end, progress)
         wall = time.perf_counter() - start
     return collect(op, built, simulator.get_context(), wall, failure)
 
@@ -85,18 +115,20 @@ def make_simulator(op_or_scenario, meshcat=None, lcm: str | None = None,
     return built, simulator
 
 
-def advance(simulator: Simulator, end_time: float, progress=None) -> str | None:
-    """Initializes ``simulator`` and advances it to ``end_time`` in 0.05 s steps, calling
-    ``progress(t, end_time)`` after each; returns why it stopped early, or None."""
+def advance(simulator: Simulator, end_time, progress=None) -> str | None:
+    """Initializes ``simulator`` and advances it to ``end_time`` (s, or a function giving it
+    as known now, asked again after every step) in 0.05 s steps, calling ``progress(t,
+    end_time)`` after each; returns why it stopped early, or None."""
     context = simulator.get_context()
+    end = end_time if callable(end_time) else (lambda: end_time)
     try:
         simulator.Initialize()
         t = 0.0
-        while t < end_time:
-            t = min(end_time, t + 0.05)
+        while t < end():
+            t = min(end(), t + 0.05)
             simulator.AdvanceTo(t)
             if progress:
-                progress(t, end_time)
+                progress(t, end())
     except RuntimeError as error:
         lines = str(error).strip().splitlines() or ["unknown error"]
         return f"simulation failed at t = {context.get_time():.3f} s: {lines[0]}"

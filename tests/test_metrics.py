@@ -21,7 +21,12 @@ def _run(pause_s):
     truth = np.zeros((len(t), len(SIGNALS)))
     truth[:, SIGNALS.index("in_contact")] = t >= 2.0
     pause = ((t >= 1.0) & (t < 1.0 + pause_s)).astype(float)[:, None]
-    logs = dict(contact_truth=truth, t_impact=np.full((len(t), 1), 2.0), pause=pause)
+    # The trajectory's path_end: as planned, +inf while held, then later by the hold.
+    planned = make_trajectory(scenario).duration()
+    path_end = np.where(t < 1.0, planned, np.where(t < 1.0 + pause_s, np.inf,
+                                                   planned + pause_s))[:, None]
+    logs = dict(contact_truth=truth, t_impact=np.full((len(t), 1), 2.0), pause=pause,
+                path_end=path_end)
     return Run(operating_point(scenario), t, logs, wall_time_s=0.0)
 
 

@@ -30,7 +30,10 @@ def _make(plant=None, roles=None, **kwargs):
                                              **kwargs), plant, roles)
 
 
-def _fix(system, context, q=None, theta=None, valid=None):
+def _fix(system, context, q=None, theta=None, valid=None, normal_ref=None, feature=None):
+    for name, value in (("normal_ref", normal_ref), ("feature", feature)):
+        if value is not None:
+            system.GetInputPort(name).FixValue(context, np.asarray(value, float))
     if q is not None:
         system.GetInputPort("measured_state").FixValue(
             context, np.concatenate([np.asarray(q, float), np.zeros(6)]))
@@ -42,7 +45,8 @@ def _fix(system, context, q=None, theta=None, valid=None):
 
 def _context(system, q=np.zeros(6), theta=(0.0, 0.0), valid=1.0):
     context = system.CreateDefaultContext()
-    _fix(system, context, q=q, theta=theta, valid=valid)
+    _fix(system, context, q=q, theta=theta, valid=valid, normal_ref=np.full(3, np.nan),
+         feature=np.zeros(4))
     system.ExecuteInitializationEvents(context)
     return context
 
@@ -170,6 +174,26 @@ def test_without_an_estimate_the_axis_holds(inputs):
     _fix(system, context, **inputs)
     _step(system, context, 100)
     np.testing.assert_array_equal(_out(system, context, "axis_W"), held)
+
+
+def test_the_plans_normal_leads_but_near_a_feature_the_estimate_does():
+    # At q = 0, T = W. The plan asks the axis yawed 0.1 rad (towards +y), the estimator
+    # sees the wall pitched 0.1 rad: the plan's wins. A radar flagged (a fillet) with a
+    # valid estimate: the estimator's; flagged but not valid (two radars past an edge):
+    # the plan's again. 3 s at 5 /s leave 3e-7 of each turn.
+    system = _make()
+    context = _context(system, theta=(0.1, 0.0))
+    planned = np.array([math.cos(0.1), math.sin(0.1), 0.0])
+    _fix(system, context, normal_ref=2.0 * planned)  # any length: its direction
+    _step(system, context, 3000)
+    np.testing.assert_allclose(_out(system, context, "axis_W"), planned, atol=1e-6)
+    _fix(system, context, feature=[0.0, 1.0, 0.0, 0.0])
+    _step(system, context, 3000)
+    np.testing.assert_allclose(_out(system, context, "axis_W"),
+                               wall_normal_in_tool((0.1, 0.0)), atol=1e-6)
+    _fix(system, context, feature=[0.0, -1.0, -1.0, 0.0], valid=0.0)
+    _step(system, context, 3000)
+    np.testing.assert_allclose(_out(system, context, "axis_W"), planned, atol=1e-6)
 
 
 def test_nan_measurement_holds_everything():

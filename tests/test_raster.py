@@ -58,7 +58,7 @@ def test_no_facing_point_when_the_first_pass_starts_straight_ahead():
 
 
 def test_the_trajectory_follows_the_raster():
-    scenario = Scenario(task=Task(area=Area()))
+    scenario = Scenario(task=Task(area=Area(), planner="plane"))
     trajectory = make_trajectory(scenario)
     points, _ = raster.path(scenario.task, START)
     for t, point in zip(trajectory.arrival_times(), points):

@@ -131,7 +131,7 @@ def test_raster_coverage_matches_the_geometry_of_its_passes(spacing, width, targ
     # 0.1 m/s (it reaches its feed within 0.03 m); its reach past the turns is 0.09 m.
     task = Task(area=Area(origin=[1.5, -0.15, 1.45], along=[0, 0.3, 0],
                           across=[0, 0, -width]),
-                pass_spacing=spacing, overlap=0.14, target_depth=target)
+                pass_spacing=spacing, overlap=0.14, target_depth=target, planner="plane")
     run = swept_map(task)
     metrics = removal_metrics(run, t_contact=0.0)
     # By geometry: across the passes, at each row of cell centres b_j, the passes'
@@ -157,7 +157,7 @@ def area_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("area_run")
     (out / "area.yaml").write_text(
         "task: {area: {origin: [1.5, 0.0, 1.2], along: [0.0, 0.2, 0.0], "
-        "across: [0.0, 0.0, -0.09]}}\n")
+        "across: [0.0, 0.0, -0.09]}, planner: plane}\n")
     code = cli.main(["run", str(out / "area.yaml"), "--out", str(out), "--end-time", "2.5",
                      "--no-reference"])
     return code, out

@@ -29,7 +29,7 @@ class Rig:
         self.k = 0
         self.x = np.r_[Q0, np.full(6, 0.01)]
         fix_arm_state(self.block, self.context, Q0)
-        self.set(wrench=np.zeros(6), ranges=np.full(4, 0.1), t_impact=[1.0],
+        self.set(wrench=np.zeros(6), ranges=np.full(4, 0.1), t_impact=[1.0], blind_hold=[0.0],
                  command=np.r_[1.52, 0.0, 1.2, 0.0, 0.1, 0.0, 0.0, 0.0, 0.0, 90.0, 1.0, 0.0])
         self.simulator = Simulator(self.block, self.context)
         self.simulator.Initialize()
@@ -157,6 +157,20 @@ def test_radars_dark_count_in_contact_only():
     assert status[0] == 0
     status = rig.step()
     assert cause(status[0]) == "radars_dark"
+
+
+def test_a_blind_hold_that_lasts_trips():
+    # 50 ms allowed (radars_dark_s): a hold of 50 periods passes, the count starts again
+    # after it; the 51st period of a hold trips, into the safe state.
+    rig = Rig()
+    for k in range(50):
+        status = rig.step(blind_hold=[1.0], t_impact=[np.nan])
+    rig.step(blind_hold=[0.0])
+    for k in range(50):
+        status = rig.step(blind_hold=[1.0])
+    assert status[0] == 0
+    status = rig.step()
+    assert cause(status[0]) == "blind_hold" and rig.select("command_select") == SAFE
 
 
 def test_the_trip_latches():

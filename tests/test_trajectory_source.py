@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 
+from grinding.planning.surface_raster import SurfacePlan
 from grinding.systems.paper.trajectory_source import TrajectorySource
 
 V, A, J = 0.5, 1.0, 5.0
@@ -46,6 +47,7 @@ def sample(system, times):
     simulator = Simulator(system)
     context = simulator.get_mutable_context()
     system.GetInputPort("pause").FixValue(context, [0.0])
+    system.GetInputPort("hold").FixValue(context, [0.0])
     simulator.Initialize()
     ports = [system.GetOutputPort(name) for name in ("r_d", "dr_d", "ddr_d")]
     out = np.empty((3, len(times), 3))
@@ -75,9 +77,11 @@ def dense(chain):
 
 
 def test_ports(chain):
-    assert chain.num_input_ports() == 1 and chain.GetInputPort("pause").size() == 1
-    for name in ("r_d", "dr_d", "ddr_d"):
-        assert chain.GetOutputPort(name).size() == 3
+    assert chain.num_input_ports() == 2
+    assert chain.GetInputPort("pause").size() == chain.GetInputPort("hold").size() == 1
+    for name, size in (("r_d", 3), ("dr_d", 3), ("ddr_d", 3), ("normal_ref", 3),
+                       ("path_end", 1), ("stage", 1)):
+        assert chain.GetOutputPort(name).size() == size
 
 
 def test_arrival_times_and_duration(chain):
@@ -195,6 +199,7 @@ def test_pause_stops_the_clock_and_resume_shifts_the_rest():
     simulator = Simulator(chain)
     context = simulator.get_mutable_context()
     pause = chain.GetInputPort("pause")
+    chain.GetInputPort("hold").FixValue(context, [0.0])
     u = P1 - P0
 
     def outputs():
@@ -245,3 +250,109 @@ GOOD = dict(waypoints=[[0, 0, 0], [1, 0, 0]], v_max=0.5, a_max=1.0, j_max=5.0)
 def test_bad_arguments_raise(bad, name):
     with pytest.raises(ValueError, match=name):
         TrajectorySource(**{**GOOD, **bad})
+
+
+def test_hold_at_rest_defers_the_departure_and_a_short_one_changes_nothing():
+    # Held from the start to the update at 1.0 s: the clock runs the 0.5 s start delay and
+    # stops at the departure, so the plan leaves 0.5 s late: at 1.0 + tau it is where it
+    # was at 0.5 + tau, the path's end 0.5 s later (+inf while held). A hold within the
+    # dwell at waypoint 1 (3.2 - 3.5 s, shifted: 3.7 - 4.0 s) that ends before it changes
+    # nothing.
+    chain = make_chain()
+    simulator = Simulator(chain)
+    context = simulator.get_mutable_context()
+    chain.GetInputPort("pause").FixValue(context, [0.0])
+    hold = chain.GetInputPort("hold")
+    hold.FixValue(context, [1.0])
+    end = chain.GetOutputPort("path_end")
+    simulator.AdvanceTo(0.7)
+    np.testing.assert_allclose(chain.GetOutputPort("r_d").Eval(context), P0, atol=1e-12)
+    assert end.Eval(context)[0] == math.inf
+    simulator.AdvanceTo(1.0)
+    hold.FixValue(context, [0.0])
+    simulator.AdvanceTo(2.0)
+    expected = chain.evaluate(1.5)
+    for name, value in zip(("r_d", "dr_d", "ddr_d"), expected):
+        np.testing.assert_allclose(chain.GetOutputPort(name).Eval(context), value, atol=1e-12)
+    assert end.Eval(context)[0] == pytest.approx(DURATION + 0.5, abs=1e-9)
+    simulator.AdvanceTo(3.8)
+    hold.FixValue(context, [1.0])
+    simulator.AdvanceTo(3.95)
+    hold.FixValue(context, [0.0])
+    simulator.AdvanceTo(5.0)
+    np.testing.assert_allclose(chain.GetOutputPort("r_d").Eval(context), chain.evaluate(4.5)[0],
+                               atol=1e-12)
+    assert end.Eval(context)[0] == pytest.approx(DURATION + 0.5, abs=1e-9)
+
+
+def test_hold_under_way_lets_the_motion_end_and_holds_the_next_departure():
+    # Held from the update at 1.0 s (0.5 s into segment 0): the segment runs on to
+    # waypoint 1 (3.2 s), its 0.3 s dwell runs out and the clock stops at 3.5 s.
+    chain = make_chain()
+    simulator = Simulator(chain)
+    context = simulator.get_mutable_context()
+    chain.GetInputPort("pause").FixValue(context, [0.0])
+    chain.GetInputPort("hold").FixValue(context, [0.0])
+    simulator.AdvanceTo(1.0)
+    chain.GetInputPort("hold").FixValue(context, [1.0])
+    simulator.AdvanceTo(2.0)
+    np.testing.assert_allclose(chain.GetOutputPort("r_d").Eval(context), chain.evaluate(2.0)[0],
+                               atol=1e-12)
+    simulator.AdvanceTo(4.0)
+    np.testing.assert_allclose(chain.GetOutputPort("r_d").Eval(context), P1, atol=1e-12)
+    assert chain.GetOutputPort("path_end").Eval(context)[0] == math.inf
+
+
+def wave_plan(q0, length, amplitude, normals_tilt):
+    """A leg along +y from ``q0`` over ``length`` m whose targets leave the chord along +x
+    by amplitude sin(pi s / length), every 10 mm; the normals turn about z from +x by
+    ``normals_tilt`` rad at the start to -``normals_tilt`` at the end."""
+    s = np.linspace(0.0, length, int(round(length / 0.01)) + 1)
+    points = q0 + np.c_[amplitude * np.sin(np.pi * s / length), s, np.zeros_like(s)]
+    angle = normals_tilt * (1 - 2 * s / length)
+    normals = np.c_[np.cos(angle), np.sin(angle), np.zeros_like(s)]
+    return SurfacePlan(legs=((points, normals),), offset_W=np.array([1.0, 0.0, 0.0]))
+
+
+def test_a_plan_continues_the_scan_along_its_legs_on_the_surface():
+    # The scan P0 -> P1 (1 m along x at V: 2.7 s), then, at rest there, the plan: a
+    # connector P1 -> Q0 and the leg over 0.3 m with a 5 mm wave, its normals turning.
+    q0, length = P1 + [0.0, 0.1, 0.0], 0.3
+    source = TrajectorySource([P0, P1], v_max=V, a_max=A, j_max=J, accepts_plan=True,
+                              normal_lead_s=0.1)
+    assert source.num_input_ports() == 3
+    simulator = Simulator(source)
+    context = simulator.get_mutable_context()
+    for name in ("pause", "hold"):
+        source.GetInputPort(name).FixValue(context, [0.0])
+    plan_port = source.GetInputPort("plan")
+    plan_port.FixValue(context, SurfacePlan())
+    port = {name: source.GetOutputPort(name) for name in
+            ("r_d", "dr_d", "normal_ref", "path_end", "stage")}
+    simulator.AdvanceTo(1.0)
+    assert port["stage"].Eval(context)[0] == 0 and port["path_end"].Eval(context)[0] == math.inf
+    assert np.all(np.isnan(port["normal_ref"].Eval(context)))
+    simulator.AdvanceTo(3.5)  # the scan ended at 2.7 s: waiting at P1
+    assert port["stage"].Eval(context)[0] == 1
+    np.testing.assert_allclose(port["r_d"].Eval(context), P1, atol=1e-12)
+    plan = wave_plan(q0, length, 0.005, 0.1)
+    plan_port.FixValue(context, plan)
+    points, normals = plan.legs[0]
+    simulator.AdvanceTo(3.6)
+    assert port["stage"].Eval(context)[0] == 2
+    np.testing.assert_allclose(port["normal_ref"].Eval(context), normals[0], atol=1e-12)
+    end = port["path_end"].Eval(context)[0]
+    assert 3.6 < end < 3.6 + 3.0
+    r, speed = [], []
+    while context.get_time() < end + 0.2:
+        simulator.AdvanceTo(context.get_time() + DT)
+        r.append(port["r_d"].Eval(context).copy())
+        speed.append(np.linalg.norm(port["dr_d"].Eval(context)))
+    r = np.array(r)
+    # Every target is passed (within a period's travel), at most at V, the end at rest.
+    gaps = np.min(np.linalg.norm(r[:, None, :] - points[None, :, :], axis=2), axis=0)
+    assert gaps.max() <= V * DT
+    assert max(speed) <= V * (1 + 1e-9) and speed[-1] == 0.0
+    np.testing.assert_allclose(r[-1], points[-1], atol=1e-12)
+    np.testing.assert_allclose(port["normal_ref"].Eval(context), normals[-1], atol=1e-12)
+    assert port["path_end"].Eval(context)[0] == end

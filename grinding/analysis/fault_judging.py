@@ -73,7 +73,7 @@ from grinding.model.operating_point import OperatingPoint
 from grinding.model.robot import TCP_FRAME, arm_joints
 from grinding.plant.wall import X_W_surface, inward_normal_W
 from grinding.scenario import Faults
-from grinding.systems.safety.supervisor import backoff_duration, quintic_stop
+from grinding.systems.safety.supervisor import backoff_duration, safe_state_s
 
 RECOVERY_BAND_N = 5.0
 """N: the force error band a run must return to, and stay in."""
@@ -133,16 +133,6 @@ def detection_s(op: OperatingPoint, cause: str) -> float:
             "encoders_nonfinite": v.encoder_frozen_samples * h,
             "encoders_frozen": v.encoder_frozen_samples * h,
             "radars_dark": op.radars_dark_s}[cause]
-
-
-def safe_state_s(op: OperatingPoint) -> float:
-    """s: at most how long from the trip until the safe state holds: the release (the
-    ForceLimiter's highest command, ``op.trip_force``, or the longest stop from the task's
-    top speed and acceleration, within its limits) and the back-off."""
-    t, v = op.scenario.task, op.scenario.safety.supervisor
-    release = op.trip_force / v.release_rate
-    stop = quintic_stop([t.v_max, 0, 0], [t.a_max, 0, 0], t.a_max, t.j_max, release)[0]
-    return stop + backoff_duration(v.backoff, t.v_max, t.a_max, t.j_max)
 
 
 def _sensor_faults(f: Faults) -> bool:

@@ -17,11 +17,11 @@ With an area task, ``removal`` rates the removal map (``removal_metrics``).
 """
 
 import json
+import math
 from pathlib import Path
 
 import numpy as np
 
-from grinding.diagram import make_trajectory
 from grinding.plant.contact_monitor import SIGNALS
 from grinding.simulate import Run
 from grinding.systems.safety.supervisor import CAUSES
@@ -78,6 +78,13 @@ def safe_stop(run: Run):
     return {"cause": CAUSES[int(status[-1, 0]) - 1], "t_s": float(status[-1, 1])}
 
 
+def path_end(run: Run) -> float:
+    """s: when the path ended (the trajectory's ``path_end`` at the run's last sample:
+    later than planned by every pause and hold), +inf if it had not."""
+    ends = run.logs["path_end"][:, 0]
+    return float(ends[-1]) if len(ends) and ends[-1] <= run.t[-1] else math.inf
+
+
 def windows(run: Run) -> dict:
     """Boolean masks over ``run.t``: free, contact, impact, steady; each ends where the
     supervisor tripped (what follows is the safe state, not grinding)."""
@@ -88,12 +95,10 @@ def windows(run: Run) -> dict:
     t_contact = t[np.argmax(in_contact)] if in_contact.any() else np.inf
     t_impact = run.logs["t_impact"][-1, 0] if len(t) else np.nan
     t_impact = t_impact if np.isfinite(t_impact) else t_contact
-    # The path's end, later by the time the approach was held (the plan's clock paused).
-    paused = np.count_nonzero(run.logs["pause"] > 0.5) * run.scenario.controller.control_period
-    t_end = make_trajectory(run.op).duration() + paused
+    t_end = path_end(run)
     steady_start = t_impact + run.scenario.task.force_ramp_s + SETTLE_AFTER_RAMP_S
     return dict(
-        t_contact=t_contact, t_impact=t_impact,
+        t_contact=t_contact, t_impact=t_impact, t_end=t_end,
         free=(t < t_contact) & grinding,
         contact=(t >= t_contact) & in_contact & grinding,
         impact=(t >= t_contact) & (t <= t_contact + IMPACT_WINDOW_S) & grinding,
@@ -230,6 +235,7 @@ def compute_metrics(run: Run) -> dict:
     return {
         "transition": s.controller.transition,
         "completed": run.failure is None and stop is None,
+        "path_ended": bool(math.isfinite(w["t_end"])),
         "failure": run.failure or (stop and f"safe stop at t = {stop['t_s']:.3f} s: "
                                            f"{stop['cause']} (the run went on in the safe "
                                            "state to its end)"),
@@ -284,7 +290,7 @@ def in_area(run: Run) -> np.ndarray:
 def removal_metrics(run: Run, t_contact: float) -> dict:
     """The removal map against the task (units in the keys): ``coverage``, the share of
     the area's cells ground at least task.target_depth deep; ``depth_uniformity``, the
-    depth's std / mean inside the area; ``overgrind_max_mm``, the deepest cut beyond the
+    depth's std / mean inside the area; its mean, least and deepest; ``overgrind_max_mm``, the deepest cut beyond the
     target inside the area; ``depth_max_outside_area_mm``, the deepest cut beside it (the
     lead-in, the turns, the disc's reach past the edges); ``time_to_cover_s``, from the
     first contact to the moment the last of the area's covered cells reached the target
@@ -301,6 +307,7 @@ def removal_metrics(run: Run, t_contact: float) -> dict:
         "depth_uniformity": float(np.std(d) / mean) if mean > 0 else float("nan"),
         "depth_mean_in_area_mm": 1e3 * mean,
         "depth_min_in_area_mm": 1e3 * float(np.min(d)),
+        "depth_max_in_area_mm": 1e3 * float(np.max(d)),
         "overgrind_max_mm": 1e3 * max(0.0, float(np.max(d)) - m["target_depth"]),
         "depth_max_outside_area_mm": 1e3 * float(np.max(outside)) if outside.size else 0.0,
         "time_to_cover_s": float(np.max(reached) - t_contact) if reached.size else None,

@@ -23,9 +23,12 @@ from grinding.diagram.telemetry import add_telemetry
 from grinding.diagram.wiring import open_wiring
 from grinding.model.gains import gains_from_bandwidth
 from grinding.model.operating_point import OperatingPoint, as_operating_point
-from grinding.planning import raster
+from grinding.planning import raster, scan
+from grinding.planning.height_map import Grid
+from grinding.plant.removal_map import preston_coefficient
 from grinding.systems.estimation.joint_state_observer import JointStateObserver
 from grinding.systems.estimation.normal_force_estimator import NormalForceEstimator
+from grinding.systems.estimation.surface_map import SurfaceMap
 from grinding.systems.estimation.wall_estimator import WallEstimator
 from grinding.systems.estimation.wrench_filter import WrenchFilter
 from grinding.systems.paper.arm_model import ArmModel
@@ -37,6 +40,8 @@ from grinding.systems.paper.selection_blender import SelectionBlender
 from grinding.systems.paper.tool_kinematics import ToolKinematics
 from grinding.systems.paper.trajectory_source import TrajectorySource
 from grinding.systems.paper.wrist_admittance import WristAdmittance
+from grinding.systems.planning.plan_clock import PlanClock
+from grinding.systems.planning.surface_planner import SurfacePlanner
 from grinding.systems.safety.force_limiter import ForceLimiter
 from grinding.systems.safety.ft_tare import FtTare
 from grinding.systems.safety.joint_limit_guard import JointLimitGuard
@@ -65,7 +70,14 @@ LOOPS = (
     ("direct_kinematics.v_tcp", "position_control_loop.v_measured"),
     ("radar_orientation.d_wall", "selection_blender.d_wall"),
     ("radar_orientation.valid", "selection_blender.radars_valid"),
-    ("selection_blender.pause", "trajectory_generator.pause"),
+    ("selection_blender.pause", "plan_clock.blind"),
+    ("trajectory_generator.stage", "plan_clock.stage"),
+    ("normal_force_estimator.f_normal", "plan_clock.normal_force"),
+    ("force_control_loop.f_d", "plan_clock.f_d"),
+    ("force_control_loop.t_impact", "plan_clock.t_impact"),
+    ("plan_clock.pause", "trajectory_generator.pause"),
+    ("plan_clock.hold", "trajectory_generator.hold"),
+    ("plan_clock.blind_hold", "supervisor.blind_hold"),
     ("normal_force_estimator.stiffness", "force_control_loop.stiffness"),
     ("normal_force_estimator.f_normal", "selection_blender.normal_force_measured"),
     ("normal_force_estimator.f_normal", "force_control_loop.normal_force_measured"),
@@ -75,6 +87,8 @@ LOOPS = (
     ("position_control_loop.alpha_v", "hybrid_force_position_law.alpha_v"),
     ("force_control_loop.f_cmd", "force_limiter.f_cmd"),
     ("radar_orientation.theta", "orientation_command.theta"),
+    ("trajectory_generator.normal_ref", "orientation_command.normal_ref"),
+    ("radar_orientation.feature", "orientation_command.feature"),
     ("radar_orientation.normal", "normal_force_estimator.normal"),
     ("radar_orientation.valid", "orientation_command.valid"),
     ("orientation_command.q_cmd", "wrist_admittance.q_cmd"),
@@ -83,8 +97,22 @@ LOOPS = (
     ("joint_torques.y0", "joint_limit_guard.tau"),
     ("joint_limit_guard.tau", "joint_state_observer.tau"),
 )
-"""(source, destination) "system.port": the loops of Fig. 2 and Fig. 3 (any may be left
-open, ``open_signals``)."""
+"""(source, destination) "system.port": the loops of Fig. 2 and Fig. 3 and the plan's clock
+(any may be left open, ``open_signals``)."""
+MAP_LOOPS = (
+    ("arm_model.arm_state", "surface_map.arm_state"),
+    ("normal_force_estimator.f_normal", "surface_map.normal_force"),
+    ("normal_force_estimator.stiffness", "surface_map.stiffness"),
+    ("radar_orientation.misfit", "surface_map.misfit"),
+    ("surface_map.height_map", "surface_planner.height_map"),
+    ("trajectory_generator.stage", "surface_planner.stage"),
+    ("surface_planner.plan", "trajectory_generator.plan"),
+)
+"""With an area planned on the map (``task.planner``: map): the surface map from the radars
+and the contact, the planner on it once the scan is over, its plan to the trajectory."""
+MAP_CELL = 0.01
+"""m: the height map's cells: the disc's footprint (r 90 mm) spans 18 of them, a 0.3 m
+wave 30."""
 COMMAND_SOURCES = ("trajectory_generator",) * 3 + ("force_limiter", "selection_blender",
                                                    "selection_blender")
 COMMAND_READERS = ("position_control_loop",) * 3 + ("hybrid_force_position_law",) * 3
@@ -97,13 +125,41 @@ OUTPUTS = {"actuation": "joint_limit_guard.tau", "joint_guard_active": "joint_li
            "drive_stop": "supervisor.drive_stop"}
 
 
+def mapped(op: OperatingPoint) -> bool:
+    """Whether the task's area is planned on the surface map (scan, then plan)."""
+    return op.scenario.task.area is not None and op.scenario.task.planner == "map"
+
+
+def radar_uv(op: OperatingPoint) -> np.ndarray:
+    """m (4 x 2): the radars' origins from the tcp along and across the task's area, with the
+    tool as it starts."""
+    o_T = np.c_[np.full(4, -op.radar_setback), op.radar_yz]
+    return o_T @ op.start.R_WT.T @ np.column_stack(raster.axes(op.scenario.task.area))
+
+
 def make_trajectory(op_or_scenario) -> TrajectorySource:
-    """The task's path from the tcp's start: its waypoints, or the raster of its area."""
+    """The task's path from the tcp's start: its waypoints, the raster of its area on the
+    nominal plane, or the scan of its area that the plan made on the map continues."""
     op = as_operating_point(op_or_scenario)
-    task = op.scenario.task
+    s = op.scenario
+    task, period = s.task, s.controller.control_period
+    if mapped(op):
+        waypoints = scan.scan_path(task, op.p_start, radar_uv(op), op.disc_radius)
+        speeds = [task.v_max] + [task.scan_speed] * (len(waypoints) - 2)
+        return TrajectorySource(waypoints, speeds, task.a_max, task.j_max,
+                                control_period_s=period, accepts_plan=True,
+                                normal_lead_s=1.0 / s.controller.wrist.orientation_gain)
     waypoints, dwell_s = raster.path(task, op.p_start)
     return TrajectorySource(waypoints, task.v_max, task.a_max, task.j_max, dwell_s=dwell_s,
-                            control_period_s=op.scenario.controller.control_period)
+                            control_period_s=period)
+
+
+def map_grid(op: OperatingPoint) -> Grid:
+    """The height map's grid: the task's area and, all round, the passes' overlap and a
+    disc's radius (every point under the disc on a pass), in ``MAP_CELL`` cells."""
+    task = op.scenario.task
+    return Grid.around(task.area, raster.normal(task.area, op.p_start), MAP_CELL,
+                       margin=task.overlap + op.disc_radius + 2 * MAP_CELL)
 
 
 def build_controller(op_or_scenario, *, open_signals=(),
@@ -124,11 +180,13 @@ def build_controller(op_or_scenario, *, open_signals=(),
         step(builder, op, add)
     connect, check = open_wiring(builder, open_signals)
     wire(builder, builder.Connect, SENSING)
-    wire(builder, connect, LOOPS)
+    wire(builder, connect, LOOPS + (MAP_LOOPS if mapped(op) else ()))
     wire_command(builder, connect)
     for name, reader in INPUTS.items():
         builder.ExportInput(port(builder, f"{reader}.{name}", "input"), name)
         builder.ConnectInput(name, port(builder, f"supervisor.{name}", "input"))
+    if mapped(op):
+        builder.ConnectInput("ranges", port(builder, "surface_map.ranges", "input"))
     for name, source in OUTPUTS.items():
         builder.ExportOutput(port(builder, source, "output"), name)
     add.check_used()
@@ -187,12 +245,33 @@ def add_estimators(builder: DiagramBuilder, op: OperatingPoint, add) -> None:
         lead_s=1.0 / c.wrist.orientation_gain, control_period_s=period,
         max_range=sensors.radars.max_range))
     add("wrench_filter", WrenchFilter(c.wrench_filter_hz, period))
+    if mapped(op):
+        add("surface_map", SurfaceMap(
+            op.radar_setback, op.radar_yz, map_grid(op), range_noise_std=sensors.radars.noise_std,
+            sample_delay_s=period, control_period_s=period,
+            max_range=sensors.radars.max_range, contact_force=c.contact_force_threshold))
 
 
 def add_motion(builder: DiagramBuilder, op: OperatingPoint, add) -> None:
-    """The path (the trajectory generator), the tcp's direct kinematics and the position
-    loop (eq. 8, critically damped at ``controller.position_bandwidth``)."""
+    """The path (the trajectory generator; with an area planned on the map, the planner),
+    the plan's clock, the tcp's direct kinematics and the position loop (eq. 8, critically
+    damped at ``controller.position_bandwidth``)."""
+    s = op.scenario
+    c, task, period = s.controller, s.task, s.controller.control_period
     add("trajectory_generator", make_trajectory(op))
+    add("plan_clock", PlanClock(task.force, c.plan_clock.band, c.plan_clock.settle_s,
+                                c.plan_clock.max_wait_s, control_period_s=period))
+    if mapped(op):
+        R = op.disc_radius
+        d = s.disturbance
+        add("surface_planner", SurfacePlanner(
+            task, map_grid(op), radius=R, stiffness=op.nominal_stiffness / (np.pi * R**2),
+            omega=d.omega_0, preston_k=preston_coefficient(task.force, task.v_max, d.omega_0,
+                                                           R, d.depth_of_cut),
+            radar_uv=radar_uv(op), stand_off=float(raster.normal(task.area, op.p_start)
+                                                   @ (np.asarray(task.area.origin)
+                                                      - op.p_start)),
+            control_period_s=period))
     add("direct_kinematics", ToolKinematics())
     K_Pr, K_Dr = gains_from_bandwidth(op.scenario.controller.position_bandwidth)
     add("position_control_loop", PositionLoop(K_Pr, K_Dr))

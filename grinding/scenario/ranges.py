@@ -259,8 +259,11 @@ def check_area(t: Task) -> None:
         require(finite(v) and v > 0, f"task.{f}", v, "a positive length, m")
     require(finite(t.overlap) and t.overlap >= 0, "task.overlap", t.overlap,
             "a non-negative length, m")
+    require(t.planner in ("map", "plane"), "task.planner", t.planner, "'map' or 'plane'")
     require(finite(t.coverage_target) and 0 < t.coverage_target <= 1, "task.coverage_target",
             t.coverage_target, "in (0, 1]")
+    require(finite(t.scan_speed) and 1e-3 <= t.scan_speed <= 2.0, "task.scan_speed",
+            t.scan_speed, "in [0.001, 2] m/s")
     if t.area is None:
         return
     for f in ("origin", "along", "across"):

@@ -235,9 +235,8 @@ class Task:
     settle_s: float = 0.5
     """s simulated after the path ends."""
     area: typing.Optional[Area] = None
-    """An area to grind (``grinding.planning.raster``): its raster of passes replaces
-    ``waypoints``,
-    ``dwell_s[0]`` is the dwell at the approach, and the run writes the removal map."""
+    """An area to grind: its passes (``planner``) replace ``waypoints`` and the run writes
+    the removal map."""
     pass_spacing: float = 0.09
     """m: at most this between the passes' centre lines (evenly spread from one edge of
     the area to the other)."""
@@ -254,6 +253,15 @@ class Task:
     """The share of the area's cells to grind at least ``target_depth`` deep: the planner
     on the map spaces its passes for it (a line under each pass's centre, where the disc
     barely moves against the wall, may stay a little short)."""
+    planner: str = "map"
+    """With an area: ``map``, scan the area with the radars at stand-off, then plan the
+    passes on the surface seen (``grinding.planning.scan``, ``grinding.planning.
+    surface_raster``): spacing, heights and the disc's normal from it, the approach where
+    the radars see the wall; ``plane``, the raster on the area's nominal plane
+    (``grinding.planning.raster``), ``pass_spacing`` apart, ``dwell_s[0]`` at the approach."""
+    scan_speed: float = 0.2
+    """m/s: the scan's feed at stand-off (``planner: map``): the radars sample every 2 mm at
+    their 100 Hz, a fifth of the map's 10 mm cells."""
 
 
 @dc.dataclass

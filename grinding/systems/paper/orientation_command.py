@@ -113,6 +113,8 @@ class OrientationCommand(LeafSystem):
         - theta
         - valid
         - arm_state
+        - normal_ref
+        - feature
         output_ports:
         - q_cmd
         - axis_W
@@ -120,15 +122,22 @@ class OrientationCommand(LeafSystem):
     **Ports.** ``theta`` (2, rad): (theta_y, theta_z) from WallEstimator, the rotation
     of the tool about y_T, z_T that brings its disc axis x_T onto the wall normal (eq. 21).
     ``valid`` (1): 1 when theta is usable. ``arm_state`` (abstract ``ArmState``): the
-    model of the arm at the encoders' reading (``ArmModel``: q, R_WT, R_WP). ``q_cmd``
+    model of the arm at the encoders' reading (``ArmModel``: q, R_WT, R_WP).
+    ``normal_ref`` (3): the disc's normal the plan asks, in W (TrajectorySource's, from the
+    surface the scan saw); non-finite: none. ``feature`` (4): WallEstimator's per radar (0:
+    the radar sees the surface the fit describes). ``q_cmd``
     (3, rad): the command of joints 4-6 for WristAdmittance (eq. 19). ``axis_W`` (3): the
     disc-axis direction it holds, in W. Both outputs are discrete state (no feedthrough).
 
     **State: the desired disc axis n_d in W**, initialized to the measured x_T. At each
-    ``control_period_s`` h with a valid estimate, the radars' wall normal in W,
-    n_wall = R_WT wall_normal_in_tool(theta), pulls it: n_d <- unit(n_d + (1 - exp(-gain h))
-    (n_wall - n_d)), the turn limited to ``max_rate`` h. Without a valid estimate n_d holds:
-    the tool keeps its direction in the world while the radars cannot see the wall.
+    ``control_period_s`` h the normal it is to take, n_wall, pulls it: n_d <- unit(n_d +
+    (1 - exp(-gain h)) (n_wall - n_d)), the turn limited to ``max_rate`` h. n_wall is the
+    plan's ``normal_ref`` where it gives one, but near a feature (a radar flagged) with a
+    valid estimate, where the estimator's fit, which leaves the feature out, follows the
+    wall under the disc as it is now: then, and without a plan, the radars' wall normal
+    R_WT wall_normal_in_tool(theta); the lag and the rate limit smooth the change from one
+    to the other. With neither (no plan, no valid estimate) n_d holds: the tool keeps its
+    direction in the world while the radars cannot see the wall.
 
     **Command.** The wrist's roles (``roles``, ``grinding.model.arm_state.WristRoles``):
     the axle joint keeps its initial command (it absorbs the grinding torque, Fig. 16); every
@@ -168,6 +177,8 @@ class OrientationCommand(LeafSystem):
         self._valid_port = self.DeclareVectorInputPort(name="valid", size=1)
         self._state_port = self.DeclareAbstractInputPort(
             "arm_state", AbstractValue.Make(ArmState(np.zeros(6), np.zeros(6))))
+        self._normal_ref_port = self.DeclareVectorInputPort(name="normal_ref", size=3)
+        self._feature_port = self.DeclareVectorInputPort(name="feature", size=4)
         self._q_cmd_index = self.DeclareDiscreteState(_N)
         self._axis_index = self.DeclareDiscreteState(3)  # n_d
         self._axle_index = self.DeclareDiscreteState(2)  # [the axle's command, initialized]
@@ -239,10 +250,10 @@ class OrientationCommand(LeafSystem):
         if initialized < 0.5:  # first finite measurement: hold the tool where it is
             n_d, q_axle = R_WT[:, 0].copy(), q_w[self._axle]
             discrete_state.set_value(self._axle_index, [q_axle, 1.0])
-        theta = self._theta_port.Eval(context)
-        if (turn and self._valid_port.Eval(context)[0] > 0.5
-                and math.isfinite(theta[0]) and math.isfinite(theta[1])):
-            n_d = self._turn(n_d, R_WT @ wall_normal_in_tool(theta))
+        if turn:
+            n_wall = self._target(context, R_WT)
+            if n_wall is not None:
+                n_d = self._turn(n_d, n_wall)
         n_F = arm.R_WP.T @ n_d
         if self._R_WF_from_P is not None:
             n_F = self._R_WF_from_P.T @ n_F
@@ -258,6 +269,18 @@ class OrientationCommand(LeafSystem):
         discrete_state.set_value(self._axis_index, n_d)
         discrete_state.set_value(
             self._q_cmd_index, np.minimum(np.maximum(q_cmd, self._q_lower), self._q_upper))
+
+    def _target(self, context, R_WT):
+        """The normal n_d is to take (W): the plan's, the estimator's near a feature or
+        without a plan, or None."""
+        theta = self._theta_port.Eval(context)
+        estimated = (self._valid_port.Eval(context)[0] > 0.5
+                     and math.isfinite(theta[0]) and math.isfinite(theta[1]))
+        n_ref = self._normal_ref_port.Eval(context)
+        planned = math.isfinite(n_ref[0] + n_ref[1] + n_ref[2])
+        if planned and not (estimated and np.any(self._feature_port.Eval(context) != 0.0)):
+            return n_ref / math.sqrt(n_ref @ n_ref)
+        return R_WT @ wall_normal_in_tool(theta) if estimated else None
 
     def _turn(self, n_d, n_wall):
         """n_d moved towards n_wall by the lag, its turn limited to max_rate h."""

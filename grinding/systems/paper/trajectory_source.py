@@ -5,6 +5,7 @@ import dataclasses
 import math
 
 import numpy as np
+from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem
 from ruckig import (
     InputParameter,
@@ -15,7 +16,9 @@ from ruckig import (
     Trajectory,
 )
 
+from grinding.planning.surface_raster import SurfacePlan
 from grinding.systems.arguments import number
+from grinding.systems.paper.plan_timeline import PlanTimeline
 
 # Floor for the per-axis limits, relative to the Cartesian limit, for an axis that does
 # not move in a segment. ruckig 0.19.4 accepts zero limits (it checks >= 0), but the floor
@@ -125,33 +128,62 @@ class TrajectorySource(LeafSystem):
     the plan at that time, computed once per period, without depending on the context's
     time (between samples they hold the next sample's values).
 
+    **Hold.** While the ``hold`` input is 1 the plan does not set off again: the clock runs
+    (a motion under way ends, a dwell runs out) up to the next departure and stops there.
+    The plan clock holds the departure from the approach until the force is in its band, so
+    a dwell that already waits long enough is not lengthened.
+
+    **A plan made during the run** (``accepts_plan``): the waypoints are a scan; at their
+    end the clock waits for the ``plan`` input (``grinding.planning.surface_raster.
+    SurfacePlan``, from the SurfacePlanner), then runs its legs from there
+    (``grinding.systems.paper.plan_timeline``: each rest to rest along a polyline on the
+    surface), kept in the context's abstract state, taken in by a periodic unrestricted
+    update (before the outputs' update of the same time reads it).
+
     .. pydrake_system::
 
         name: TrajectorySource
         input_ports:
         - pause
+        - hold
+        - plan
         output_ports:
         - r_d
         - dr_d
         - ddr_d
+        - normal_ref
+        - path_end
+        - stage
 
-    Input port: ``pause`` (1): 1 stops the internal clock, 0 runs it (only sampled).
+    Input ports: ``pause`` (1): 1 stops the internal clock, 0 runs it (only sampled);
+    ``hold`` (1): 1 holds the next departure (above); ``plan`` (abstract ``SurfacePlan``,
+    only with ``accepts_plan``).
 
-    Output ports (all 3-vectors, expressed in the world frame W):
+    Output ports (the 3-vectors expressed in the world frame W):
 
     - ``r_d``: desired tool centre point position p_WT (m).
     - ``dr_d``: desired velocity v_WT (m/s).
     - ``ddr_d``: desired acceleration a_WT (m/s^2).
+    - ``normal_ref`` (3): the disc's unit normal the plan asks ``normal_lead_s`` ahead of
+      the clock (the orientation command's lag); NaN where the plan gives none (the
+      waypoints, the scan).
+    - ``path_end`` (1, s): the time the path ends as planned now (its duration plus the
+      time held), +inf while held or waiting for a plan; once ended, when it did.
+    - ``stage`` (1): 0 on the scan, 1 at its end waiting for the plan, 2 on the plan (a
+      trajectory of waypoints alone: 2 throughout).
 
     Args:
         waypoints: N >= 2 points p_WT (m), shape (N, 3); consecutive points must differ.
-        v_max: limit on the Cartesian speed (m/s), > 0.
+        v_max: limit on the Cartesian speed (m/s), > 0; or one per segment (N - 1); a
+            plan's legs move at the first.
         a_max: limit on the Cartesian acceleration norm (m/s^2), > 0.
         j_max: limit on the Cartesian jerk norm (m/s^3), > 0.
         dwell_s: N-1 times (s, >= 0) to wait at rest after reaching waypoints 1..N-1;
             zeros when None.
         start_delay_s: time (s, >= 0) at rest on waypoints[0] before the first segment.
         control_period_s: period (s, > 0) at which ``pause`` is sampled.
+        accepts_plan: whether the waypoints are a scan the ``plan`` input continues.
+        normal_lead_s: how far ahead (s, >= 0) ``normal_ref`` looks.
 
     Raises:
         ValueError: on a bad argument (the message names it).
@@ -159,7 +191,7 @@ class TrajectorySource(LeafSystem):
     """
 
     def __init__(self, waypoints, v_max, a_max, j_max, dwell_s=None, start_delay_s=0.0,
-                 control_period_s=1e-3):
+                 control_period_s=1e-3, accepts_plan=False, normal_lead_s=0.0):
         super().__init__()
         try:
             points = np.array(waypoints, dtype=float)
@@ -180,12 +212,17 @@ class TrajectorySource(LeafSystem):
                 f"waypoints[{i}] and waypoints[{i + 1}] coincide; consecutive waypoints "
                 "must differ (use dwell_s to wait at a point)"
             )
+        n_seg = points.shape[0] - 1
+        speeds = np.ravel(np.asarray(v_max, dtype=object))
+        if len(speeds) not in (1, n_seg):
+            raise ValueError(f"v_max must be one speed or {n_seg}, one per segment, got "
+                             f"{v_max!r}")
+        speeds = [number(v, "v_max", above=0.0, unit="m/s") for v in speeds]
         limits = np.array([
-            number(v_max, "v_max", above=0.0, unit="m/s"),
+            speeds[0],
             number(a_max, "a_max", above=0.0, unit="m/s^2"),
             number(j_max, "j_max", above=0.0, unit="m/s^3"),
         ])
-        n_seg = points.shape[0] - 1
         dwell = (
             np.zeros(n_seg)
             if dwell_s is None
@@ -194,8 +231,11 @@ class TrajectorySource(LeafSystem):
         delay = number(start_delay_s, "start_delay_s", minimum=0.0, unit="s")
 
         self._waypoints = points
+        self._limits = limits
         self._segments = [
-            self._plan_segment(i, points[i], points[i + 1], limits) for i in range(n_seg)
+            self._plan_segment(i, points[i], points[i + 1],
+                               np.r_[speeds[min(i, len(speeds) - 1)], limits[1:]])
+            for i in range(n_seg)
         ]
         # Departure time of each segment and arrival time at each waypoint.
         self._t_depart = np.empty(n_seg)
@@ -209,16 +249,29 @@ class TrajectorySource(LeafSystem):
         self._duration = t
 
         self._pause_port = self.DeclareVectorInputPort(name="pause", size=1)
+        self._hold_port = self.DeclareVectorInputPort(name="hold", size=1)
         self._h = number(control_period_s, "control_period_s", above=0.0, unit="s")
+        self._lead = number(normal_lead_s, "normal_lead_s", minimum=0.0, unit="s")
         # [lag (s): time lost to pauses; tau_hold (s): the held clock, NaN while running]
         self._clock_index = self.DeclareDiscreteState(np.array([0.0, np.nan]))
         # Default values: the plan at t = 0, so that the other blocks' initialization events
         # (which read these outputs before this one's own) see the start of the plan.
         self._output_indices = [self.DeclareDiscreteState(value) for value in self.evaluate(0.0)]
+        self._plan_index = None
+        if accepts_plan:
+            self._plan_port = self.DeclareAbstractInputPort(
+                "plan", AbstractValue.Make(SurfacePlan()))
+            self._plan_index = self.DeclareAbstractState(AbstractValue.Make(None))
+            self.DeclarePeriodicUnrestrictedUpdateEvent(self._h, 0.0, self._take_plan)
+        # [normal_ref (3)], [path_end], [stage], as of the outputs' sample
+        self._progress_indices = [self.DeclareDiscreteState(value) for value in (
+            np.full(3, np.nan), [math.inf if accepts_plan else self._duration],
+            [0.0 if accepts_plan else 2.0])]
         self.DeclareInitializationDiscreteUpdateEvent(update=self._initialize_outputs)
         self.DeclarePeriodicDiscreteUpdateEvent(
             period_sec=self._h, offset_sec=0.0, update=self._update_clock)
-        for name, index in zip(("r_d", "dr_d", "ddr_d"), self._output_indices):
+        for name, index in zip(("r_d", "dr_d", "ddr_d", "normal_ref", "path_end", "stage"),
+                               self._output_indices + self._progress_indices):
             self.DeclareStateOutputPort(name, index)
 
     @staticmethod
@@ -264,28 +317,74 @@ class TrajectorySource(LeafSystem):
     def _update_clock(self, context, discrete_state):
         lag, tau_hold = context.get_discrete_state(self._clock_index).get_value().tolist()
         t = context.get_time()
-        pause = self._pause_port.Eval(context)[0] >= 0.5  # False for NaN: runs
-        if pause and math.isnan(tau_hold):
-            tau_hold = t - lag
-        elif not pause and not math.isnan(tau_hold):
-            lag, tau_hold = t - tau_hold, np.nan
-        discrete_state.set_value(self._clock_index, [lag, tau_hold])
+        timeline = self._timeline(context)
+        held = not math.isnan(tau_hold)
+        tau = tau_hold if held else t - lag
+        stop = self._stop(context, tau, timeline)
         # The next sample time as Drake's periodic event computes it, offset 0.
         t_next = (round(t / self._h) + 1) * self._h
-        self._write_outputs(discrete_state, t_next, lag, tau_hold)
+        if not held and t_next - lag > stop:
+            tau_hold = stop  # held there from the next sample on
+        elif held and stop > tau_hold:
+            lag, tau_hold = t - tau_hold, np.nan  # runs again from where it was held
+        discrete_state.set_value(self._clock_index, [lag, tau_hold])
+        self._write_outputs(context, discrete_state, t_next, lag, tau_hold, timeline)
+
+    def _stop(self, context, tau, timeline):
+        """The clock's time (s) the plan must not pass at tau: now when paused, the next
+        departure when held, the scan's end while no plan came."""
+        if self._pause_port.Eval(context)[0] >= 0.5:  # False for NaN: runs
+            return tau
+        stop = self._duration if self._plan_index is not None and timeline is None \
+            else math.inf
+        if self._hold_port.Eval(context)[0] >= 0.5:
+            if timeline is not None and tau >= self._duration:
+                stop = min(stop, timeline.next_departure(tau))
+            else:
+                k = bisect.bisect_left(self._t_depart, tau)
+                stop = min(stop, self._t_depart[k] if k < len(self._t_depart) else math.inf)
+        return stop
 
     def _initialize_outputs(self, context, discrete_state):
         lag, tau_hold = context.get_discrete_state(self._clock_index).get_value().tolist()
-        self._write_outputs(discrete_state, context.get_time(), lag, tau_hold)
+        self._write_outputs(context, discrete_state, context.get_time(), lag, tau_hold,
+                            self._timeline(context))
 
-    def _write_outputs(self, discrete_state, t, lag, tau_hold):
-        if math.isnan(tau_hold):
-            values = self.evaluate(t - lag)
-        else:
+    def _write_outputs(self, context, discrete_state, t, lag, tau_hold, timeline):
+        held = not math.isnan(tau_hold)
+        tau = tau_hold if held else t - lag
+        on_plan = timeline is not None and tau >= self._duration
+        values = timeline.evaluate(tau) if on_plan else self.evaluate(tau)
+        if held:
             rest = np.zeros(3)
-            values = self.evaluate(tau_hold)[0], rest, rest
+            values = values[0], rest, rest
         for index, value in zip(self._output_indices, values):
             discrete_state.set_value(index, value)
+        normal_index, end_index, stage_index = self._progress_indices
+        if timeline is not None:
+            discrete_state.set_value(normal_index, timeline.normal(tau + self._lead))
+        total = (timeline.duration if timeline is not None
+                 else self._duration if self._plan_index is None else math.inf)
+        ended = context.get_discrete_state(end_index).GetAtIndex(0)
+        if not (ended <= t and tau >= total):
+            discrete_state.set_value(end_index, [math.inf if held else total + lag])
+        stage = (2.0 if self._plan_index is None or on_plan
+                 else 0.0 if tau < self._duration else 1.0)
+        discrete_state.set_value(stage_index, [stage])
+
+    def _timeline(self, context):
+        """The plan's timeline taken in (``PlanTimeline``), or None."""
+        if self._plan_index is None:
+            return None
+        return context.get_abstract_state(self._plan_index).get_value()
+
+    def _take_plan(self, context, state):
+        if self._timeline(context) is not None:
+            return
+        plan = self._plan_port.Eval(context)
+        if plan.legs:
+            state.get_mutable_abstract_state(self._plan_index).set_value(PlanTimeline.of(
+                plan, self._waypoints[-1], self._duration, self._limits, self._plan_segment))
 
     def duration(self):
         """Total time (s) from t = 0 to rest on the last waypoint, delays and dwells included

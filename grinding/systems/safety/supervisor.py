@@ -11,7 +11,8 @@ from grinding.model.robot import NUM_JOINTS
 from grinding.systems.arguments import number
 from grinding.model.arm_state import ArmState
 
-CAUSES = ("ft_nonfinite", "ft_frozen", "encoders_nonfinite", "encoders_frozen", "radars_dark")
+CAUSES = ("ft_nonfinite", "ft_frozen", "encoders_nonfinite", "encoders_frozen", "radars_dark",
+          "blind_hold")
 """What tripped the supervisor; its ``status`` gives the cause's number, 1 + its index."""
 FT_CAUSES = (1, 2)
 ENCODER_CAUSES = (3, 4)
@@ -74,6 +75,17 @@ def backoff_duration(distance, v_max, a_max, j_max):
                (60.0 * distance / j_max) ** (1.0 / 3.0))
 
 
+def safe_state_s(op) -> float:
+    """s: at most how long from a trip until the safe state holds, at the operating point
+    ``op`` (``grinding.model.operating_point``): the release (the ForceLimiter's highest
+    command, ``op.trip_force``, or the longest stop from the task's top speed and
+    acceleration, within its limits) and the back-off."""
+    t, v = op.scenario.task, op.scenario.safety.supervisor
+    release = op.trip_force / v.release_rate
+    stop = quintic_stop([t.v_max, 0, 0], [t.a_max, 0, 0], t.a_max, t.j_max, release)[0]
+    return stop + backoff_duration(v.backoff, t.v_max, t.a_max, t.j_max)
+
+
 def _at(c, tau):
     """(p, v, a) of the quintic of coefficients ``c`` (6 x 3) at ``tau``."""
     powers = tau ** np.arange(6)
@@ -96,6 +108,7 @@ class Supervisor(LeafSystem):
         - t_impact
         - command
         - arm_state
+        - blind_hold
         output_ports:
         - wrench_select
         - command_select
@@ -106,8 +119,10 @@ class Supervisor(LeafSystem):
     **Inputs**, the controller's: ``measured_state`` (12, the encoders [q (rad); v (rad/s)]),
     ``wrench`` (6, the F/T reading as it comes), ``ranges`` (4, m, the radars), ``t_impact``
     (1, s, the force loop's contact time, NaN out of contact), ``command`` (12: the
-    controller's own r_d, dr_d, ddr_d (m, m/s, m/s^2 in W), F_cmd (N), S_f, S_v; ``COMMAND``)
-    and ``arm_state`` (``ArmModel``: the tool's pose).
+    controller's own r_d, dr_d, ddr_d (m, m/s, m/s^2 in W), F_cmd (N), S_f, S_v;
+    ``COMMAND``), ``arm_state`` (``ArmModel``: the tool's pose) and ``blind_hold`` (1: the
+    plan clock's ``pause``, 1 while the plan is held because the radars cannot give the
+    wall's plane before contact).
 
     **Trips** (sample by sample, at the control period h; the first latches):
 
@@ -120,7 +135,10 @@ class Supervisor(LeafSystem):
       plan's dr_d is not zero (a healthy reading then always changes);
     - ``radars_dark``: no radar return at all, in contact (t_impact finite), for longer than
       ``radars_dark_s`` (the caller's: the distance the tool may travel blind at the path's
-      top speed).
+      top speed);
+    - ``blind_hold``: the plan held blind before contact for longer than ``radars_dark_s``
+      (the same spell): nothing ends such a hold but the radars seeing again, and the tool
+      stands in front of a wall it cannot see (an edge, an opening, a fouled radar).
 
     **Safe state, F/T and radars.** The controller keeps the arm (the encoders are sound);
     its command switches to the supervisor's (``command_select``):
@@ -191,14 +209,17 @@ class Supervisor(LeafSystem):
         self._command_in = self.DeclareVectorInputPort("command", sum(COMMAND_SIZES))
         self._arm = self.DeclareAbstractInputPort(
             "arm_state", AbstractValue.Make(ArmState(np.zeros(_N), np.zeros(_N))))
+        self._blind = self.DeclareVectorInputPort("blind_hold", 1)
 
         self._selects = {name: self.DeclareAbstractState(AbstractValue.Make(HEALTHY))
                          for name in ("wrench_select", "command_select", "drive_stop")}
         self._status = self.DeclareDiscreteState([0.0, math.nan])
         self._command = self.DeclareDiscreteState(sum(COMMAND_SIZES))
         # [the cause (0 while healthy); F/T non-finite, F/T repeated, encoders bad, dark in
-        #  contact: samples in a row; the last readings, bit for bit: encoders (12), F/T (6)]
-        self._memory = self.DeclareDiscreteState(np.r_[np.zeros(5), np.full(2 * _N + 6, np.nan)])
+        #  contact: samples in a row; the last readings, bit for bit: encoders (12), F/T (6);
+        #  held blind: samples in a row]
+        self._memory = self.DeclareDiscreteState(np.r_[np.zeros(5), np.full(2 * _N + 6, np.nan),
+                                                       0.0])
         # [n (3), F_0, S_f, S_v, T_1, t_2 (NaN until the back-off starts), r_2 (3),
         #  the stop's quintic coefficients (18)]
         self._plan = self.DeclareDiscreteState(np.full(29, np.nan))
@@ -218,7 +239,7 @@ class Supervisor(LeafSystem):
             return
         x, u = self._x.Eval(context), self._u.Eval(context)
         x_same = x.tobytes() == memory[5:17].tobytes()  # (the last one stored is finite)
-        u_same = u.tobytes() == memory[17:].tobytes()
+        u_same = u.tobytes() == memory[17:23].tobytes()
         x_finite = x_same or math.isfinite(x.sum())
         u_finite = u_same or math.isfinite(u.sum())
         _, ft_nan, ft_same, enc_bad, dark = memory[:5].tolist()
@@ -228,14 +249,17 @@ class Supervisor(LeafSystem):
                   else 0.0,
                   0.0 if (self._ranges.Eval(context) < math.inf).any()
                   else dark + math.isfinite(self._t_impact.Eval(context)[0]))  # in contact
+        blind = memory[23] + 1 if self._blind.Eval(context)[0] >= 0.5 else 0.0
         cause = (1 if counts[0] > self._ft_samples
                  else 2 if self._ft_frozen and counts[1] >= self._ft_frozen
                  else (3 if not x_finite else 4) if counts[2] >= self._enc_frozen
-                 else 5 if counts[3] > self._dark_samples else 0)
-        if not (x_same and u_same) or cause or counts != (ft_nan, ft_same, enc_bad, dark):
+                 else 5 if counts[3] > self._dark_samples
+                 else 6 if blind > self._dark_samples else 0)
+        if (not (x_same and u_same) or cause or counts != (ft_nan, ft_same, enc_bad, dark)
+                or blind != memory[23]):
             state.get_mutable_discrete_state(self._memory).SetFromVector(np.concatenate((
                 (cause,), counts, x if x_finite else memory[5:17],
-                u if u_finite else memory[17:])))
+                u if u_finite else memory[17:23], (blind,))))
         if cause:
             self._trip(context, state, cause)
 
@@ -292,4 +316,4 @@ class Supervisor(LeafSystem):
 
 
 __all__ = ["CAUSES", "COMMAND", "COMMAND_SIZES", "HEALTHY", "SAFE", "Supervisor",
-           "backoff_duration", "quintic_stop", "safe_switch"]
+           "backoff_duration", "quintic_stop", "safe_state_s", "safe_switch"]
