@@ -10,3 +10,4 @@ task:
   area: {origin: [1.5, 0.25, 1.3], along: [0.0, 0.0, -0.2], across: [0.0, -0.17, 0.0]}
   pass_spacing: 0.085
   overlap: 0.09  # the disc's radius: the lead-in and the turns lie beside the area
+  force_ramp_s: 1.0  # eq. (14)'s w: at 90 N/s the force's ~16 ms lag is 1.5 N, in its 2 N band
