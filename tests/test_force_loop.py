@@ -10,11 +10,10 @@ from grinding.systems.paper.force_loop import ForceLoop
 H = 1e-3  # s, control period
 
 
-def _fix(system, context, force, s_f, wall_seen=1.0, stiffness=2.0e5):
+def _fix(system, context, force, s_f, wall_seen=1.0):
     system.GetInputPort("normal_force_measured").FixValue(context, [force])
     system.GetInputPort("s_f").FixValue(context, [s_f])
     system.GetInputPort("wall_seen").FixValue(context, [wall_seen])
-    system.GetInputPort("stiffness").FixValue(context, [stiffness])
 
 
 def _update_at(system, context, t, force, s_f):
@@ -90,30 +89,6 @@ def test_seek_at_f_0_then_ramp_from_measured_contact_by_hand():
     _update_at(system, context, 2.6, force=0.0, s_f=0.0)
     assert _out(system, context, "t_impact") == 1.45
     assert _out(system, context, "f_d") == pytest.approx(90.0)
-
-
-def test_on_a_soft_contact_the_ramp_runs_at_its_pace():
-    # F_0 = 10 N, r_f = 160 N/s on the design wall (k_0 = 2e5 N/m). Contact latched at the
-    # update at 1.0 s; at the next 199 (to 1.199 s) the contact is a quarter as stiff: the
-    # ramp runs them at a quarter of its rate (lag 199 x 0.75 ms = 0.14925 s), then at k_0
-    # again (a stiffer contact changes nothing): at 1.5 s F_d = 10 + 160 (0.5 - 0.14925) =
-    # 66.12 N; it ends at 1.649 s, not 1.5 s. The integral starts then.
-    system = ForceLoop(f_final=90.0, ramp_duration_s=0.5, K_PF=0.5, f_0=10.0, K_IF=20.0,
-                       nominal_stiffness=2.0e5)
-    context = system.CreateDefaultContext()
-    _update_at(system, context, 0.999, force=0.0, s_f=1.0)
-    for k in range(200):
-        context.SetTime(1.0 + k * H)
-        _fix(system, context, 6.0, 1.0, stiffness=0.5e5)
-        context.SetDiscreteState(system.EvalUniquePeriodicDiscreteUpdate(context))
-    assert _out(system, context, "t_impact") == 1.0
-    for k in range(200, 500):
-        context.SetTime(1.0 + k * H)
-        _fix(system, context, 50.0, 1.0, stiffness=8e5)
-        context.SetDiscreteState(system.EvalUniquePeriodicDiscreteUpdate(context))
-    assert _out(system, context, "f_d") == pytest.approx(66.12, abs=1e-9)  # at 1.5 s
-    assert _out(system, context, "force_error_integral") == 0.0
-    assert _at(system, context, 1.65, force=90.0) == pytest.approx((90.0, 90.0))
 
 
 def test_contact_latched_by_force():
@@ -228,7 +203,7 @@ def test_nan_force_is_no_measurement():
 
 def test_ports_and_feedthrough():
     system = ForceLoop(f_final=90.0, ramp_duration_s=0.5, K_PF=0.5)
-    for name in ("normal_force_measured", "s_f", "wall_seen", "stiffness"):
+    for name in ("normal_force_measured", "s_f"):
         assert system.GetInputPort(name).size() == 1
     for name in ("f_cmd", "f_d", "t_impact", "force_error_integral"):
         assert system.GetOutputPort(name).size() == 1

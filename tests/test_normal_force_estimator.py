@@ -112,18 +112,6 @@ def test_the_secants_find_the_stiffness():
     assert press(1e6)[0] == pytest.approx(1e6, rel=0.1)
 
 
-def test_a_contact_far_softer_than_the_estimate_is_found_by_the_travel():
-    # An ideal sensor, a contact of 2e4 N/m (a tenth of k^ = 2e5) touched at x = 0: the
-    # tool moves in 1 um a period; in contact from 1 N (50 um), the reference there. The
-    # force never rises the 20 N secant over the 0.9 mm, but the travel reaches twice
-    # 20 N / k^: at 0.25 mm (the secant 2e4: k^ = 1.1e5), then 0.364 mm later (6.5e4).
-    rig = Rig(nominal_stiffness=2e5)
-    seen = [rig.step(2e4 * 1e-6 * step, 1e-3, x=1e-6 * step)[1] for step in range(901)]
-    assert sorted(set(seen), reverse=True) == [pytest.approx(v) for v in (2e5, 1.1e5, 6.5e4)]
-    assert seen.index(pytest.approx(1.1e5)) == pytest.approx(251, abs=1)
-    assert seen.index(pytest.approx(6.5e4)) == pytest.approx(251 + 364, abs=2)
-
-
 def test_pressed_on_the_wall_the_estimate_has_the_kalman_error():
     # Holding on the nominal wall the estimate's error variance is L R (the scalar filter's
     # posterior), L = estimator_gain(0.1, 6e-4, 2e5, h) = 0.70: 0.084 N against the

@@ -14,11 +14,11 @@ from grinding.systems.estimation.wrench_filter import WrenchFilter
 
 
 class ConstantForce(LeafSystem):
-    """The force loop's ports (inputs normal_force_measured, s_f, wall_seen, stiffness;
-    outputs f_cmd, f_d, t_impact, force_error_integral), commanding ``force`` N from the
-    first update on: no feedback at all."""
+    """The force loop's ports (inputs normal_force_measured, s_f, wall_seen; outputs f_cmd,
+    f_d, t_impact, force_error_integral), commanding ``force`` N from the first update on:
+    no feedback at all."""
 
-    def __init__(self, force, inputs=("normal_force_measured", "s_f", "wall_seen", "stiffness"),
+    def __init__(self, force, inputs=("normal_force_measured", "s_f", "wall_seen"),
                  f_cmd_size=1):
         super().__init__()
         for name in inputs:
@@ -60,8 +60,7 @@ def test_a_replacement_runs_in_the_closed_loop():
     (ConstantForce(1.0, f_cmd_size=2),
      ["replace['force_control_loop']", "output port 'f_cmd' is a vector of 2",
       "force_control_loop's is a vector of 1"]),
-    (ConstantForce(1.0, inputs=("normal_force_measured", "s_f", "wall_seen", "stiffness",
-                                "extra")),
+    (ConstantForce(1.0, inputs=("normal_force_measured", "s_f", "wall_seen", "extra")),
      ["input port 'extra' is not one of force_control_loop's", "unconnected"]),
     ("a force law", ["replace['force_control_loop']", "expected a pydrake System", "str"]),
 ])

@@ -78,7 +78,6 @@ LOOPS = (
     ("plan_clock.pause", "trajectory_generator.pause"),
     ("plan_clock.hold", "trajectory_generator.hold"),
     ("plan_clock.blind_hold", "supervisor.blind_hold"),
-    ("normal_force_estimator.stiffness", "force_control_loop.stiffness"),
     ("normal_force_estimator.f_normal", "selection_blender.normal_force_measured"),
     ("normal_force_estimator.f_normal", "force_control_loop.normal_force_measured"),
     ("normal_force_from_ft.y0", "force_limiter.normal_force_measured"),
@@ -291,8 +290,7 @@ def add_force_axis(builder: DiagramBuilder, op: OperatingPoint, add) -> None:
     add("force_control_loop", ForceLoop(
         f_final=task.force, ramp_duration_s=task.force_ramp_s, K_PF=c.K_PF, f_0=c.seek_force,
         K_IF=c.K_IF, integral_limit=0.5 * task.force / max(c.K_IF, 1e-9),
-        force_threshold=c.contact_force_threshold, control_period_s=period,
-        nominal_stiffness=op.nominal_stiffness))
+        force_threshold=c.contact_force_threshold, control_period_s=period))
     add("hybrid_force_position_law", HybridForcePositionLaw(
         op.model, K_Dn=op.K_Dn, control_period_s=period))
 

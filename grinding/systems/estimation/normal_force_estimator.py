@@ -52,10 +52,7 @@ class NormalForceEstimator(LeafSystem):
     lifting off) restarts F at the reading (P = R).
 
     **Stiffness**, online, from secants: the estimate F and the tcp's position p_WT are kept at
-    a reference point; in contact, once F has moved ``secant_force`` from it, or the tool
-    twice as far as k^ says that force takes (a contact at most half as stiff: the rim of a
-    tilted disc on a crest, whose force barely rises while the tool moves in; once, not
-    twice, and the encoders' noise would trigger it on a wall as stiff as k^), the secant
+    a reference point; in contact, once F has moved ``secant_force`` from it, the secant
     k_s = (F - F_ref) / (n . (p_WT - p_ref)) (when the tool moved the same way) updates
     k^ <- k^ + (k_s - k^) / 2, within [k_0 / 100, 100 k_0], and the reference moves there.
     Positions, not the integrated speed, over a secant: their error does not grow with its
@@ -153,10 +150,10 @@ class NormalForceEstimator(LeafSystem):
                     gain = P / S
                     F += gain * innovation
                     P *= 1.0 - gain
-        dx = float(n @ (p - p_ref)) if n is not None else 0.0
         if F < self._contact or n is None:
             F_ref, p_ref = F, p
-        elif abs(F - F_ref) >= self._secant or abs(dx) * k >= 2.0 * self._secant:
+        elif abs(F - F_ref) >= self._secant:
+            dx = float(n @ (p - p_ref))
             if (F - F_ref) * dx > 0.0:
                 k = min(max(k + 0.5 * ((F - F_ref) / dx - k), self._k_range[0]),
                         self._k_range[1])

@@ -19,7 +19,6 @@ class ForceLoop(LeafSystem):
         - normal_force_measured
         - s_f
         - wall_seen
-        - stiffness
         output_ports:
         - f_cmd
         - f_d
@@ -35,7 +34,6 @@ class ForceLoop(LeafSystem):
       (compensated for the tool's weight and inertia upstream). NaN = no measurement.
     - ``s_f`` (1): S_f from the SelectionBlender.
     - ``wall_seen`` (1): 1 while the radars see the wall within reach (SelectionBlender).
-    - ``stiffness`` (1, N/m): the contact's stiffness as measured (NormalForceEstimator).
 
     Outputs:
 
@@ -63,14 +61,6 @@ class ForceLoop(LeafSystem):
     with t the context time. At t = t_impact itself we take the ramp's value F_0 (eq. 14
     prints 0 there; the two agree for the paper's F_0 = 0). F_d is computed from the
     context time and the t_impact held in the state, never from a hard-coded time.
-
-    **The ramp follows the contact's stiffness.** The force follows its command through the
-    contact: on a contact softer than the one the gains were designed for (``nominal_
-    stiffness`` k_0: the whole disc face on the wall), the rim of a tilted disc on a crest,
-    it follows slower, in proportion to k. So the ramp runs its time at min(1, k / k_0) of
-    the clock's rate (t above is the clock's time less ``ramp_lag``, the time the ramp was
-    slowed by), and its tracking error stays what it is on the design wall; on a contact at
-    least as stiff the ramp is eq. (14)'s.
 
     **Force law** (eq. 7, plus integral action)::
 
@@ -123,7 +113,7 @@ class ForceLoop(LeafSystem):
     Arguments: ``f_final`` >= 0 (N), ``ramp_duration_s`` = w > 0 (s), ``K_PF`` >= 0,
     ``f_0`` >= 0 (N), ``K_IF`` >= 0 (1/s), ``integral_limit`` > 0 (N s, may be inf
     for no clamp), ``s_f_contact`` in (0, 1], ``force_threshold`` > 0 (N),
-    ``control_period_s`` > 0 (s), ``nominal_stiffness`` k_0 > 0 (N/m).
+    ``control_period_s`` > 0 (s).
     """
 
     def __init__(
@@ -138,7 +128,6 @@ class ForceLoop(LeafSystem):
         force_threshold=5.0,
         control_period_s=1e-3,
         contact_loss_s=0.02,
-        nominal_stiffness=2.0e5,
     ):
         super().__init__()
         self._f_final = number(f_final, "f_final", minimum=0.0, unit="N")
@@ -153,13 +142,11 @@ class ForceLoop(LeafSystem):
         self._force_threshold = number(force_threshold, "force_threshold", above=0.0, unit="N")
         self._h = number(control_period_s, "control_period_s", above=0.0, unit="s")
         self._loss_s = number(contact_loss_s, "contact_loss_s", above=0.0, unit="s")
-        self._k_0 = number(nominal_stiffness, "nominal_stiffness", above=0.0, unit="N/m")
         self._r_f = (self._f_final - self._f_0) / self._w  # corrected rate of eq. (14)
 
         self._force_port = self.DeclareVectorInputPort(name="normal_force_measured", size=1)
         self._s_f_port = self.DeclareVectorInputPort(name="s_f", size=1)
         self._wall_seen_port = self.DeclareVectorInputPort(name="wall_seen", size=1)
-        self._stiffness_port = self.DeclareVectorInputPort(name="stiffness", size=1)
 
         # t_impact (s, NaN = not in contact); integral of F_d - F_res (N s);
         # [t_seek (s, NaN until S_f reaches s_f_contact), t_lost (s, when the measured force
@@ -169,7 +156,6 @@ class ForceLoop(LeafSystem):
         self._integral_index = self.DeclareDiscreteState(1)
         self._memo_index = self.DeclareDiscreteState([math.nan, math.nan, 0.0])
         self._f_d_index = self.DeclareDiscreteState(1)
-        self._ramp_lag_index = self.DeclareDiscreteState(1)  # s the ramp was slowed by
         self.DeclarePeriodicDiscreteUpdateEvent(
             period_sec=self._h, offset_sec=0.0, update=self._update
         )
@@ -200,7 +186,6 @@ class ForceLoop(LeafSystem):
         t_impact = state(self._t_impact_index).GetAtIndex(0)
         integral = state(self._integral_index).GetAtIndex(0)
         t_seek, t_lost, _ = state(self._memo_index).get_value()
-        ramp_lag = state(self._ramp_lag_index).GetAtIndex(0)
         force = self._force_port.Eval(context)[0]
         touching = math.isfinite(force) and force >= self._force_threshold
         gone = not touching and self._wall_seen_port.Eval(context)[0] < 0.5
@@ -219,11 +204,7 @@ class ForceLoop(LeafSystem):
                 t_impact, t_lost = t, math.nan
         elif touching:
             t_lost = math.nan
-            if t - t_impact - ramp_lag < self._w:  # ramping, at the contact's pace
-                k = self._stiffness_port.Eval(context)[0]
-                if k < self._k_0:  # (NaN: as on the design wall)
-                    ramp_lag += self._h * (1.0 - max(k, 0.0) / self._k_0)
-            else:  # not during the ramp: its lag stored would overshoot at its end
+            if t - t_impact >= self._w:  # not the ramp's lag: it would overshoot at its end
                 error = self._f_final - force
                 integral = min(max(integral + self._h * error, -self._integral_limit),
                                self._integral_limit)
@@ -232,16 +213,15 @@ class ForceLoop(LeafSystem):
         elif t - t_lost >= self._loss_s:
             # Contact lost: seek again at F_0 rather than push with F_final into nothing
             # (the tool would lunge); the ramp restarts from F_0 at the next contact.
-            t_impact, t_lost, integral, ramp_lag = math.nan, math.nan, 0.0, 0.0
+            t_impact, t_lost, integral = math.nan, math.nan, 0.0
         # The integral holds while nothing is measured or nothing resists (no windup).
         set_value = discrete_state.set_value
         set_value(self._t_impact_index, [t_impact])
         set_value(self._integral_index, [integral])
         set_value(self._memo_index, [t_seek, t_lost, float(gone)])
-        set_value(self._ramp_lag_index, [ramp_lag])
         # F_d at the next sample time as Drake's periodic event computes it (offset 0).
         t_next = (round(t / self._h) + 1) * self._h
-        set_value(self._f_d_index, [self._f_d(t_next - ramp_lag, t_impact, t_seek, gone)])
+        set_value(self._f_d_index, [self._f_d(t_next, t_impact, t_seek, gone)])
 
     def _f_d(self, t, t_impact, t_seek, gone):
         if math.isnan(t_seek) or gone:
