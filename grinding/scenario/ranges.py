@@ -191,6 +191,11 @@ def check_controller(s: Scenario) -> None:
             f"0 or above controller.contact_force_threshold = {c.contact_force_threshold} N "
             "(the ramp starts when the seek push is measured)")
     check_wrist(c.wrist, fastest)
+    p = c.plan_clock
+    for f, v, ok, allowed in (("band", p.band, p.band > 0, "positive, N"),
+                              ("settle_s", p.settle_s, p.settle_s >= 0, "non-negative, s"),
+                              ("max_wait_s", p.max_wait_s, p.max_wait_s > 0, "positive, s")):
+        require(finite(v) and ok, f"controller.plan_clock.{f}", v, allowed)
     e = c.estimation
     for f in ("joint_acceleration_std", "wall_memory_s", "outlier_sigmas"):
         v = getattr(e, f)
@@ -254,6 +259,11 @@ def check_area(t: Task) -> None:
         require(finite(v) and v > 0, f"task.{f}", v, "a positive length, m")
     require(finite(t.overlap) and t.overlap >= 0, "task.overlap", t.overlap,
             "a non-negative length, m")
+    require(t.planner in ("map", "plane"), "task.planner", t.planner, "'map' or 'plane'")
+    require(finite(t.coverage_target) and 0 < t.coverage_target <= 1, "task.coverage_target",
+            t.coverage_target, "in (0, 1]")
+    require(finite(t.scan_speed) and 1e-3 <= t.scan_speed <= 2.0, "task.scan_speed",
+            t.scan_speed, "in [0.001, 2] m/s")
     if t.area is None:
         return
     for f in ("origin", "along", "across"):

@@ -89,6 +89,8 @@ class OrientationCommand(LeafSystem):
         - theta
         - valid
         - arm_state
+        - normal_ref
+        - feature
         output_ports:
         - q_cmd
         - axis_W
@@ -96,15 +98,22 @@ class OrientationCommand(LeafSystem):
     **Ports.** ``theta`` (2, rad): (theta_y, theta_z) from WallEstimator, the rotation
     of the tool about y_T, z_T that brings its disc axis x_T onto the wall normal (eq. 21).
     ``valid`` (1): 1 when theta is usable. ``arm_state`` (abstract ``ArmState``): the
-    model of the arm at the encoders' reading (``ArmModel``: q, R_WT, R_WP). ``q_cmd``
+    model of the arm at the encoders' reading (``ArmModel``: q, R_WT, R_WP).
+    ``normal_ref`` (3): the disc's normal the plan asks, in W (TrajectorySource's, from the
+    surface the scan saw); non-finite: none. ``feature`` (4): WallEstimator's per radar (0:
+    the radar sees the surface the fit describes). ``q_cmd``
     (3, rad): the command of joints 4-6 for WristAdmittance (eq. 19). ``axis_W`` (3): the
     disc-axis direction it holds, in W. Both outputs are discrete state (no feedthrough).
 
     **State: the desired disc axis n_d in W**, initialized to the measured x_T. At each
-    ``control_period_s`` h with a valid estimate, the radars' wall normal in W,
-    n_wall = R_WT wall_normal_in_tool(theta), pulls it: n_d <- unit(n_d + (1 - exp(-gain h))
-    (n_wall - n_d)), the turn limited to ``max_rate`` h. Without a valid estimate n_d holds:
-    the tool keeps its direction in the world while the radars cannot see the wall.
+    ``control_period_s`` h the normal it is to take, n_wall, pulls it: n_d <- unit(n_d +
+    (1 - exp(-gain h)) (n_wall - n_d)), the turn limited to ``max_rate`` h. n_wall is the
+    plan's ``normal_ref`` where it gives one, but near a feature (a radar flagged) with a
+    valid estimate, where the estimator's fit, which leaves the feature out, follows the
+    wall under the disc as it is now: then, and without a plan, the radars' wall normal
+    R_WT wall_normal_in_tool(theta); the lag and the rate limit smooth the change from one
+    to the other. With neither (no plan, no valid estimate) n_d holds: the tool keeps its
+    direction in the world while the radars cannot see the wall.
 
     **Command.** The wrist's roles (``roles``, ``grinding.model.arm_state.WristRoles``):
     the axle joint keeps its initial command (it absorbs the grinding torque, Fig. 16); every
@@ -144,6 +153,8 @@ class OrientationCommand(LeafSystem):
         self._valid_port = self.DeclareVectorInputPort(name="valid", size=1)
         self._state_port = self.DeclareAbstractInputPort(
             "arm_state", AbstractValue.Make(ArmState(np.zeros(6), np.zeros(6))))
+        self._normal_ref_port = self.DeclareVectorInputPort(name="normal_ref", size=3)
+        self._feature_port = self.DeclareVectorInputPort(name="feature", size=4)
         self._q_cmd_index = self.DeclareDiscreteState(_N)
         self._axis_index = self.DeclareDiscreteState(3)  # n_d
         self._axle_index = self.DeclareDiscreteState(2)  # [the axle's command, initialized]
@@ -200,18 +211,26 @@ class OrientationCommand(LeafSystem):
     def _update(self, context, discrete_state, turn=True):
         arm = self._state_port.Eval(context)
         if arm.finite:  # else hold everything
+            theta, valid = self._theta_port.Eval(context), self._valid_port.Eval(context)
+            estimated = valid[0] > 0.5 and math.isfinite(theta[0] + theta[1])
+            n_ref = self._normal_ref_port.Eval(context)
+            # The plan's normal where it gives one, the estimator's near a feature.
+            use_plan = math.isfinite(n_ref[0] + n_ref[1] + n_ref[2]) and not (
+                estimated and np.any(self._feature_port.Eval(context) != 0.0))
             state = discrete_state.get_mutable_value  # (the state as it is, written in place)
-            _command(arm.terms, self._theta_port.Eval(context), self._valid_port.Eval(context),
-                     turn, state(self._axis_index), state(self._axle_index),
+            _command(arm.terms, theta, n_ref, turn and (use_plan or estimated), use_plan,
+                     state(self._axis_index), state(self._axle_index),
                      state(self._q_cmd_index), self._axes, self._frames, self._vectors,
                      self._turns, self._joints, self._lag, self._q_limits)
 
 
 @kernel
-def _command(a, theta, valid, turn, n_d, axle, q_cmd, axes, frames, vectors, turns, joints,
-             lag, q_limits):
+def _command(a, theta, n_ref, turn, use_plan, n_d, axle, q_cmd, axes, frames, vectors, turns,
+             joints, lag, q_limits):
     """The update (the class's docstring) at the ArmState's ``terms`` a: n_d, the axle's
-    [command, initialized] and q_cmd written in place. The constants: ``_kinematics``'s;
+    [command, initialized] and q_cmd written in place; n_d turns (``turn``) towards the
+    plan's n_ref (``use_plan``) or the radars' normal from theta. The constants:
+    ``_kinematics``'s;
     lag: [the lag's step fraction, the largest turn a period (rad)]; q_limits: the wrist's
     [lower; upper] (rad)."""
     q_w = arm_terms.q(a)[3:]
@@ -220,8 +239,8 @@ def _command(a, theta, valid, turn, n_d, axle, q_cmd, axes, frames, vectors, tur
     if axle[1] < 0.5:  # first finite measurement: hold the tool where it is
         n_d[:] = R_WT[:, 0]
         axle[0], axle[1] = q_w[k], 1.0
-    turn = turn and valid[0] > 0.5
-    n_F = _axis_command(n_d, R_WT, arm_terms.R_WP(a), frames[2], theta, turn, lag[0], lag[1])
+    n_F = _axis_command(n_d, R_WT, arm_terms.R_WP(a), frames[2], theta, n_ref, turn, use_plan,
+                        lag[0], lag[1])
     w2, p = vectors[0], vectors[1]
     if turns[0]:
         w2 = frames[0] @ _rotate(axes[1], q_w[k], w2)
@@ -234,13 +253,16 @@ def _command(a, theta, valid, turn, n_d, axle, q_cmd, axes, frames, vectors, tur
 
 
 @kernel
-def _axis_command(n_d, R_WT, R_WP, R_FP, theta, turn, step_fraction, limit):
+def _axis_command(n_d, R_WT, R_WP, R_FP, theta, n_ref, turn, use_plan, step_fraction, limit):
     """n_d in the frame F_i of the first pointing joint, R_FP^T R_WP^T n_d, after turning
-    the desired disc axis n_d (W, in place), when ``turn`` and theta is finite, towards the
-    radars' wall normal R_WT wall_normal_in_tool(theta) by the lag's ``step_fraction``, the
-    turn limited to ``limit`` (rad)."""
-    if turn and np.isfinite(theta[0]) and np.isfinite(theta[1]):
-        n_wall = R_WT @ _normal_in_tool(theta[0], theta[1])
+    the desired disc axis n_d (W, in place), when ``turn``, towards the plan's normal n_ref
+    (W; ``use_plan``) or else the radars' wall normal R_WT wall_normal_in_tool(theta) by the
+    lag's ``step_fraction``, the turn limited to ``limit`` (rad)."""
+    if turn:
+        if use_plan:
+            n_wall = n_ref / np.sqrt(n_ref @ n_ref)
+        else:
+            n_wall = R_WT @ _normal_in_tool(theta[0], theta[1])
         target = n_d + step_fraction * (n_wall - n_d)
         target /= np.sqrt(target @ target)
         cosine = n_d @ target
