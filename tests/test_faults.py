@@ -151,6 +151,19 @@ def test_ft_frozen_repeats_its_first_reading_in_the_window():
     assert np.all(np.diff(plain[inside], axis=0) != 0.0)  # the healthy reading moves
 
 
+def test_one_ft_component_frozen_repeats_while_the_others_stay_live():
+    # f_x (component 4) repeats the window's first sample; the other five are the sensor's
+    # without the fault, bit for bit.
+    noise = [0.01] * 3 + [0.1] * 3
+    t, plain, _ = held_readings(Faults(), ft_noise=noise)
+    _, frozen, _ = held_readings(faults(ft_frozen_components=[4]), ft_noise=noise)
+    inside, outside = window(t)
+    first = np.searchsorted(t, START) + 1
+    np.testing.assert_array_equal(frozen[inside, 3], np.full(inside.sum(), plain[first, 3]))
+    np.testing.assert_array_equal(np.delete(frozen, 3, axis=1), np.delete(plain, 3, axis=1))
+    np.testing.assert_array_equal(frozen[outside], plain[outside])
+
+
 def test_encoders_frozen_repeat_their_first_reading_in_the_window():
     # A 3 N m disc torque rolls the held arm's joint 4 over the first second (the held arm
     # at rest would be a fixed point: its true state repeats too). Inside the window the
@@ -175,6 +188,31 @@ def test_encoders_frozen_repeat_their_first_reading_in_the_window():
     np.testing.assert_array_equal(measured[inside], np.tile(true[first], (inside.sum(), 1)))
     np.testing.assert_array_equal(measured[outside], true[outside])
     assert np.all(np.diff(true[inside], axis=0)[:, 3] != 0.0)  # joint 4 rolls on
+
+
+def test_one_encoder_frozen_repeats_its_joint_while_the_others_stay_live():
+    # Joint 4's q and v hold the window's first sample while it rolls on; the other joints
+    # read their true state.
+    builder = DiagramBuilder()
+    world = add_held_arm(builder, Scenario(faults=faults(encoders_frozen_joints=[4])),
+                         disc_torque=3.0)
+    logs = [LogVectorOutput(world.GetOutputPort(name), builder, 1e-3)
+            for name in ("measured_state", "arm_state")]
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    plant = world_plant(world)
+    plant.SetPositions(plant.GetMyMutableContextFromRoot(context), Scenario().arm.q0)
+    Simulator(diagram, context).AdvanceTo(0.4)
+    t = logs[0].FindLog(context).sample_times()
+    measured, true = (log.FindLog(context).data().T for log in logs)
+    inside, outside = window(t)
+    first = np.searchsorted(t, START) + 1
+    joint = [3, 9]  # q_4 and v_4
+    np.testing.assert_array_equal(measured[np.ix_(inside, joint)],
+                                  np.tile(true[first, joint], (inside.sum(), 1)))
+    np.testing.assert_array_equal(np.delete(measured, joint, axis=1),
+                                  np.delete(true, joint, axis=1))
+    np.testing.assert_array_equal(measured[outside], true[outside])
 
 
 def test_same_seed_same_readings_other_seed_others():

@@ -251,6 +251,12 @@ def test_the_scenario_checks_the_supervisor():
              "0.0625, 0.0625]}}", ["ft_frozen_samples = 20", "[38, 10000]"]),
             ("sensors: {force_torque: {resolution: [0.1, 0.1, 0.1, 0.1, 0.1, 0.1]}}",
              ["ft_frozen_samples = 40", "0 (off)"]),
+            ("safety: {supervisor: {ft_channel_frozen_samples: 100}}\n"
+             "sensors: {force_torque: {resolution: [0.00265957, 0.00531915, 0.00531915, "
+             "0.25, 0.25, 0.25], noise_std: [0.00066489, 0.00132979, 0.00132979, 0.0625, "
+             "0.0625, 0.0625]}}", ["ft_channel_frozen_samples = 100", "[226, 10000]"]),
+            ("faults: {ft_frozen_components: [7]}", ["faults.ft_frozen_components"]),
+            ("faults: {encoders_frozen_joints: [2, 2]}", ["faults.encoders_frozen_joints"]),
             ("safety: {supervisor: {ft_timeout_s: 0.001}}", ["ft_timeout_s", "[0.002, 1]"]),
             ("safety: {supervisor: {encoder_frozen_samples: 1}}", ["encoder_frozen_samples"]),
             ("safety: {supervisor: {backoff: 0.0}}", ["safety.supervisor.backoff"]),
@@ -275,3 +281,61 @@ def test_safe_switch_ports():
     switch = safe_switch(3)
     assert switch.GetInputPort("healthy").get_index() == HEALTHY
     assert switch.GetInputPort("safe").get_index() == SAFE
+
+
+@pytest.mark.parametrize("watched, trips", [(True, True), (False, False)])
+def test_one_frozen_ft_component_trips_when_watched(watched, trips):
+    # f_x (component 4) stuck while the other five and the arm change: 30 readings in a row
+    # with it repeated trip (the whole-vector count never starts: the vector changes).
+    rig = Rig(ft_channel_frozen_samples=30, ft_channels=[False] * 3 + [watched] + [False] * 2)
+    status = None
+    for k in range(29 + 1):
+        wrench = np.full(6, 1e-3 * (k + 1))
+        wrench[3] = 5.0
+        status = rig.step(wrench=wrench)
+        assert status[0] == 0  # the first reading is not a repeat: 29 repeats so far
+    wrench[:] = 0.5
+    wrench[3] = 5.0
+    status = rig.step(wrench=wrench)
+    assert cause(status[0]) == ("ft_frozen" if trips else None)
+
+
+def test_one_frozen_joint_trips_while_the_others_move():
+    # Joint 2's q and v repeat while the other joints move: after its first held reading,
+    # 10 repeats in a row trip.
+    rig = Rig()
+    for k in range(11):
+        rig.x[1] = 0.42  # held
+        status = rig.step()
+        assert status[0] == 0 if k < 10 else cause(status[0]) == "encoders_frozen"
+    assert rig.select("drive_stop") == SAFE
+
+
+def test_one_joint_that_moves_only_in_velocity_is_not_frozen():
+    # A quantized q may hold while v (noisy) changes: no repeat of [q_j; v_j].
+    rig = Rig()
+    for k in range(50):
+        rig.x[1] = 0.42
+        rig.x[7] = 0.01 + 1e-4 * k
+        status = rig.step()
+    assert status[0] == 0
+
+
+@pytest.mark.parametrize("port, expected", [("measured_state", "encoders_nonfinite"),
+                                            ("wrench", "ft_nonfinite")])
+def test_a_nan_from_the_first_sample_is_nonfinite_not_frozen(port, expected):
+    # The memory starts as NaN: a NaN reading from the start is never "the same reading".
+    rig = Rig()
+    nan = np.full(12 if port == "measured_state" else 6, np.nan)
+    status = None
+    for k in range(25):
+        if port == "measured_state":
+            rig.set(measured_state=nan)
+            rig.k += 1
+            rig.simulator.AdvanceTo(rig.k * H)
+            status = rig.status()
+        else:
+            status = rig.step(wrench=nan)
+        if status[0]:
+            break
+    assert cause(status[0]) == expected

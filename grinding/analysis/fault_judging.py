@@ -129,7 +129,9 @@ def detection_s(op: OperatingPoint, cause: str) -> float:
     the module docstring's ``safe_stop``), without the two control periods."""
     s = op.scenario
     v, h = s.safety.supervisor, s.controller.control_period
-    return {"ft_nonfinite": v.ft_timeout_s, "ft_frozen": v.ft_frozen_samples * h,
+    channel = s.faults.ft_frozen_components and not s.faults.ft_frozen  # one component
+    ft_frozen = v.ft_channel_frozen_samples if channel else v.ft_frozen_samples
+    return {"ft_nonfinite": v.ft_timeout_s, "ft_frozen": ft_frozen * h,
             "encoders_nonfinite": v.encoder_frozen_samples * h,
             "encoders_frozen": v.encoder_frozen_samples * h,
             "radars_dark": op.radars_dark_s}[cause]

@@ -238,6 +238,9 @@ FAULTS = [
                      "ft_frozen: true", "ft_frozen"),
     _sustained_fault("encoders_frozen_sustained", "the encoders repeat one reading from "
                      "2.5 s on, sliding", "encoders_frozen: true", "encoders_frozen"),
+    _sustained_fault("encoders_joint_5_frozen_sustained", "joint 5's encoder repeats one "
+                     "reading from 2.5 s on, the other joints live, sliding",
+                     "encoders_frozen_joints: [5]", "encoders_frozen"),
     _sustained_fault("radars_dark_in_contact", "all four radars dark from 2.5 s on, in "
                      "contact", _DEAD_ALL, "radars_dark"),
 ]

@@ -342,7 +342,9 @@ def add_supervisor(builder: DiagramBuilder, op: OperatingPoint, add) -> None:
         control_period_s=s.controller.control_period, ft_timeout_s=v.ft_timeout_s,
         ft_frozen_samples=v.ft_frozen_samples, encoder_frozen_samples=v.encoder_frozen_samples,
         radars_dark_s=op.radars_dark_s, release_rate=v.release_rate, backoff=v.backoff,
-        v_max=task.v_max, a_max=task.a_max, j_max=task.j_max))
+        v_max=task.v_max, a_max=task.a_max, j_max=task.j_max,
+        ft_channel_frozen_samples=v.ft_channel_frozen_samples,
+        ft_channels=np.asarray(s.sensors.force_torque.noise_std) > 0))
     S = {name: builder.AddNamedSystem(f"{name}_switch", safe_switch(size))
          for name, size in (("wrench", 6), ("command", sum(COMMAND_SIZES)))}
     stack = builder.AddNamedSystem("command_stack", Multiplexer(list(COMMAND_SIZES)))

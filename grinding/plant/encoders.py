@@ -20,7 +20,8 @@ class JointEncoders(LeafSystem):
 
     ``faults`` (a ``grinding.scenario.Faults``, or None): with ``encoders_frozen``, the
     reading of the first sample taken inside its window, repeated bit for bit while the
-    window lasts (a stalled encoder bus).
+    window lasts (a stalled encoder bus); with ``encoders_frozen_joints``, only those
+    joints' q_j and v_j (a stalled encoder), the others live.
 
     .. pydrake_system::
 
@@ -39,7 +40,12 @@ class JointEncoders(LeafSystem):
         self._resolution = position_resolution
         self._noise_std = velocity_noise_std
         self._draws = BlockDraws(seed, lambda rng, n: (rng.standard_normal((n, num_joints)),))
-        self._faults = faults if faults is not None and faults.encoders_frozen else None
+        self._faults = None
+        if faults is not None and (faults.encoders_frozen or faults.encoders_frozen_joints):
+            self._faults = faults
+            joints = (np.ones(num_joints, bool) if faults.encoders_frozen
+                      else np.isin(np.arange(1, num_joints + 1), faults.encoders_frozen_joints))
+            self._frozen_mask = np.r_[joints, joints]  # [q; v]
         self._state_in = self.DeclareVectorInputPort("arm_state", 2 * num_joints)
         self._noise = self.DeclareDiscreteState(num_joints + 1)  # [noise (n), counter]
         self._frozen = self.DeclareDiscreteState(2 * num_joints + 1)  # [frozen, reading]
@@ -67,16 +73,19 @@ class JointEncoders(LeafSystem):
             state.set_value(self._frozen, np.r_[1.0, self._output.Eval(context)])
 
     def _measure(self, context, output: BasicVector):
+        x = self._live(context)
         if self._faults is not None:
             frozen = context.get_discrete_state(self._frozen).get_value()
             if frozen[0] != 0.0:
-                output.SetFromVector(frozen[1:])
-                return
+                x = np.where(self._frozen_mask, frozen[1:], x)
+        output.SetFromVector(x)
+
+    def _live(self, context):
+        """The reading as the healthy encoders give it."""
         if not self._noise_std and not self._resolution:  # ideal encoders
-            output.SetFromVector(self._state_in.Eval(context))
-            return
+            return self._state_in.Eval(context)
         x = self._state_in.Eval(context).copy()
         if self._resolution > 0:
             x[:self._n] = self._resolution * np.round(x[:self._n] / self._resolution)
         x[self._n:] += context.get_discrete_state(self._noise).get_value()[:-1]
-        output.SetFromVector(x)
+        return x

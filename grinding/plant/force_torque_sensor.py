@@ -43,7 +43,8 @@ class ForceTorqueSensor(LeafSystem):
     +-``ft_saturation_N`` (forces, N) and +-0.1 m x ``ft_saturation_N`` (torques, N m) when
     that is > 0, and with probability ``ft_dropout_probability`` a dropped sample: all six
     components NaN; with ``ft_frozen`` the reading of the first sample in the window,
-    repeated bit for bit while the window lasts. Sample k's draws are sample k of the seeded stream
+    repeated bit for bit while the window lasts (with ``ft_frozen_components`` only those
+    components, the others live). Sample k's draws are sample k of the seeded stream
     (``grinding.random_draws.BlockDraws``), separate ones for the noise and the faults, so a
     run repeats exactly, and without faults the readings are those of a sensor without them.
 
@@ -93,8 +94,10 @@ class ForceTorqueSensor(LeafSystem):
         if faults is not None and (
                 np.any(np.asarray(faults.ft_bias) != 0) or np.any(faults.ft_noise_std)
                 or faults.ft_dropout_probability > 0 or faults.ft_saturation_N > 0
-                or faults.ft_frozen):
+                or faults.ft_frozen or faults.ft_frozen_components):
             self._faults = faults
+            self._frozen_mask = (np.ones(6, bool) if faults.ft_frozen
+                                 else np.isin(np.arange(1, 7), faults.ft_frozen_components))
             self._fault_bias = np.asarray(faults.ft_bias, float)
             self._fault_noise_std = np.asarray(faults.ft_noise_std, float)
             s = faults.ft_saturation_N
@@ -106,7 +109,7 @@ class ForceTorqueSensor(LeafSystem):
         self._frozen = self.DeclareDiscreteState(7)
         if np.any(self._noise_std > 0) or self._faults is not None:
             self.DeclarePeriodicUnrestrictedUpdateEvent(sample_period, 0.0, self._draw_noise)
-        if self._faults is not None and self._faults.ft_frozen:
+        if self._faults is not None and self._frozen_mask.any():
             self.DeclarePeriodicDiscreteUpdateEvent(sample_period, 0.0, self._freeze)
         self._wrench = self.DeclareVectorOutputPort(
             "wrench", 6, self._calc_wrench,
@@ -140,8 +143,16 @@ class ForceTorqueSensor(LeafSystem):
         if self._faults is not None:
             frozen = context.get_discrete_state(self._frozen).get_value()
             if frozen[0] != 0.0:
-                output.SetFromVector(frozen[1:])
+                if self._frozen_mask.all():
+                    output.SetFromVector(frozen[1:])
+                else:
+                    output.SetFromVector(np.where(self._frozen_mask, frozen[1:],
+                                                  self._reading(context)))
                 return
+        output.SetFromVector(self._reading(context))
+
+    def _reading(self, context):
+        """The sample's reading, every injected fault but the freeze applied."""
         R_WT, _, w_W, _, alpha_W, a_W = tool_state.unpack(self._tool_state.Eval(context))
         F_flange_T = self._reactions.Eval(context)[self._joint_index]  # on the tool, in S = T
         w, alpha, a = expressed_in(R_WT, w_W, alpha_W, a_W)
@@ -164,4 +175,4 @@ class ForceTorqueSensor(LeafSystem):
                 wrench = np.clip(wrench, -self._saturation, self._saturation)
             if x[13] > 0.5:
                 wrench = np.full(6, np.nan)  # a dropped sample
-        output.SetFromVector(wrench)
+        return wrench

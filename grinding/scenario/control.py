@@ -147,11 +147,20 @@ class Supervisor:
     1 kHz): 38 for the realistic ATI Mini45 (``realistic_sensors.yaml``: each component
     repeats with probability 0.912, all six with 0.576), 2 for the noiseless one (a moving
     arm's reading, continuous, never repeats); times the control periods a sample lasts."""
+    ft_channel_frozen_samples: int = 250
+    """This many F/T readings in a row in which one component repeats, bit for bit, while
+    the encoders show the arm moving, trip (one stuck channel, the others live); 0 turns the
+    check off. Only components with noise are watched: a noiseless one may hold a value
+    exactly (the torque about the disc's axis of a tool balanced on it). The loader
+    requires the count at which one healthy component of the scenario's
+    ``sensors.force_torque`` repeats with probability below 1e-9 per sample: 226 for the
+    realistic ATI Mini45 (each component repeats with probability 0.912)."""
     encoder_frozen_samples: int = 10
-    """This many encoder readings in a row, each bit for bit the one before (or non-finite),
-    while the reading's own velocity or the plan says the joints move, trip. A healthy
-    encoder never repeats its whole [q; v] then (velocity noise, or a continuous v), so any
-    count above 1 shows a freeze; 10 samples (10 ms) bound the stale-state spell: at the
+    """This many encoder readings in a row, each bit for bit the one before (or non-finite)
+    while the reading's own velocity or the plan says the joints move, or in which one
+    joint's [q_j; v_j] repeats while its own velocity is not zero, trip. A healthy encoder
+    never repeats then (velocity noise, or a continuous v), so any count above 1 shows a
+    freeze; 10 samples (10 ms) bound the stale-state spell: at the
     task's 0.1 m/s feed the arm moves 1 mm unobserved, which the dead reckoning then
     replays from the last valid reading."""
     radars_dark_diameters: float = 1.0

@@ -315,6 +315,10 @@ def check_faults(f: Faults) -> None:
     require(all(r in (1, 2, 3, 4) for r in f.radars_dead)
             and len(set(f.radars_dead)) == len(f.radars_dead),
             "faults.radars_dead", f.radars_dead, "distinct radar numbers among 1, 2, 3, 4")
+    for name in ("ft_frozen_components", "encoders_frozen_joints"):
+        v = getattr(f, name)
+        require(all(k in range(1, 7) for k in v) and len(set(v)) == len(v), f"faults.{name}",
+                v, "distinct numbers among 1-6")
     require(finite(f.radar_spike_m) and abs(f.radar_spike_m) <= 1.0, "faults.radar_spike_m",
             f.radar_spike_m, "within [-1, 1] m")
     for name in ("radar_spike_probability", "ft_dropout_probability"):
@@ -381,6 +385,16 @@ def check_supervisor(s: Scenario) -> None:
             "that with probability 1 - 1e-9" if needed < math.inf else
             "0 (off): every component of sensors.force_torque is rounded without noise, so "
             "it repeats its reading whenever the tool rests (nothing shows a freeze)")
+    per_sample = math.ceil(ft.sample_period / h - 1e-9)
+    noisy = [(sigma, step) for sigma, step in zip(ft.noise_std, ft.resolution) if sigma > 0]
+    channel = max([frozen_samples_needed([sigma], [step]) * per_sample
+                   for sigma, step in noisy] + [held + 1])
+    require(v.ft_channel_frozen_samples == 0
+            or channel <= v.ft_channel_frozen_samples <= 10000,
+            "safety.supervisor.ft_channel_frozen_samples", v.ft_channel_frozen_samples,
+            f"0 (off) or in [{channel}, 10000]: one component of sensors.force_torque with "
+            "its noise, resolution and sample period repeats fewer times in a row than that "
+            "with probability 1 - 1e-9")
     require(held + 1 <= v.encoder_frozen_samples <= 10000,
             "safety.supervisor.encoder_frozen_samples", v.encoder_frozen_samples,
             f"in [{held + 1}, 10000] (the plant's state holds for plant.time_step / "

@@ -332,6 +332,13 @@ class Faults:
     encoders_frozen: bool = False
     """In the window the encoders repeat, bit for bit, the joint state of their first sample
     in the window."""
+    ft_frozen_components: list[int] = dc.field(default_factory=list)
+    """In the window these components of the F/T reading (numbers 1-6: the torques about
+    x, y, z of S, then the forces along them) repeat, bit for bit, their value of the first
+    sample in the window; the others stay live (one stuck channel of the transducer)."""
+    encoders_frozen_joints: list[int] = dc.field(default_factory=list)
+    """In the window these joints' readings (numbers 1-6: q_j and v_j) repeat, bit for bit,
+    their values of the first sample in the window; the other joints stay live."""
     impact_factor: float = 1.0
     """The grinding impacts' amplitude (``disturbance.impact``) times this, whole run."""
 

@@ -129,11 +129,14 @@ class Supervisor(LeafSystem):
 
     - ``ft_nonfinite``: the F/T reading non-finite for longer than ``ft_timeout_s``;
     - ``ft_frozen``: ``ft_frozen_samples`` readings in a row each bit for bit the one
-      before, counted while the encoders change (a resting arm's noiseless reading may
-      repeat: the count holds then); 0 = off;
+      before, or ``ft_channel_frozen_samples`` in which one watched component
+      (``ft_channels``) repeats, counted while the encoders change (a resting arm's
+      noiseless reading may repeat: the count holds then); 0 = off;
     - ``encoders_nonfinite`` / ``encoders_frozen``: ``encoder_frozen_samples`` readings in a
       row non-finite, or bit for bit the one before while the reading's own velocity or the
-      plan's dr_d is not zero (a healthy reading then always changes);
+      plan's dr_d is not zero, or in which one joint's [q_j; v_j] repeats while its own
+      velocity is not zero (a healthy reading then always changes). A non-finite reading is
+      non-finite from the first sample on, never "frozen";
     - ``radars_dark``: no radar return at all, in contact (t_impact finite), for longer than
       ``radars_dark_s`` (the caller's: the distance the tool may travel blind at the path's
       top speed);
@@ -179,12 +182,14 @@ class Supervisor(LeafSystem):
     Arguments: ``control_period_s`` h (s), ``ft_timeout_s`` (s), ``ft_frozen_samples``,
     ``encoder_frozen_samples``, ``radars_dark_s`` (s), ``release_rate`` (N/s), ``backoff``
     (m) and the task's ``v_max`` (m/s), ``a_max`` (m/s^2), ``j_max`` (m/s^3), each > 0 (the
-    frozen counts >= 2; ``ft_frozen_samples`` 0 = off).
+    frozen counts >= 2; ``ft_frozen_samples`` 0 = off); ``ft_channel_frozen_samples`` (0 =
+    off) and ``ft_channels`` (6 booleans: the components watched one by one, those with
+    noise; default none).
     """
 
     def __init__(self, control_period_s, ft_timeout_s, ft_frozen_samples,
                  encoder_frozen_samples, radars_dark_s, release_rate, backoff, v_max, a_max,
-                 j_max):
+                 j_max, ft_channel_frozen_samples=0, ft_channels=None):
         super().__init__()
         self._h = h = number(control_period_s, "control_period_s", above=0.0, unit="s")
         self._ft_samples = round(number(ft_timeout_s, "ft_timeout_s", above=0.0, unit="s")
@@ -202,10 +207,18 @@ class Supervisor(LeafSystem):
                         number(a_max, "a_max", above=0.0, unit="m/s^2"),
                         number(j_max, "j_max", above=0.0, unit="m/s^3")]
         self._T_b = backoff_duration(self._backoff, *self._limits)
+        channel = int(number(ft_channel_frozen_samples, "ft_channel_frozen_samples",
+                             minimum=0))
+        if channel == 1:
+            raise ValueError("ft_channel_frozen_samples must be 0 (off) or >= 2, got 1")
+        watched = np.zeros(6) if ft_channels is None else np.asarray(ft_channels, float)
+        if watched.shape != (6,):
+            raise ValueError(f"ft_channels must be 6 booleans, got {ft_channels!r}")
         # The watch's limits: [F/T non-finite samples, F/T frozen samples (0: off), encoder
-        # frozen samples, dark samples].
-        self._watch_limits = np.array([self._ft_samples, self._ft_frozen, self._enc_frozen,
-                                       self._dark_samples], dtype=float)
+        # frozen samples, dark samples, one F/T component frozen samples (0: off), the
+        # components watched (6, 1/0)].
+        self._watch_limits = np.r_[self._ft_samples, self._ft_frozen, self._enc_frozen,
+                                   self._dark_samples, channel, watched != 0].astype(float)
 
         self._x = self.DeclareVectorInputPort("measured_state", 2 * _N)
         self._u = self.DeclareVectorInputPort("wrench", 6)
@@ -222,9 +235,10 @@ class Supervisor(LeafSystem):
         self._command = self.DeclareDiscreteState(sum(COMMAND_SIZES))
         # [the cause (0 while healthy); F/T non-finite, F/T repeated, encoders bad, dark in
         #  contact: samples in a row; the last readings, bit for bit: encoders (12), F/T (6);
-        #  held blind: samples in a row]
+        #  held blind, each F/T component repeated (6), each joint repeated (6): samples in a
+        #  row]
         self._memory = self.DeclareDiscreteState(np.r_[np.zeros(5), np.full(2 * _N + 6, np.nan),
-                                                       0.0])
+                                                       np.zeros(1 + 6 + _N)])
         # [n (3), F_0, S_f, S_v, T_1, t_2 (NaN until the back-off starts), r_2 (3),
         #  the stop's quintic coefficients (18)]
         self._plan = self.DeclareDiscreteState(np.full(29, np.nan))
@@ -301,27 +315,45 @@ def _watch(x, u, ranges, t_impact, command, blind, memory, limits):
     """The cause that trips (1-6, ``CAUSES``; 0: healthy), the counts and the last finite
     readings updated in ``memory`` [cause; F/T non-finite, F/T repeated, encoders bad, dark
     in contact: samples in a row; encoders (12), F/T (6), bit for bit; held blind (``blind``
-    >= 0.5): samples in a row]. An encoder reading
-    repeated bit for bit while the joints should move (their own velocity or the plan's) is
-    frozen; the F/T's repeats count while the arm's reading changes."""
-    x_same = _same_bits(x, memory[5:17])  # (the last one stored is finite)
-    u_same = _same_bits(u, memory[17:23])
-    x_finite = x_same or np.isfinite(np.sum(x))
-    u_finite = u_same or np.isfinite(np.sum(u))
-    moving = False
-    for i in range(3):
-        moving |= x[_N + i] != 0.0 or x[_N + 3 + i] != 0.0 or command[3 + i] != 0.0
+    >= 0.5), each F/T component repeated (6), each joint repeated (6): samples in a row]. The
+    whole reading repeated bit for bit while the joints should move (their own velocity or
+    the plan's) is frozen, and so is one joint's [q_j; v_j] repeated while its own velocity
+    is not zero (a joint the plan leaves still may read the same exactly); the F/T's repeats count while the arm's reading changes. A non-finite
+    reading is never compared (the memory starts as NaN)."""
+    x_finite = np.isfinite(np.sum(x))
+    u_finite = np.isfinite(np.sum(u))
+    x_same = x_finite and _same_bits(x, memory[5:17])
+    u_same = u_finite and _same_bits(u, memory[17:23])
+    moving = command[3] != 0.0 or command[4] != 0.0 or command[5] != 0.0  # the plan's
+    joint_frozen = 0.0
+    for j in range(_N):
+        k = 30 + j
+        # (finite values: equal is the same bits but for -0.0 and 0.0)
+        same = x_finite and x[j] == memory[5 + j] and x[_N + j] == memory[5 + _N + j]
+        memory[k] = memory[k] + 1.0 if same and x[_N + j] != 0.0 else 0.0  # its own v
+        joint_frozen = max(joint_frozen, memory[k])
+        moving |= x[_N + j] != 0.0
+    channel_frozen = 0.0
+    for i in range(6):
+        k = 24 + i
+        if limits[5 + i] != 0.0 and u_finite and u[i] == memory[17 + i]:
+            memory[k] += 0.0 if x_same else 1.0  # holds while the arm rests
+        else:
+            memory[k] = 0.0
+        channel_frozen = max(channel_frozen, memory[k])
     seen = False
     for r in ranges:
         seen |= r < np.inf
     ft_nan = 0.0 if u_finite else memory[1] + 1
     ft_same = memory[2] + (0.0 if x_same else 1.0) if u_same else 0.0
     enc_bad = memory[3] + 1 if not x_finite or (x_same and moving) else 0.0
+    enc_count = enc_bad if not x_finite else max(enc_bad, joint_frozen)
     dark = 0.0 if seen else memory[4] + (1.0 if np.isfinite(t_impact) else 0.0)  # in contact
     held = memory[23] + 1.0 if blind >= 0.5 else 0.0
     cause = (1 if ft_nan > limits[0]
-             else 2 if limits[1] and ft_same >= limits[1]
-             else (3 if not x_finite else 4) if enc_bad >= limits[2]
+             else 2 if ((limits[1] and ft_same >= limits[1])
+                        or (limits[4] and channel_frozen >= limits[4]))
+             else (3 if not x_finite else 4) if enc_count >= limits[2]
              else 5 if dark > limits[3]
              else 6 if held > limits[3] else 0)
     memory[0], memory[1], memory[2], memory[3], memory[4] = cause, ft_nan, ft_same, enc_bad, dark
