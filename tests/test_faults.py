@@ -696,7 +696,7 @@ def test_a_bias_from_the_start_is_tared_away(closed_loop):
     run, metrics, row = closed_loop("ft_bias_x_5N_from_start")
     tare = run.logs["ft_tare"][-1]
     np.testing.assert_allclose(tare[:6], [0, 0, 0, 5.0, 0, 0], atol=1e-3)
-    assert tare[6:] == pytest.approx([100, 1])
+    assert tare[6:] == pytest.approx([100, 1, 0])  # 100 samples, done, not refused
     steady = run.t > metrics["t_impact_s"] + 1.0
     np.testing.assert_allclose(_f_normal(run)[steady], 90.0, atol=2.0)
 

@@ -89,7 +89,7 @@ def test_tares_a_bias_in_free_space_then_reads_the_environment():
     # first step): done at the 100th
     tare = rig.block.GetOutputPort("tare").Eval(rig.context)
     np.testing.assert_allclose(tare[:6], bias, atol=1e-6)
-    assert tare[6:] == pytest.approx([100, 1])
+    assert tare[6:] == pytest.approx([100, 1, 0])
     # Pressed on a wall, the tool turned: the weight is removed where it now points.
     rig.set(q=np.r_[Q0[:3], 0.4, -0.1, 0.2])
     F_ext = np.array([0.0, 1.5, -2.0, -90.0, 3.0, 1.0])
@@ -107,14 +107,14 @@ def test_the_tare_ends_when_the_wall_comes_near():
     rig.simulator.AdvanceTo(0.0195)  # samples 1..19
     rig.set(wrench=np.full(6, np.nan))
     rig.simulator.AdvanceTo(0.0205)  # sample 20: NaN
-    np.testing.assert_array_equal(rig.out(), np.zeros(6))
+    assert np.all(np.isnan(rig.out()))  # a dropped sample reads NaN while taring too
     rig.set(wrench=rig.reading(np.zeros(6), bias))
     rig.simulator.AdvanceTo(0.0305)  # samples 21..30
     rig.set(d_wall=0.08)
     rig.simulator.AdvanceTo(0.05)
     tare = rig.block.GetOutputPort("tare").Eval(rig.context)
     np.testing.assert_allclose(tare[:6], bias, atol=1e-6)
-    assert tare[6:] == pytest.approx([29, 1])
+    assert tare[6:] == pytest.approx([29, 1, 0])
     rig.set(wrench=np.full(6, np.nan))  # a dropped sample reads NaN (the readers hold)
     assert np.all(np.isnan(rig.out()))
 
@@ -125,8 +125,37 @@ def test_near_the_wall_from_the_start_nothing_is_tared():
     rig.set(wrench=rig.reading(np.zeros(6), bias), d_wall=0.06)
     rig.simulator.AdvanceTo(0.0105)
     tare = rig.block.GetOutputPort("tare").Eval(rig.context)
-    assert tare[6:] == pytest.approx([0, 1]) and np.all(tare[:6] == 0)
+    assert tare[6:] == pytest.approx([0, 1, 0]) and np.all(tare[:6] == 0)
     np.testing.assert_allclose(rig.out(), bias, atol=1e-9)  # the weight is still removed
+
+
+def test_a_press_during_the_tare_refuses_it_and_reads_the_contact():
+    # The radars dark (no return: free space as far as they know), then at 30 ms the disc
+    # pressed at 90 N: not an offset. The tare is refused, untared, and the press read.
+    bias = np.array([0, 0, 0, 2.0, 0, 0])
+    rig = Rig()
+    rig.set(wrench=rig.reading(np.zeros(6), bias), d_wall=np.inf)
+    rig.simulator.AdvanceTo(0.0295)
+    press = np.array([0, 0, 0, -90.0, 0, 0])
+    rig.set(wrench=rig.reading(press, bias))
+    rig.simulator.AdvanceTo(0.0405)
+    tare = rig.block.GetOutputPort("tare").Eval(rig.context)
+    assert tare[6:] == pytest.approx([0, 1, 1]) and np.all(tare[:6] == 0)
+    np.testing.assert_allclose(rig.out(), press + bias, atol=1e-9)
+
+
+def test_noise_within_the_contact_force_is_tared():
+    # Force noise of 0.1 N std (the realistic sensor's is 0.06 N) stays within the 1 N that
+    # shows contact: tared, the mean of 100 samples.
+    rng = np.random.default_rng(0)
+    bias = np.array([0, 0, 0, 2.0, -1.0, 0.5])
+    rig = Rig()
+    for k in range(1, 101):
+        rig.set(wrench=rig.reading(np.r_[np.zeros(3), 0.1 * rng.standard_normal(3)], bias))
+        rig.simulator.AdvanceTo(k * H + 0.0005)
+    tare = rig.block.GetOutputPort("tare").Eval(rig.context)
+    assert tare[6:] == pytest.approx([100, 1, 0])
+    np.testing.assert_allclose(tare[3:6], bias[3:], atol=0.05)
 
 
 def test_bad_arguments():

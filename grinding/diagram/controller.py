@@ -327,7 +327,8 @@ def add_safety(builder: DiagramBuilder, op: OperatingPoint, add) -> None:
         velocity_fraction=safety.velocity_fraction, control_period_s=period,
         position_limits=safety.joint_position_limits or None))
     add("ft_tare", FtTare(op.model, d_far=op.d_final, tare_s=s.controller.ft_tare_s,
-                          control_period_s=period))
+                          control_period_s=period,
+                          contact_force_N=s.controller.contact_force_threshold))
 
 
 def add_supervisor(builder: DiagramBuilder, op: OperatingPoint, add) -> None:

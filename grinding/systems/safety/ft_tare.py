@@ -62,8 +62,8 @@ class FtTare(LeafSystem):
     - ``d_wall`` (1, m): the radars' distance to the wall (eq. 9); +inf: no return.
     - ``wrench_tared`` (6): F_Se_S = u - W(R_WS) - b_hat, the environment's wrench (what
       the wrist admittance, the force loop and the safety layer read), direct feedthrough.
-    - ``tare`` (8): [b_hat (6, while taring the running sum); samples averaged; 1 once
-      done].
+    - ``tare`` (9): [b_hat (6, while taring the running sum); samples averaged; 1 once
+      done; 1 if it was refused].
 
     **Weight.** W(R_WS) = G (R_WS^T g_W) (``tool_gravity``): m g_S and p_SoScm x m g_S with
     g_S = R_WS^T g_W, the mass and centre of mass read from the controller's model of the
@@ -79,24 +79,35 @@ class FtTare(LeafSystem):
     assumes); after, u - W - b_hat. A bias present from the start is tared away; one that
     appears later (drift, a knock) is not.
 
-    A non-finite reading or encoder state gives NaN (the readers hold, the supervisor
-    counts it).
+    **Never in contact.** A sample whose force (u - W) differs from the mean of those
+    before it by more than ``contact_force_N`` (the force that shows contact, above the
+    sensor's noise and the tool model's error) is something touching: the tare is refused
+    and done untared (b_hat = 0, the ``tare`` output's last entry 1), so the readers see
+    the contact at once instead of a tared-away press. (A press already there at the first
+    sample and constant over the window cannot be told from an offset by the reading
+    alone: the radars, which see the wall within ``d_far``, are what keep the tare off
+    then.)
+
+    A non-finite reading or encoder state gives NaN, while taring too (the readers hold,
+    the supervisor counts it).
 
     Arguments: ``plant`` (the controller's finalized model of the arm, with the F/T joint
-    ``ft_sensor``), ``d_far`` (m, >= 0), ``tare_s`` (s, > 0), ``control_period_s`` (s, > 0).
+    ``ft_sensor``), ``d_far`` (m, >= 0), ``tare_s`` (s, > 0), ``control_period_s`` (s, > 0),
+    ``contact_force_N`` (N, > 0).
     """
 
-    def __init__(self, plant, d_far, tare_s=0.1, control_period_s=1e-3):
+    def __init__(self, plant, d_far, tare_s=0.1, control_period_s=1e-3, contact_force_N=1.0):
         super().__init__()
         self._G, self._g_W = tool_gravity(plant)
         self._d_far = number(d_far, "d_far", minimum=0.0, unit="m")
         h = number(control_period_s, "control_period_s", above=0.0, unit="s")
         self._samples = max(1, round(number(tare_s, "tare_s", above=0.0, unit="s") / h))
+        self._contact = number(contact_force_N, "contact_force_N", above=0.0, unit="N")
         self._wrench = self.DeclareVectorInputPort("wrench", 6)
         self._arm = self.DeclareAbstractInputPort(
             "arm_state", AbstractValue.Make(ArmState(np.zeros(6), np.zeros(6))))
         self._d_wall = self.DeclareVectorInputPort("d_wall", 1)
-        self._tare = self.DeclareDiscreteState(8)
+        self._tare = self.DeclareDiscreteState(9)
         self.DeclarePeriodicDiscreteUpdateEvent(h, 0.0, self._update)
         self._out = self.DeclareVectorOutputPort(
             "wrench_tared", 6, self._calc,
@@ -115,12 +126,18 @@ class FtTare(LeafSystem):
         if self._d_wall.Eval(context)[0] > self._d_far:  # free space (False for NaN)
             u, arm = self._wrench.Eval(context), self._arm.Eval(context)
             if arm.finite and math.isfinite(u.sum()):
-                tare[:6] += u - self.weight(arm.R_WS)
+                sample = u - self.weight(arm.R_WS)
+                if tare[6] > 0 and np.linalg.norm(
+                        sample[3:] - tare[3:6] / tare[6]) > self._contact:
+                    discrete_state.set_value(self._tare, np.r_[np.zeros(6), 0.0, 1.0, 1.0])
+                    return  # something touches: refused, untared
+                tare[:6] += sample
                 tare[6] += 1.0
             if tare[6] < self._samples:
                 discrete_state.set_value(self._tare, tare)
                 return
-        discrete_state.set_value(self._tare, np.r_[tare[:6] / max(tare[6], 1.0), tare[6], 1.0])
+        discrete_state.set_value(self._tare, np.r_[tare[:6] / max(tare[6], 1.0), tare[6], 1.0,
+                                                   0.0])
 
     def _calc(self, context, output):
         arm = self._arm.Eval(context)
@@ -136,11 +153,12 @@ def _weight(G, g_W, R_WS):
 @kernel
 def _tared(u, G, g_W, a, finite, tare, out):
     """out = u - W(R_WS) - b_hat (b_hat = tare[:6]) at the ArmState's ``terms`` a; zeros
-    while taring (free space, nothing touches); NaN without an encoder reading."""
-    if tare[7] == 0.0:
-        out[:] = 0.0
-    elif not finite:
+    while taring (free space, nothing touches); NaN without a finite reading or encoder
+    state."""
+    if not finite or not np.isfinite(np.sum(u)):
         out[:] = np.nan
+    elif tare[7] == 0.0:
+        out[:] = 0.0
     else:
         out[:] = u - _weight(G, g_W, arm_terms.R_WS(a)) - tare[:6]
 
