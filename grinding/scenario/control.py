@@ -72,7 +72,8 @@ class PlanClock:
 
 @dc.dataclass
 class Controller:
-    """The hybrid controller of Fig. 2. Gains are derived in the README's design notes."""
+    """The hybrid controller of Fig. 2; its gains are derived in the documentation's design
+    notes (docs/design.md)."""
 
     transition: str = "smooth"
     """``smooth`` (eqs. 10-13) or ``direct`` (S jumps at contact: Figs. 11a, 12a)."""
