@@ -113,6 +113,20 @@ def _plan_into(t, t_depart, rows, waypoints, out):
         _segment_into(rows[i], t - t_depart[i], out)
 
 
+def _timetable(segments, delay, dwell):
+    """(t_depart (n,), t_arrive (n + 1,), duration), s: each segment's departure and each
+    waypoint's arrival time (element 0 is 0) after ``delay``, with ``dwell[i]`` held at
+    waypoint i + 1."""
+    t_depart, t_arrive = np.empty(len(segments)), np.zeros(len(segments) + 1)
+    t = delay
+    for i, segment in enumerate(segments):
+        t_depart[i] = t
+        t += segment.duration
+        t_arrive[i + 1] = t
+        t += dwell[i]
+    return t_depart, t_arrive, t
+
+
 def _non_negative_array(name, value, shape):
     try:
         x = np.asarray(value, dtype=float)
@@ -272,16 +286,7 @@ class TrajectorySource(LeafSystem):
                                np.r_[speeds[min(i, len(speeds) - 1)], limits[1:]])
             for i in range(n_seg)
         ]
-        # Departure time of each segment and arrival time at each waypoint.
-        self._t_depart = np.empty(n_seg)
-        self._t_arrive = np.zeros(n_seg + 1)
-        t = delay
-        for i, segment in enumerate(self._segments):
-            self._t_depart[i] = t
-            t += segment.duration
-            self._t_arrive[i + 1] = t
-            t += dwell[i]
-        self._duration = t
+        self._t_depart, self._t_arrive, self._duration = _timetable(self._segments, delay, dwell)
         self._rows = np.array([segment.row() for segment in self._segments])
 
         self._pause_port = self.DeclareVectorInputPort(name="pause", size=1)
