@@ -318,8 +318,9 @@ def _watch(x, u, ranges, t_impact, command, blind, memory, limits):
     >= 0.5), each F/T component repeated (6), each joint repeated (6): samples in a row]. The
     whole reading repeated bit for bit while the joints should move (their own velocity or
     the plan's) is frozen, and so is one joint's [q_j; v_j] repeated while its own velocity
-    is not zero (a joint the plan leaves still may read the same exactly); the F/T's repeats count while the arm's reading changes. A non-finite
-    reading is never compared (the memory starts as NaN)."""
+    is not zero (a joint the plan leaves still may read the same exactly); the F/T's
+    repeats, whole or per watched component, count while the arm's reading changes. A
+    non-finite reading is never compared (the memory starts as NaN)."""
     x_finite = np.isfinite(np.sum(x))
     u_finite = np.isfinite(np.sum(u))
     x_same = x_finite and _same_bits(x, memory[5:17])
