@@ -170,7 +170,19 @@ def _evaluate(x, ints, reals, out):
     nb, tcp, sensor, pointing = ints[0], ints[1], ints[2], ints[3]
     parent, dof = ints[4:4 + nb], ints[4 + nb:4 + 2 * nb]
     q, v = x[:n], x[n:2 * n]
-    # Per body, in W: R_WB (9, row by row), p_WB, w, v, alpha, a (3 each): the kinematics.
+    R, kin, u, o, outboard = _kinematics(q, v, nb, parent, dof, reals)
+    H, Cv, tau_g = _joint_terms(R, kin, u, o, outboard, nb, reals)
+    _frames(x, v, R, kin, u, o, outboard, nb, tcp, sensor, pointing, reals, H, Cv, tau_g,
+            out)
+    return True
+
+
+@kernel
+def _kinematics(q, v, nb, parent, dof, reals):
+    """Per body, in W, at (q, v): R_WB (9, row by row), [p_WB, w, v, alpha, a] (5 x 3: the
+    kinematics; row nb is the world), the joints' axes u and a point o on each (n x 3), and
+    which joints each body moves with (nb x n)."""
+    n = NUM_JOINTS
     R = np.empty((nb + 1, 9))
     kin = np.zeros((nb + 1, 5, 3))  # p, w, v, alpha, a; row nb: the world
     R[nb] = 0.0
@@ -226,6 +238,14 @@ def _evaluate(x, ints, reals, out):
             _cross(u[j], v_rel, t3)
             for i in range(3):
                 a_B[i] += 2.0 * t2[i] + qd * t3[i]
+    return R, kin, u, o, outboard
+
+
+@kernel
+def _joint_terms(R, kin, u, o, outboard, nb, reals):
+    """(H, C v, tau_g) in joint space from the bodies' kinematics (``_kinematics``)."""
+    n = NUM_JOINTS
+    t1, t2, t3 = np.empty(3), np.empty(3), np.empty(3)
     H = np.zeros((n, n))
     Cv = np.zeros(n)
     tau_g = np.zeros(n)
@@ -274,6 +294,17 @@ def _evaluate(x, ints, reals, out):
                             H[jj, i] += h
     for jj in range(n):
         H[jj, jj] += reals[m_base + jj]
+    return H, Cv, tau_g
+
+
+@kernel
+def _frames(x, v, R, kin, u, o, outboard, nb, tcp, sensor, pointing, reals, H, Cv, tau_g,
+            out):
+    """The tcp's pose, velocity, Jacobians and J-dot v, the sensor's Jacobian, and every
+    term written into ``out`` (``_write``)."""
+    n = NUM_JOINTS
+    m_base = nb * _PER_BODY
+    r, t1, t2, t3 = np.empty(3), np.empty(3), np.empty(3), np.empty(3)
     # The frames: T on its body by X_BT, S and P body frames.
     R_WT, p_WT = np.empty(9), np.empty(3)
     _mat_mat(R[tcp], reals[m_base + n + 3:m_base + n + 12], R_WT)
@@ -304,7 +335,8 @@ def _evaluate(x, ints, reals, out):
     Jdot = arm_terms.Jdot_v_WT(out)
     for i in range(3):
         Jdot[i] = a_T[i] + t3[i] + t2[i]
-    return True
+
+
 
 
 @kernel

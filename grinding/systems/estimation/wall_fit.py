@@ -237,6 +237,25 @@ def _measure(c, yz, planes, x, r, t, R_WT, p_WT, v_WT, w):
 
 
 @kernel
+def _features(c, x, returned, off, e):
+    """The features' counts and flags in x: a radar off the fit one way (nearer, or no
+    return: beyond), ``c[FEATURE]`` samples in a row, while two others fit."""
+    on_wall = 0
+    for i in range(4):
+        if returned[i] and not off[i]:
+            on_wall += 1
+    for i in range(4):
+        if returned[i] and not off[i]:
+            x[COUNT + i], x[FLAG + i] = 0.0, 0.0
+            continue
+        sign = 1.0 if returned[i] and e[i] < 0.0 else -1.0  # nearer; no return: beyond
+        count = x[COUNT + i]
+        x[COUNT + i] = count + sign if count * sign > 0.0 else sign
+        if abs(x[COUNT + i]) >= c[FEATURE] and on_wall >= 2:
+            x[FLAG + i] = sign
+
+
+@kernel
 def _fit(c, yz, planes, x, r, t, R_WT, p_WT, valid):
     """The gate, the features, the step test, the misfit and the fit of one sample."""
     Lam = np.empty((6, 6))
@@ -270,20 +289,7 @@ def _fit(c, yz, planes, x, r, t, R_WT, p_WT, valid):
         # misfit say, not merely within the fit's uncertainty where nothing was taken in.
         g[i] = gate * math.sqrt(s2 if x[FLAG + i] != 0.0 else s2 + spread)
         off[i] = abs(e[i]) > g[i]
-    # Features: a radar off the fit one way, samples in a row, while two others fit.
-    on_wall = 0
-    for i in range(4):
-        if returned[i] and not off[i]:
-            on_wall += 1
-    for i in range(4):
-        if returned[i] and not off[i]:
-            x[COUNT + i], x[FLAG + i] = 0.0, 0.0
-            continue
-        sign = 1.0 if returned[i] and e[i] < 0.0 else -1.0  # nearer; no return: beyond
-        count = x[COUNT + i]
-        x[COUNT + i] = count + sign if count * sign > 0.0 else sign
-        if abs(x[COUNT + i]) >= c[FEATURE] and on_wall >= 2:
-            x[FLAG + i] = sign
+    _features(c, x, returned, off, e)
     # A step: three returns or more of the surface off it, all the same way.
     n_pos, n_neg, n_wall, u = 0, 0, 0, 0.0
     for i in range(4):
