@@ -62,8 +62,10 @@ def test_the_readme_is_short_and_its_links_exist():
 
 def test_no_issue_numbers_and_no_files_outside_the_repository():
     pages = [p for p in (ROOT / "docs").rglob("*.md") if "_build" not in p.parts]
-    files = [README, *sorted(pages), *sorted((ROOT / "grinding").rglob("*.py")),
-             *sorted((ROOT / "notebooks").glob("*.ipynb"))]
+    code = [path for folder in ("grinding", "tests", "benchmarks", "scripts")
+            for path in sorted((ROOT / folder).rglob("*.py"))
+            if path != Path(__file__).resolve()]  # (this file holds the pattern)
+    files = [README, *sorted(pages), *code, *sorted((ROOT / "notebooks").glob("*.ipynb"))]
     pattern = re.compile(r"\bissues? \d+|\bissue-\d+|DESIGN\.md|/work/shared")
     found = [f"{path.relative_to(ROOT)}: {match.group(0)}" for path in files
              for match in pattern.finditer(path.read_text())]

@@ -1,6 +1,6 @@
 """Fault injection: the sensors' faults alone, the scenario's checks, and the closed loop
-under each fault of the matrix against the requirements of grinding/analysis/faults.py (issues 6,
-15): one run per fault, shared by every test that reads it."""
+under each fault of the matrix against the requirements of grinding/analysis/faults.py: one
+run per fault, shared by every test that reads it."""
 
 import dataclasses as dc
 import json

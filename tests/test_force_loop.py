@@ -1,4 +1,5 @@
-"""ForceLoop (eqs. 7 and 14, corrected; integral term per DESIGN.md 4b) against hand numbers."""
+"""ForceLoop (eqs. 7 and 14, corrected; with the integral term of the design notes) against
+hand numbers."""
 
 import math
 

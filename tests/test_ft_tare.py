@@ -1,5 +1,5 @@
-"""The F/T tare alone: the tool's weight from the model, the offset averaged in free space
-(issue 15). The closed loop with a bias from the start is in tests/test_faults.py."""
+"""The F/T tare alone: the tool's weight from the model, the offset averaged in free space.
+The closed loop with a bias from the start is in tests/test_faults.py."""
 
 import numpy as np
 import pytest

@@ -189,7 +189,7 @@ def test_force_at_working_configuration_by_hand(model, ref):
 
 @pytest.mark.parametrize("s_f", [0.0, 0.4, 1.0])
 def test_normal_damping_term(model, ref, s_f):
-    # The added term -s_f Lambda K_Dn n n^T v_tcp (DESIGN.md 4b): the difference between
+    # The added term -s_f Lambda K_Dn n n^T v_tcp (our addition): the difference between
     # K_Dn = 25 and K_Dn = 0 at the same state isolates it.
     q = CONFIGURATIONS[2]
     v = np.array([0.3, -0.2, 0.4, 0.5, -0.6, 0.7])

@@ -1,4 +1,4 @@
-"""The controller driving the robot over LCM (issue 13), the paper's scenario in lockstep:
+"""The controller driving the robot over LCM, the paper's scenario in lockstep:
 
 (a) one process over memq://: the metrics equal the direct-wired run's within what one
     sample of transport delay can change (``TOLERANCES``);

@@ -1,10 +1,10 @@
-"""The paper's path with the sensors of real parts (grinding/scenarios/realistic_sensors.yaml,
-issue 17): the estimators hold the noiseless results' bounds.
+"""The paper's path with the sensors of real parts (grinding/scenarios/realistic_sensors.yaml):
+the estimators hold the noiseless results' bounds.
 
 One run to 3.5 s (the approach, the touch at ~1.23 s, the force ramp, 1.3 s of the steady
 window from t_impact + 1 s, the first 0.13 m of sliding), shared by the tests. Bounds are
-issue 17's: force error max <= 1.0 N, RMS <= 0.3 N, centre of pressure <= 5 mm, impact
-overshoot <= 1 N, tool tilt <= 0.5 deg.
+the project's realistic-sensor targets: force error max <= 1.0 N, RMS <= 0.3 N, centre of
+pressure <= 5 mm, impact overshoot <= 1 N, tool tilt <= 0.5 deg.
 """
 
 from pathlib import Path

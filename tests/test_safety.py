@@ -1,4 +1,4 @@
-"""The safety layer in closed loop (issue 6): the paper's scenario, shortened, with a fault
+"""The safety layer in closed loop: the paper's scenario, shortened, with a fault
 or a limit that makes the force limiter or the joint guard act; bounds from ground truth.
 
 Measured with the limiter off (safety.force_limit_factor 10): a 60 N under-reading F/T

@@ -1,4 +1,4 @@
-"""Property-based fuzzing of scenario files (issue 15): a mutated scenario either loads and
+"""Property-based fuzzing of scenario files: a mutated scenario either loads and
 runs a few closed-loop steps (``grinding check``) or the CLI exits 2 with one line naming
 the field (or, for YAML that does not parse, its line and column); never a traceback.
 

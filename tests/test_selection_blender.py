@@ -1,4 +1,4 @@
-"""SelectionBlender (eqs. 9-13, corrected per DESIGN.md section 2) against hand numbers."""
+"""SelectionBlender (eqs. 9-13, corrected as in the design notes) against hand numbers."""
 
 import math
 

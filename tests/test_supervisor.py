@@ -1,4 +1,4 @@
-"""The supervisor alone: when it trips, on what, and the safe state it commands (issue 15).
+"""The supervisor alone: when it trips, on what, and the safe state it commands.
 The closed loop under each sustained fault is in tests/test_faults.py."""
 
 import math

@@ -1,4 +1,4 @@
-"""Sweeps (issue 11): the sweep file's checks, the cases it expands to, the results table, the
+"""Sweeps: the sweep file's checks, the cases it expands to, the results table, the
 summary, and tiny sweeps on a local process pool, a Dask LocalCluster and a Dask scheduler and
 worker started as processes (everything bound to 127.0.0.1), killed and resumed."""
 

@@ -1,4 +1,4 @@
-"""Property-based fuzzing of sweep files (issue 15): a mutated sweep file either validates
+"""Property-based fuzzing of sweep files: a mutated sweep file either validates
 (``grinding sweep --check``: every case expanded and checked as a scenario against its
 arm, nothing run) or the CLI exits 2 with one line naming the key, axis, field or
 distribution (or, for YAML that does not parse, its line and column); never a traceback.
