@@ -6,6 +6,7 @@ import time
 
 import pytest
 
+from grinding.bridge import transport
 from grinding.bridge.transport import BusError, open_bus
 from lcm_rigs import free_port_pair
 
@@ -79,7 +80,14 @@ address outside 127.0.0.0/8, before a socket is made."""
     ("tcpq://127.0.0.1:7700", "Java hub"), ("http://127.0.0.1:80", "memq://"),
     ("memq://null", "direct wiring"),
 ])
-def test_unusable_urls_are_refused_in_one_line(url, words):
+def test_unusable_urls_are_refused_in_one_line(url, words, monkeypatch):
+    # Refused before any socket exists: no bus is made, so nothing is sent anywhere (the
+    # multicast groups and 0.0.0.0 here are only text to refuse).
+    def no_socket(*args, **kwargs):
+        raise AssertionError(f"a bus was opened for {url!r}")
+
+    monkeypatch.setattr(transport, "LcmBus", no_socket)
+    monkeypatch.setattr(transport, "ZmqBus", no_socket)
     with pytest.raises(BusError, match=re.escape(words)) as error:
         open_bus(url, "robot")
     assert "\n" not in str(error.value)

@@ -7,7 +7,8 @@ named ``controller`` that reads only the sensors (``measured_state``, ``wrench``
 and writes ``actuation`` (and ``drive_stop``: the supervisor asking the drives for their own
 safe stop); its signals for logging leave it as the ``telemetry`` ports
 (``grinding.diagram.telemetry``). Every gain comes from the operating point
-(``grinding.model.operating_point``); see the design notes (docs/design.md) for how each is derived.
+(``grinding.model.operating_point``); the design notes (docs/design-notes.md) derive
+each.
 Any block can be replaced by the user's own, by its name
 (``replace={"force_control_loop": MyForceLaw(...)}``), if its ports are the block's
 (``grinding.diagram.replacement``).

@@ -6,7 +6,7 @@ damping K_Dn from the operational inertia along the disc axis at the start
 discretization (``admittance_zoh``) and how much of a stiff wall's torque it feeds straight
 back (``feedthrough_gain``), from which its inertia M_i, so omega_i, follows
 (``admittance_frequency``); each wrist joint's share of the stiffness
-(``stiffness_shares``). The design notes (docs/design.md) derive each.
+(``stiffness_shares``). The design notes (docs/design-notes.md) derive each.
 """
 
 import math

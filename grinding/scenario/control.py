@@ -73,7 +73,7 @@ class PlanClock:
 @dc.dataclass
 class Controller:
     """The hybrid controller of Fig. 2; its gains are derived in the documentation's design
-    notes (docs/design.md)."""
+    notes (docs/design-notes.md)."""
 
     transition: str = "smooth"
     """``smooth`` (eqs. 10-13) or ``direct`` (S jumps at contact: Figs. 11a, 12a)."""

@@ -79,9 +79,9 @@ class WristAdmittance(LeafSystem):
        ``qddot_ref = (tau_ext_k - D_i qdot_ref - K_i q_ref) / M_i`` at x_{k+1}.
     4. Eq. (19), with the signs made consistent:
        ``qddot_wrist_ref = qddot_ref + K_p (q_cmd + q_ref - q_w) + K_d (qdot_ref - v_w)``
-       (qdot_cmd = 0, measured: see the design notes, docs/design.md). The paper prints ``-qddot_ref``,
-       ``-q_ref``, ``-qdot_ref`` because its tau_reac is the wrist's reaction on the
-       environment, the negative of ours; with
+       (qdot_cmd = 0, measured: see the design notes, docs/design-notes.md). The paper
+       prints ``-qddot_ref``, ``-q_ref``, ``-qdot_ref`` because its tau_reac is the wrist's
+       reaction on the environment, the negative of ours; with
        tau_ext the environment's torque on the joints, the compliant target is
        q_cmd + q_ref: the wrist yields in the direction it is pushed, by tau_ext / K_i in
        steady state.
