@@ -317,6 +317,15 @@ def _add_bridge_commands(sub, common) -> None:
         p.set_defaults(func=functools.partial(_bridge_command, side=name))
 
 
+def _add_executor(p) -> None:
+    """The sweep executor's options: local processes or a Dask cluster."""
+    p.add_argument("--workers", type=whole(1), default=None, metavar="N",
+                   help="local worker processes (default: one per core)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="run on the Dask cluster whose scheduler is at ADDRESS "
+                        "(tcp://host:port) instead of local processes")
+
+
 def _add_graph(sub, common) -> None:
     p = sub.add_parser("graph", help="draw the block diagram (the paper's Figs. 2 and 3)",
                        parents=[common])
@@ -363,11 +372,7 @@ def _add_sweep(sub, common) -> None:
                    help="only validate the file: expand every case and check each as a "
                         "scenario against its arm, run nothing (exit 0, or 2 naming what is "
                         "wrong)")
-    p.add_argument("--workers", type=whole(1), default=None, metavar="N",
-                   help="local worker processes (default: one per core)")
-    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                   help="run on the Dask cluster whose scheduler is at ADDRESS "
-                        "(tcp://host:port) instead of local processes")
+    _add_executor(p)
     p.set_defaults(func=cmd_sweep)
 
 
@@ -422,11 +427,7 @@ def _add_tune(sub, common) -> None:
     p.add_argument("--curvature", default=None, metavar="LOW:HIGH",
                    help="wall curvature range, 1/m: each end a vertical column of radius "
                         "1/curvature (0: flat; default: the scenario's wall)")
-    p.add_argument("--workers", type=whole(1), default=None, metavar="N",
-                   help="local worker processes (default: one per core)")
-    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                   help="run on the Dask cluster whose scheduler is at ADDRESS "
-                        "(tcp://host:port) instead of local processes")
+    _add_executor(p)
     p.add_argument("--end-time", type=positive_seconds, default=None, metavar="S",
                    help="simulate the validation runs only S seconds (default: the whole "
                         "path)")

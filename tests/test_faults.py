@@ -164,14 +164,11 @@ def test_one_ft_component_frozen_repeats_while_the_others_stay_live():
     np.testing.assert_array_equal(frozen[outside], plain[outside])
 
 
-def test_encoders_frozen_repeat_their_first_reading_in_the_window():
-    # A 3 N m disc torque rolls the held arm's joint 4 over the first second (the held arm
-    # at rest would be a fixed point: its true state repeats too). Inside the window the
-    # reading stays the true state of the window's first sample while the arm moves on;
-    # outside it is the true state.
+def rolling_arm_readings(fault):
+    """(t, measured, true): the encoders' reading and the arm's true state, logged every
+    1 ms for 0.4 s, of the held arm rolled by a 3 N m disc torque, with ``fault``."""
     builder = DiagramBuilder()
-    world = add_held_arm(builder, Scenario(faults=faults(encoders_frozen=True)),
-                         disc_torque=3.0)
+    world = add_held_arm(builder, Scenario(faults=fault), disc_torque=3.0)
     logs = [LogVectorOutput(world.GetOutputPort(name), builder, 1e-3)
             for name in ("measured_state", "arm_state")]
     diagram = builder.Build()
@@ -181,6 +178,15 @@ def test_encoders_frozen_repeat_their_first_reading_in_the_window():
     Simulator(diagram, context).AdvanceTo(0.4)
     t = logs[0].FindLog(context).sample_times()
     measured, true = (log.FindLog(context).data().T for log in logs)
+    return t, measured, true
+
+
+def test_encoders_frozen_repeat_their_first_reading_in_the_window():
+    # A 3 N m disc torque rolls the held arm's joint 4 over the first second (the held arm
+    # at rest would be a fixed point: its true state repeats too). Inside the window the
+    # reading stays the true state of the window's first sample while the arm moves on;
+    # outside it is the true state.
+    t, measured, true = rolling_arm_readings(faults(encoders_frozen=True))
     inside, outside = window(t)
     # The state the encoders sample at the window's start, after the plant's step there: a
     # logger publishes before the updates of its time, so it logs it one sample later.
@@ -193,18 +199,7 @@ def test_encoders_frozen_repeat_their_first_reading_in_the_window():
 def test_one_encoder_frozen_repeats_its_joint_while_the_others_stay_live():
     # Joint 4's q and v hold the window's first sample while it rolls on; the other joints
     # read their true state.
-    builder = DiagramBuilder()
-    world = add_held_arm(builder, Scenario(faults=faults(encoders_frozen_joints=[4])),
-                         disc_torque=3.0)
-    logs = [LogVectorOutput(world.GetOutputPort(name), builder, 1e-3)
-            for name in ("measured_state", "arm_state")]
-    diagram = builder.Build()
-    context = diagram.CreateDefaultContext()
-    plant = world_plant(world)
-    plant.SetPositions(plant.GetMyMutableContextFromRoot(context), Scenario().arm.q0)
-    Simulator(diagram, context).AdvanceTo(0.4)
-    t = logs[0].FindLog(context).sample_times()
-    measured, true = (log.FindLog(context).data().T for log in logs)
+    t, measured, true = rolling_arm_readings(faults(encoders_frozen_joints=[4]))
     inside, outside = window(t)
     first = np.searchsorted(t, START) + 1
     joint = [3, 9]  # q_4 and v_4
