@@ -11,4 +11,8 @@ task:
   area: {origin: [1.5, -0.15, 1.32], along: [0.0, 0.3, 0.0], across: [0.0, 0.0, -0.18]}
   pass_spacing: 0.09
   overlap: 0.09  # the disc's radius: the lead-in and the turns lie beside the area
+  # The raster on the area's nominal plane, not the scan's map: the map sees the pipe
+  # inside the lowest pass's footprints and the planner would set the disc on it (coverage
+  # 0.85, 73 N force error at the touch); on the plane the disc stays clear of it.
+  planner: plane
   force_ramp_s: 1.0  # eq. (14)'s w: at 90 N/s the force's ~16 ms lag is 1.5 N, in its 2 N band
