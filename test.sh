@@ -4,6 +4,6 @@
 set -euo pipefail
 cd "$(dirname "$0")"
 source ./setup.sh tests
-# One worker per core; a test module's tests stay on one worker, so a closed-loop run that
-# several tests share (module-scoped fixtures) is made once.
-exec .venv/bin/python -m pytest -q -n auto --dist loadfile "$@"
+# One worker per core; a test module's tests stay on one worker (tests/conftest.py), so a
+# closed-loop run that several tests share (module-scoped fixtures) is made once.
+exec .venv/bin/python -m pytest -q -n auto --dist loadgroup "$@"

@@ -7,6 +7,12 @@ environment's setuptools, no download) and installed into a fresh venv with ``--
 site-packages, listed as a plain path in a ``.pth`` file of the new venv: a plain path line
 is added to ``sys.path`` without processing the ``.pth`` files inside it, so the editable
 install of the checkout that lives there is not picked up.
+
+The installed package's commands run with ``NUMBA_DISABLE_JIT=1``: its kernels as plain
+Python, for the few periods these runs take. Compiled, a fresh install's kernels take a
+minute of compiling before the first period (numba caches by the source file's path, so the
+checkout's cache does not serve the installed copy); every other test runs them compiled.
+Where the installed package caches its kernels is checked on its own.
 """
 
 import json
@@ -29,7 +35,9 @@ SHIPPED = ("grinding/urdf/grinding_arm.urdf", "grinding/urdf/package.xml",
 
 
 def _run(argv, cwd, timeout=300, **kwargs):
-    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME")}
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("PYTHONPATH", "PYTHONHOME", "NUMBA_CACHE_DIR")}
+    env["NUMBA_DISABLE_JIT"] = "1"
     return subprocess.run(argv, cwd=cwd, env=env, capture_output=True, text=True,
                           timeout=timeout, **kwargs)
 
@@ -95,6 +103,17 @@ def test_a_short_run_from_outside_the_source_tree(installed):
     metrics = json.loads((work / "tmp" / "metrics.json").read_text())
     assert metrics["completed"] and metrics["sim_time_s"] == pytest.approx(0.05)
     assert (work / "tmp" / "fig11_12_force.png").is_file()
+
+
+def test_the_installed_package_caches_its_kernels_beside_itself(installed):
+    # A writable site-packages: grinding/__pycache__/numba/<stamp> in the venv.
+    bin_dir, work, _ = installed
+    found = _run([str(bin_dir / "python"), "-c",
+                  "import grinding, grinding.compiled as c; print(grinding.__file__); "
+                  "print(c.cache_dir())"], cwd=work)
+    assert found.returncode == 0, found.stderr
+    package, cache = (Path(line).resolve() for line in found.stdout.splitlines())
+    assert cache.parent == package.parent / "__pycache__" / "numba", cache
 
 
 def test_shipped_scenarios_by_name_from_the_installed_package(installed):
