@@ -279,13 +279,13 @@ def main():
         lockstep = metrics_of(op, out / "lockstep" / "robot" / "logs.npz",
                               out / "lockstep" / "control" / "logs.npz")
         print(f"lockstep: robot exit {codes[0]}, control exit {codes[1]}")
-    from grinding.analysis.sweep_report import PAPER_BOUNDS
+    from grinding.analysis.bounds import BOUNDS
 
     print(f"  {'metric':32s} {'live':>10s} {'lockstep':>10s}  bound")
     for name in COMPARED:
         a = live[name]
         b = lockstep[name] if lockstep else math.nan
-        bound = PAPER_BOUNDS.get(name, (math.nan,))[0]
+        bound = BOUNDS.get(name, (math.nan,))[0]
         verdict = "" if lockstep is None else ("same" if same(name, a, b) else "DIFFERS")
         within = "" if math.isnan(bound) else ("ok" if a <= bound else "OVER")
         print(f"  {name:32s} {a:10.4g} {b:10.4g}  {bound:g} {within} {verdict}")

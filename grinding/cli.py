@@ -47,6 +47,7 @@ def run_one(op, out: Path, label: str, end_time=None, reference=True, meshcat=No
     Returns (metrics, run)."""
     from pydrake.common.yaml import yaml_dump_typed
 
+    from grinding.analysis.bounds import judge
     from grinding.analysis.figures import write_figures
     from grinding.analysis.metrics import compute_metrics
     from grinding.simulate import reference_in_background, save_logs, save_removal, simulate
@@ -70,6 +71,7 @@ def run_one(op, out: Path, label: str, end_time=None, reference=True, meshcat=No
     if run.removal is not None:
         save_removal(run, out / "removal.npz")
     metrics = compute_metrics(run)
+    metrics["bounds"] = judge(metrics)
     write_json(metrics, out / "metrics.json", digits=METRIC_DIGITS)
     write_figures(run, out)
     if run.failure:
@@ -89,11 +91,17 @@ REMOVAL_SUMMARY = ("coverage", "depth_uniformity", "overgrind_max_mm", "time_to_
 
 
 def _print_summary(metrics: dict) -> None:
+    """The summary's metrics, each with its bound and verdict where it has one."""
     rows = [(key, metrics[key]) for key in SUMMARY]
     rows += [(key, metrics["removal"][key]) for key in REMOVAL_SUMMARY if "removal" in metrics]
+    bounds = metrics.get("bounds", {})
     for key, value in rows:
         known = value is not None and np.isfinite(value)
-        print(f"  {key:32s} {value:10.3f}" if known else f"  {key:32s} {'-':>10s}")
+        line = f"  {key:32s} {value:10.3f}" if known else f"  {key:32s} {'-':>10s}"
+        if key in bounds:
+            verdict = {True: "ok", False: "OVER", None: ""}[bounds[key]["within"]]
+            line += f"  <= {bounds[key]['bound']:g} {verdict}".rstrip()
+        print(line)
 
 
 def _load(args):

@@ -13,6 +13,7 @@ from pydrake.systems.controllers import InverseDynamicsController
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
+from grinding.analysis.bounds import BOUNDS
 from grinding.cli import main
 from grinding.model.robot import TCP_FRAME, make_arm_model
 from grinding.plant.world import build_world, world_plant
@@ -157,21 +158,10 @@ def cli(argv):
     return code, out.getvalue(), shown + err.getvalue()
 
 
-PAPER_BOUNDS = {
-    # metric: its largest allowed value and where it comes from
-    "impact_force_overshoot_N": (5.0, "Sec. III, Fig. 11b: 'negligible'; 5 N is the "
-                                      "project's reading"),
-    "force_error_max_N": (2.0, "Sec. III, Fig. 12b: 'an error less than 2 N'"),
-    "position_error_free_max_mm": (1.0, "Fig. 8: 0 mm before contact; 1 mm is the "
-                                        "project's tolerance on it"),
-    "position_error_contact_max_mm": (5.0, "Fig. 8: '5 mm after contact'"),
-    "cop_offset_max_mm": (10.0, "Fig. 15, 'near the disc centre'; the project's target"),
-    "tool_tilt_error_max_deg": (2.0, "the project's target (the disc flat on the wall)"),
-}
-"""The bounds a closed-loop run of the paper's task is held to, with their sources."""
 
 
 def assert_papers_bounds(metrics: dict) -> None:
-    """Every metric of ``metrics`` (metrics.json's) within its PAPER_BOUNDS."""
-    for name, (bound, source) in PAPER_BOUNDS.items():
+    """Every metric of ``metrics`` (metrics.json's) within its bound
+    (``grinding.analysis.bounds.BOUNDS``: the paper's and the project's targets)."""
+    for name, (bound, source) in BOUNDS.items():
         assert metrics[name] <= bound, f"{name} = {metrics[name]} > {bound} ({source})"

@@ -102,6 +102,10 @@ def test_a_short_run_from_outside_the_source_tree(installed):
     assert done.returncode == 0, done.stderr[-2000:]
     metrics = json.loads((work / "tmp" / "metrics.json").read_text())
     assert metrics["completed"] and metrics["sim_time_s"] == pytest.approx(0.05)
+    bounds = metrics["bounds"]  # 0.05 s in free space: judged before contact, not after
+    assert bounds["position_error_free_max_mm"]["within"] is True
+    assert bounds["force_error_max_N"] == {"value": None, "bound": 2.0, "within": None,
+                                           "source": bounds["force_error_max_N"]["source"]}
     assert (work / "tmp" / "fig11_12_force.png").is_file()
 
 

@@ -25,24 +25,12 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from grinding.analysis.bounds import PAPER_BOUNDS  # noqa: E402
 from grinding.analysis.metrics import write_json  # noqa: E402
 
 HEADLINE = ("impact_force_overshoot_N", "force_error_max_N", "force_error_rms_N",
             "position_error_contact_max_mm", "cop_offset_max_mm", "tool_tilt_error_max_deg")
 """The metrics a design review asks for."""
-PAPER_BOUNDS = {
-    "impact_force_overshoot_N": (
-        5.0, "Mohy El Dine et al. 2017, Sec. III and Fig. 11b: 'negligible impact force' with "
-             "the smooth transition; 5 N is the project's reading of 'negligible' "
-             "(tests/test_closed_loop.py)"),
-    "force_error_max_N": (
-        2.0, "Mohy El Dine et al. 2017, Sec. III and Fig. 12b: the force 'is maintained along "
-             "the path with an error less than 2 N'"),
-    "position_error_contact_max_mm": (
-        5.0, "Mohy El Dine et al. 2017, Sec. III and Fig. 8: position errors limited 'to 0 mm "
-             "before and 5 mm after contact'"),
-}
-"""metric: (bound, source). Within the bound means value <= bound."""
 NOT_METRICS = ("case", "digest", "completed", "failure", "worker")
 
 

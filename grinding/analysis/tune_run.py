@@ -17,7 +17,7 @@ K_PF, K_IF and the position bandwidth (K_Dn kept, ``tune.FORCE_GAINS``); the win
 linearized directly on every wall (the requirements checked on that model, not on the
 family's) and simulated, with the scenario's sensors, on the range's corners
 (``grinding.analysis.sweep_run.run_case``),
-judged against the paper's bounds (``grinding.analysis.sweep_report.PAPER_BOUNDS``).
+judged against the paper's bounds (``grinding.analysis.bounds.PAPER_BOUNDS``).
 """
 
 from __future__ import annotations
@@ -39,7 +39,7 @@ from pydrake.common.yaml import yaml_dump_typed
 from grinding.analysis import margins as M
 from grinding.analysis import tune as T
 from grinding.analysis.metrics import write_json
-from grinding.analysis.sweep_report import PAPER_BOUNDS
+from grinding.analysis.bounds import PAPER_BOUNDS, within_all
 from grinding.analysis.sweep_run import Results, executor, run_case
 from grinding.model.operating_point import checked
 from grinding.scenario import Scenario, ScenarioError, load_scenario, writable_dir
@@ -177,8 +177,7 @@ def validate(pool, out: Path, tuned: Scenario, corners: list, end_time) -> list:
                      m.get("cop_offset_max_mm")})
     rows = [results.rows[i] for i in range(len(corners))]
     for row in rows:
-        row["within_paper_bounds"] = bool(row["completed"]) and all(
-            row.get(k) is not None and row[k] <= bound for k, (bound, _) in PAPER_BOUNDS.items())
+        row["within_paper_bounds"] = bool(row["completed"]) and within_all(row, PAPER_BOUNDS)
     return rows
 
 
