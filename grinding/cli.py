@@ -180,22 +180,30 @@ def cmd_check(args) -> int:
 
 def cmd_graph(args) -> int:
     from grinding.diagram import build_diagram
+    from grinding.paper_graph import paper_graph_dot
     from grinding.visualization import (GRAPH_FORMATS, GraphvizMissing, find_system,
-                                        write_graph)
+                                        render, write_graph)
 
     out = _out(args, "_graph.svg")
     if out.suffix.lower() not in GRAPH_FORMATS:
         raise ScenarioError(f"--out {str(out)!r}: the suffix must be one of "
                             + ", ".join(GRAPH_FORMATS))
+    drake = args.drake or args.system is not None or args.depth is not None
+    if args.logging and drake:
+        raise ScenarioError("--logging: the paper's drawing only (Drake's shows every port)")
     system = build_diagram(operating_point(_load(args))).diagram
-    if args.system is not None:
-        try:
-            system = find_system(system, args.system)
-        except LookupError as error:
-            raise ScenarioError(f"--system: {error.args[0]}") from None
+    try:  # the paper's drawing is the controller's; Drake's the whole loop or --system
+        if args.system is not None or not drake:
+            system = find_system(system, args.system or "controller")
+    except LookupError as error:
+        raise ScenarioError(f"--system: {error.args[0]}") from None
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
-        write_graph(system, out, max_depth=args.depth)
+        if drake:
+            write_graph(system, out, max_depth=args.depth)
+        else:
+            out.write_bytes(render(paper_graph_dot(system, logging=args.logging),
+                                   out.suffix[1:].lower()))
     except GraphvizMissing as error:
         raise ScenarioError(str(error)) from None
     except OSError as error:
@@ -335,17 +343,23 @@ def _add_executor(p) -> None:
 
 
 def _add_graph(sub, common) -> None:
-    p = sub.add_parser("graph", help="draw the block diagram (the paper's Figs. 2 and 3)",
-                       parents=[common])
+    p = sub.add_parser("graph", help="draw the controller as the paper's Figs. 2 and 3 (or "
+                       "Drake's full block diagram)", parents=[common])
     add_scenario(p)
     p.add_argument("--out", default=None, metavar="FILE",
                    help="FILE.svg or FILE.png, the suffix chooses the format (default: "
                         "out/SCENARIO_graph.svg)")
+    p.add_argument("--logging", action="store_true",
+                   help="also the blocks that gather signals for the logs")
+    p.add_argument("--drake", action="store_true",
+                   help="Drake's own drawing, every block and port (default: the whole "
+                        "closed loop)")
     p.add_argument("--system", default=None, metavar="NAME",
-                   help="draw only this subsystem, at any depth (e.g. controller, world, "
-                        "wrist_admittance; default: the whole closed loop)")
+                   help="Drake's drawing of this subsystem only, at any depth (e.g. "
+                        "controller, world, wrist_admittance)")
     p.add_argument("--depth", type=whole(0), default=None, metavar="N",
-                   help="expand nested diagrams N levels (default: all)")
+                   help="Drake's drawing with nested diagrams expanded N levels (default: "
+                        "all)")
     p.set_defaults(func=cmd_graph)
 
 

@@ -75,7 +75,7 @@ def graph_dot(system: System, max_depth: int | None = None) -> str:
     return system.GetGraphvizString(max_depth=max_depth)
 
 
-def _render(dot_source: str, fmt: str) -> bytes:
+def render(dot_source: str, fmt: str) -> bytes:
     """Runs ``dot -T<fmt>`` on ``dot_source`` through pydot's Graphviz call.
 
     The source goes to ``dot`` as is: parsing it into a ``pydot.Dot`` first
@@ -94,7 +94,7 @@ def _render(dot_source: str, fmt: str) -> bytes:
 
 def graph_svg(system: System, max_depth: int | None = None) -> str:
     """``system``'s block diagram as SVG text (e.g. to show inline in a notebook)."""
-    return _render(graph_dot(system, max_depth), "svg").decode("utf-8")
+    return render(graph_dot(system, max_depth), "svg").decode("utf-8")
 
 
 def write_graph(system: System, path, max_depth: int | None = None) -> Path:
@@ -104,7 +104,7 @@ def write_graph(system: System, path, max_depth: int | None = None) -> Path:
     if fmt not in GRAPH_FORMATS:
         raise ValueError(f"{str(path)!r}: the suffix must be one of "
                          + ", ".join(GRAPH_FORMATS))
-    path.write_bytes(_render(graph_dot(system, max_depth), fmt[1:]))
+    path.write_bytes(render(graph_dot(system, max_depth), fmt[1:]))
     return path
 
 

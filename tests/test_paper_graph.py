@@ -1,0 +1,94 @@
+"""The controller drawn as the paper's Figs. 2 and 3 (grinding/paper_graph.py): every block
+in the paper's groups, every connection of the diagram drawn once (or named as a bus), at
+most 1600 px wide, and ``grinding graph`` draws it by default."""
+
+import re
+
+import pytest
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import PassThrough
+
+from grinding.cli import main
+from grinding.diagram import build_diagram
+from grinding.paper_graph import (BUS_READERS, GROUPS, LOGGING, MERGED, WIDTH_PX, edges,
+                                  paper_graph_dot)
+from grinding.scenario import Scenario
+from grinding.visualization import find_system, render
+
+
+@pytest.fixture(scope="module")
+def controller():
+    return find_system(build_diagram(Scenario()).diagram, "controller")
+
+
+def _clusters(dot: str) -> dict:
+    """{group label: [block names]} of the drawing."""
+    found = {}
+    for block in re.findall(r"subgraph cluster_\d+ \{(.*?)\n  \}", dot, re.S):
+        label = re.search(r'label="([^"]*)"; style', block)[1]
+        found[label] = re.findall(r'^    "(\w+)" \[label=', block, re.M)
+    return found
+
+
+def test_every_block_is_in_one_of_the_papers_groups(controller):
+    clusters = _clusters(paper_graph_dot(controller))
+    assert set(clusters) == set(GROUPS)  # no "other": each block has its place
+    drawn = [name for names in clusters.values() for name in names]
+    merged = {name for names in MERGED.values() for name in names}
+    assert sorted(drawn) == sorted({s.get_name() for s in controller.GetSystems()}
+                                   - set(LOGGING) - merged | {"inputs", "outputs"})
+    with_logging = _clusters(paper_graph_dot(controller, logging=True))
+    assert set(LOGGING) <= set(with_logging["other"])
+
+
+def test_every_connection_once_the_command_named_after_what_goes_in(controller):
+    arrows = edges(controller)
+    assert len(arrows) == len(set(arrows))
+    assert {("inputs", "radar_orientation", "ranges"), ("inputs", "ft_tare", "wrench"),
+            ("inputs", "joint_state_observer", "measured_state"),
+            ("joint_state_observer", "arm_model", "state_estimate")} <= set(arrows)
+    assert ("joint_limit_guard", "outputs", "actuation") in arrows
+    # The supervisor passes the command on through its switch and demultiplexer: the
+    # position loop reads r_d, dr_d and ddr_d from it, the hybrid law F_cmd, S_f and S_v.
+    from_supervisor = {(b, s) for a, b, s in arrows if a == "supervisor"}
+    assert {("position_control_loop", "r_d"), ("position_control_loop", "dr_d"),
+            ("position_control_loop", "ddr_d"), ("hybrid_force_position_law", "f_cmd"),
+            ("hybrid_force_position_law", "s_f"), ("hybrid_force_position_law", "s_v"),
+            ("normal_force_estimator", "wrench_tared")} <= from_supervisor
+    assert not {a for a, _, _ in arrows} & set(LOGGING)
+
+
+def test_a_bus_is_named_in_its_readers_and_feedback_is_dashed(controller):
+    dot = paper_graph_dot(controller)
+    readers = [b for a, b, s in edges(controller) if (a, s) == ("arm_model", "arm_state")]
+    assert len(readers) >= BUS_READERS
+    assert '"arm_model" -> ' not in dot
+    assert f"arm_state: {len(readers)} readers" in dot
+    assert all(re.search(rf'"{r}" \[label="[^"]*reads arm_state', dot) for r in readers)
+    assert re.search(r'"joint_limit_guard" -> "joint_state_observer" '
+                     r'\[xlabel="tau", constraint=false, style=dashed\]', dot)
+
+
+def test_a_block_no_group_names_is_drawn_under_other():
+    builder = DiagramBuilder()
+    mine = builder.AddNamedSystem("my_block", PassThrough(1))
+    builder.ExportInput(mine.get_input_port(), "u")
+    builder.ExportOutput(mine.get_output_port(), "y")
+    clusters = _clusters(paper_graph_dot(builder.Build()))
+    assert clusters["other"] == ["my_block"]
+
+
+def test_at_most_1600_px_wide(controller):
+    svg = render(paper_graph_dot(controller), "svg").decode()
+    width_pt = float(re.search(r'<svg width="([\d.]+)pt"', svg)[1])
+    assert width_pt * 96 / 72 <= WIDTH_PX + 1
+
+
+def test_grinding_graph_draws_the_papers_figure_by_default(tmp_path, capsys):
+    out = tmp_path / "controller.svg"
+    assert main(["graph", "--out", str(out)]) == 0
+    svg = out.read_text()
+    assert "hybrid law (eqs. 1&#45;6)" in svg and "wrist admittance (Fig. 3" in svg
+    assert "controller ->" in capsys.readouterr().out
+    assert main(["graph", "--drake", "--logging", "--out", str(out)]) == 2
+    assert "--logging" in capsys.readouterr().err
