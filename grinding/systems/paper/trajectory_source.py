@@ -302,7 +302,9 @@ class TrajectorySource(LeafSystem):
         if accepts_plan:
             self._plan_port = self.DeclareAbstractInputPort(
                 "plan", AbstractValue.Make(SurfacePlan()))
-            self._plan_index = self.DeclareAbstractState(AbstractValue.Make(None))
+            # [the PlanTimeline, or None before the plan]: a list, as newer pydrake cannot
+            # hold a bare None in an AbstractValue
+            self._plan_index = self.DeclareAbstractState(AbstractValue.Make([None]))
             self.DeclarePeriodicUnrestrictedUpdateEvent(self._h, 0.0, self._take_plan)
         # [normal_ref (3)], [path_end], [stage], as of the outputs' sample
         self._progress_indices = [self.DeclareDiscreteState(value) for value in (
@@ -417,15 +419,15 @@ class TrajectorySource(LeafSystem):
         """The plan's timeline taken in (``PlanTimeline``), or None."""
         if self._plan_index is None:
             return None
-        return context.get_abstract_state(self._plan_index).get_value()
+        return context.get_abstract_state(self._plan_index).get_value()[0]
 
     def _take_plan(self, context, state):
         if self._timeline(context) is not None:
             return
         plan = self._plan_port.Eval(context)
         if plan.legs:
-            state.get_mutable_abstract_state(self._plan_index).set_value(PlanTimeline.of(
-                plan, self._waypoints[-1], self._duration, self._limits, self._plan_segment))
+            state.get_mutable_abstract_state(self._plan_index).set_value([PlanTimeline.of(
+                plan, self._waypoints[-1], self._duration, self._limits, self._plan_segment)])
 
     def duration(self):
         """Total time (s) from t = 0 to rest on the last waypoint, delays and dwells included
