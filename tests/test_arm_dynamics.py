@@ -100,6 +100,17 @@ def test_non_finite_state_writes_nothing():
         assert np.all(out == 7.0)
 
 
+def test_a_reading_whose_terms_overflow_is_no_reading():
+    # 1e308 rad/s is finite, but v_WT = J v and the bias terms overflow: the reading is
+    # refused as a non-finite one is, so no block is handed infinite kinematics.
+    kernel = dynamics(make_arm_model())
+    x = states(1)[0]
+    out = np.empty(SIZE)
+    assert kernel.evaluate(x, out) and np.all(np.isfinite(out))
+    x[6:] = 1e308
+    assert not kernel.evaluate(x, out)
+
+
 def test_supports_only_six_revolute_joints():
     assert supports(make_arm_model())
     plant = MultibodyPlant(0.0)

@@ -105,7 +105,9 @@ class ArmDynamics:
     def evaluate(self, x, out) -> bool:
         """Writes the terms at the joint state ``x`` = [q (rad); v (rad/s)] (12) into
         ``out`` (``arm_terms.SIZE``, ``arm_terms.LAYOUT``); False (``out`` unspecified) when
-        ``x`` has a non-finite entry."""
+        ``x`` has a non-finite entry or the terms are not finite (a finite reading no arm
+        can give, such as 1e308 rad/s: its velocities overflow), so that a reading like that
+        is no reading, as a NaN is."""
         return _evaluate(x, self._ints, self._reals, out)
 
 
@@ -162,7 +164,7 @@ def _axis_rotation(axis, angle, out):
 
 @kernel
 def _evaluate(x, ints, reals, out):
-    """Writes the terms at x into out; False (and nothing written) if x is not finite."""
+    """Writes the terms at x into out; False if x or the terms are not finite."""
     for value in x:
         if not np.isfinite(value):
             return False
@@ -174,6 +176,9 @@ def _evaluate(x, ints, reals, out):
     H, Cv, tau_g = _joint_terms(R, kin, u, o, outboard, nb, reals)
     _frames(x, v, R, kin, u, o, outboard, nb, tcp, sensor, pointing, reals, H, Cv, tau_g,
             out)
+    for value in out:
+        if not np.isfinite(value):
+            return False
     return True
 
 
