@@ -118,3 +118,28 @@ def test_margins_command_rejects_a_bad_scenario_in_one_line(tmp_path, capsys):
     assert main(["margins", str(bad), "--out", str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "controller.K_PF" in err[0]
+
+
+def test_with_noisy_sensors_the_quiet_world_trips_no_frozen_watch():
+    # The loops are linearized in a world without sensor noise; the supervisor's watch of
+    # each F/T component (armed by the Mini45's noise) would read its repeats as a frozen
+    # sensor at 0.25 s and stop the approach: the linearization point turns it off.
+    from pydrake.systems.analysis import Simulator
+
+    from grinding.model.robot import set_arm_positions
+    from grinding.plant.world import world_plant
+    from grinding.scenario import load_scenario
+    from grinding.visualization import find_system
+
+    point = M.linearization_point(load_scenario("realistic_sensors"))
+    assert point.scenario.safety.supervisor.ft_channel_frozen_samples == 0
+    diagram, built = M.loop_diagram(point)
+    simulator = Simulator(diagram)
+    context = simulator.get_mutable_context()
+    M._close_injections(diagram, context)
+    plant = world_plant(built.world)
+    set_arm_positions(plant, plant.GetMyMutableContextFromRoot(context), point.q0)
+    simulator.AdvanceTo(0.4)  # past the watch's 250 samples after the tare
+    supervisor = find_system(diagram, "supervisor")
+    assert supervisor.GetOutputPort("status").Eval(
+        supervisor.GetMyContextFromRoot(context))[0] == 0

@@ -78,11 +78,16 @@ contact 1e-7, 1e-6 and 1e-5 give spectral radii within 3e-6 and phase margins wi
 STEPS = (1e-7, 1e-6, 1e-5)
 def linearization_point(scenario: Scenario) -> OperatingPoint:
     """The operating point of ``scenario`` (checked against its arm: the start and the gains
-    the model gives) with the grinding torque's noise and impacts off (eq. 24 stays)."""
+    the model gives) with the grinding torque's noise and impacts off (eq. 24 stays), and
+    the supervisor's watch of each F/T component off: it needs the sensor's noise (a
+    component that repeats is frozen), and the world the loops are linearized in is quiet
+    (``quiet_sensors``)."""
     checked = operating_point(scenario)
     s = checked.scenario
-    return checked.variant(dc.replace(s, disturbance=dc.replace(s.disturbance, noise=0.0,
-                                                                impact=0.0)))
+    safety = dc.replace(s.safety, supervisor=dc.replace(s.safety.supervisor,
+                                                        ft_channel_frozen_samples=0))
+    return checked.variant(dc.replace(
+        s, disturbance=dc.replace(s.disturbance, noise=0.0, impact=0.0), safety=safety))
 
 
 def quiet_sensors(scenario: Scenario) -> Scenario:
