@@ -41,6 +41,7 @@ from grinding.systems.paper.selection_blender import SelectionBlender
 from grinding.systems.paper.tool_kinematics import ToolKinematics
 from grinding.systems.paper.trajectory_source import TrajectorySource
 from grinding.systems.paper.wrist_admittance import WristAdmittance
+from grinding.systems.planning.edge_stop import EdgeStop
 from grinding.systems.planning.plan_clock import PlanClock
 from grinding.systems.planning.surface_planner import SurfacePlanner
 from grinding.systems.safety.force_limiter import ForceLimiter
@@ -48,7 +49,7 @@ from grinding.systems.safety.ft_tare import FtTare
 from grinding.systems.safety.joint_limit_guard import JointLimitGuard
 from grinding.systems.safety.supervisor import COMMAND, COMMAND_SIZES, Supervisor, safe_switch
 
-ARM_STATE_READERS = ("direct_kinematics", "hybrid_force_position_law", "orientation_command",
+ARM_STATE_READERS = ("direct_kinematics", "edge_stop", "hybrid_force_position_law", "orientation_command",
                      "wrist_admittance", "joint_limit_guard", "ft_tare", "supervisor",
                      "joint_state_observer", "radar_orientation", "normal_force_estimator")
 """The blocks that read the arm's model at the estimated joint state (``ArmModel``)."""
@@ -79,6 +80,10 @@ LOOPS = (
     ("plan_clock.pause", "trajectory_generator.pause"),
     ("plan_clock.hold", "trajectory_generator.hold"),
     ("plan_clock.blind_hold", "supervisor.blind_hold"),
+    ("trajectory_generator.r_d", "edge_stop.r_d"),
+    ("trajectory_generator.dr_d", "edge_stop.dr_d"),
+    ("trajectory_generator.ddr_d", "edge_stop.ddr_d"),
+    ("force_control_loop.t_impact", "edge_stop.t_impact"),
     ("normal_force_estimator.f_normal", "selection_blender.normal_force_measured"),
     ("normal_force_estimator.f_normal", "force_control_loop.normal_force_measured"),
     ("normal_force_from_ft.y0", "force_limiter.normal_force_measured"),
@@ -113,12 +118,14 @@ and the contact, the planner on it once the scan is over, its plan to the trajec
 MAP_CELL = 0.01
 """m: the height map's cells: the disc's footprint (r 90 mm) spans 18 of them, a 0.3 m
 wave 30."""
-COMMAND_SOURCES = ("trajectory_generator",) * 3 + ("force_limiter", "selection_blender",
+COMMAND_SOURCES = ("edge_stop",) * 3 + ("force_limiter", "selection_blender",
                                                    "selection_blender")
 COMMAND_READERS = ("position_control_loop",) * 3 + ("hybrid_force_position_law",) * 3
 """Who writes and who reads each part of ``COMMAND``, through the supervisor's switch."""
 INPUTS = {"measured_state": "joint_state_observer", "wrench": "ft_tare",
           "ranges": "radar_orientation"}
+RANGE_READERS = ("edge_stop",)
+"""Blocks besides ``INPUTS``' own that read the radars' ``ranges`` as they come."""
 """The controller's inputs (the sensors) and the block that reads each; the supervisor
 reads them too, as they come."""
 OUTPUTS = {"actuation": "joint_limit_guard.tau", "joint_guard_active": "joint_limit_guard.active",
@@ -185,8 +192,8 @@ def build_controller(op_or_scenario, *, open_signals=(),
     for name, reader in INPUTS.items():
         builder.ExportInput(port(builder, f"{reader}.{name}", "input"), name)
         builder.ConnectInput(name, port(builder, f"supervisor.{name}", "input"))
-    if mapped(op):
-        builder.ConnectInput("ranges", port(builder, "surface_map.ranges", "input"))
+    for reader in RANGE_READERS + (("surface_map",) if mapped(op) else ()):
+        builder.ConnectInput("ranges", port(builder, f"{reader}.ranges", "input"))
     for name, source in OUTPUTS.items():
         builder.ExportOutput(port(builder, source, "output"), name)
     add.check_used()
@@ -272,6 +279,11 @@ def add_motion(builder: DiagramBuilder, op: OperatingPoint, add) -> None:
                                                    @ (np.asarray(task.area.origin)
                                                       - op.p_start)),
             control_period_s=period))
+    add("edge_stop", EdgeStop(
+        op.radar_setback, op.radar_yz, op.disc_radius,
+        dark_s=c.edge_stop.dark_samples * s.sensors.radars.sample_period,
+        bandwidth=task.a_max / task.v_max, control_period_s=period,
+        max_range=s.sensors.radars.max_range))
     add("direct_kinematics", ToolKinematics())
     K_Pr, K_Dr = gains_from_bandwidth(op.scenario.controller.position_bandwidth)
     add("position_control_loop", PositionLoop(K_Pr, K_Dr))

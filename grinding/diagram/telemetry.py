@@ -6,8 +6,8 @@ from pydrake.systems.primitives import LogVectorOutput, Multiplexer, VectorLogSi
 
 MONITORED = {
     # name: (subsystem, output port)
-    "r_d": ("trajectory_generator", "r_d"),
-    "dr_d": ("trajectory_generator", "dr_d"),
+    "r_d": ("edge_stop", "r_d"),
+    "dr_d": ("edge_stop", "dr_d"),
     "p_tcp": ("direct_kinematics", "p_tcp"),
     "v_tcp": ("direct_kinematics", "v_tcp"),
     "x_tool": ("direct_kinematics", "x_tool"),

@@ -6,8 +6,8 @@ controller and its safety layer), ``loader`` reads YAML into them (``load_scenar
 name, ``shipped`` finds the scenarios shipped with the package by name.
 """
 
-from grinding.scenario.control import (Bridge, Controller, Estimation, PlanClock, Safety,
-                                      Supervisor, Wrist)
+from grinding.scenario.control import (Bridge, Controller, EdgeStop, Estimation, PlanClock,
+                                      Safety, Supervisor, Wrist)
 from grinding.scenario.errors import ScenarioError, require, show
 from grinding.scenario.loader import load_scenario, parse_yaml, read_text, writable_dir
 from grinding.scenario.ranges import check_ranges
@@ -17,7 +17,7 @@ from grinding.scenario.schema import (
 from grinding.scenario.sensor_statistics import frozen_samples_needed
 
 __all__ = ["MESH_UNITS", "PROJECT_ARM", "PROJECT_ARM_Q0", "Area", "Arm", "Bridge", "Contact",
-           "Controller", "Disturbance", "Encoders", "Estimation", "Faults", "ForceTorqueSensor",
+           "Controller", "Disturbance", "EdgeStop", "Encoders", "Estimation", "Faults", "ForceTorqueSensor",
            "PlanClock", "PlantConfig", "Pose", "Radars", "Removal", "Safety", "Scenario", "ScenarioError",
            "Sensors", "Supervisor", "Task", "Wall", "Wrist", "check_ranges",
            "frozen_samples_needed", "load_scenario", "parse_yaml", "read_text", "require",

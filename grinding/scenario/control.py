@@ -71,6 +71,17 @@ class PlanClock:
 
 
 @dc.dataclass
+class EdgeStop:
+    """How the slide stops at the wall's edge (``grinding.systems.planning.edge_stop``): a
+    leading radar dark in contact, two others seeing the wall, is the edge; the reference is
+    pulled back so the disc stays on the wall the radars have seen."""
+
+    dark_samples: int = 3
+    """Radar samples (``sensors.radars.sample_period``) a leading radar must stay dark: a
+    lone dropout is no edge; at the task's 0.1 m/s the disc runs 3 mm on meanwhile."""
+
+
+@dc.dataclass
 class Controller:
     """The hybrid controller of Fig. 2; its gains are derived in the documentation's design
     notes (docs/design-notes.md)."""
@@ -125,6 +136,7 @@ class Controller:
     wrist: Wrist = dc.field(default_factory=Wrist)
     estimation: Estimation = dc.field(default_factory=Estimation)
     plan_clock: PlanClock = dc.field(default_factory=PlanClock)
+    edge_stop: EdgeStop = dc.field(default_factory=EdgeStop)
 
 
 @dc.dataclass

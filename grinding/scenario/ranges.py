@@ -196,6 +196,9 @@ def check_controller(s: Scenario) -> None:
                               ("settle_s", p.settle_s, p.settle_s >= 0, "non-negative, s"),
                               ("max_wait_s", p.max_wait_s, p.max_wait_s > 0, "positive, s")):
         require(finite(v) and ok, f"controller.plan_clock.{f}", v, allowed)
+    dark = c.edge_stop.dark_samples
+    require(isinstance(dark, int) and not isinstance(dark, bool) and 1 <= dark <= 1000,
+            "controller.edge_stop.dark_samples", dark, "an integer in [1, 1000]")
     e = c.estimation
     for f in ("joint_acceleration_std", "wall_memory_s", "outlier_sigmas"):
         v = getattr(e, f)

@@ -1,0 +1,177 @@
+"""The wall's edge from the radars: the slide stops with the disc on the wall they have seen."""
+
+import math
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import LeafSystem
+
+from grinding.model.arm_state import ArmState
+from grinding.systems.arguments import number
+from grinding.systems.estimation.wall_estimator import MIN_RANGE
+
+NO_EDGE = [math.nan] * 3 + [0.0] * 3
+"""The edge state before any edge is seen: (e, u) = (NaN, 0)."""
+
+
+class EdgeStop(LeafSystem):
+    r"""The position reference (r_d, dr_d, ddr_d), pulled back along the wall so the disc stays
+    on the wall the radars have seen: a leading radar dark in contact is the wall's edge.
+
+    .. pydrake_system::
+
+        name: EdgeStop
+        input_ports:
+        - ranges
+        - arm_state
+        - t_impact
+        - r_d
+        - dr_d
+        - ddr_d
+        output_ports:
+        - r_d
+        - dr_d
+        - ddr_d
+        - edge
+
+    **Ports.** ``ranges`` (4, m): the radars' readings along +x_T from their origins
+    o_i = (-setback, y_i, z_i) in T; a return is a number in [``min_range``, ``max_range``],
+    anything else (NaN, inf, a sentinel, 0) is no return. ``arm_state`` (abstract
+    ``ArmState``): the tool frame T's pose X_WT from the encoders (not finite: nothing is
+    learnt that period). ``t_impact`` (1, s): the force loop's contact time, NaN out of
+    contact. ``r_d``, ``dr_d``, ``ddr_d`` (3 each; m, m/s, m/s^2, in W): the trajectory's
+    reference. Outputs: the reference pulled back by c along the edge's outward direction
+    u, r_d - c u, dr_d - c' u, ddr_d - c'' u (the input itself, bit for bit, until an edge is
+    seen); ``edge`` (4): the edge as a line in the wall, its outward direction u (3, unit, in
+    W; zeros before any edge) and the tcp's farthest allowed position along it, u . e - R (m;
+    NaN before any edge); state.
+
+    **The edge.** The disc slides in contact (``t_impact`` finite) along the reference's
+    velocity in the disc's plane, v = (I - x_T x_T^T) dr_d. A radar leads when its origin
+    lies ahead of the tcp, (R_WT o_i) . v > 0. When a leading radar has had no return for
+    ``dark_s`` while two others or more return, the wall ends between its last return and
+    the wall it no longer sees (a step or a recess still returns; a dropout of all four is
+    the supervisor's): the edge passes through e, the last point it returned from,
+    p_WT + R_WT (o_i + r_i x), normal to u = v / |v| in the wall. The wall does not move: the
+    edge is kept (the latest one seen replaces it).
+
+    **The pull-back.** The disc (radius ``disc_radius`` R) stays on the wall seen when its
+    centre is no farther than u . e - R along u: the reference's excess
+    c* = max(0, u . r_d - (u . e - R)) is taken off, through a critically damped second
+    order at ``bandwidth`` w (c'' = w^2 (c* - c) - 2 w c'; semi-implicit Euler at the
+    control period), so the reference stays smooth when the edge is found with the disc
+    already past it (found ``dark_s`` late, while moving): the slide stops on the edge's
+    near side and goes on along it, and away from it, as the plan goes. A ramp of c* at
+    the task's speed v lags by 2 v / w; it never overshoots (c >= 0 stays 0 until an edge).
+
+    State: per radar its last return point (3, m in W) and how long it has been dark (s);
+    the edge (e, u); the pull-back (c, c').
+
+    Arguments: ``setback`` (m, >= 0) and ``radar_yz`` (4x2, m): the radars' origins in T
+    (``grinding.model.robot.radar_geometry``); ``disc_radius`` (m, > 0); ``dark_s`` (s, > 0);
+    ``bandwidth`` (rad/s, > 0); ``control_period_s`` (s, > 0); ``min_range``, ``max_range``
+    (m, 0 < min_range < max_range): the readings a radar can give.
+    """
+
+    def __init__(self, setback, radar_yz, disc_radius, dark_s, bandwidth,
+                 control_period_s=1e-3, min_range=MIN_RANGE, max_range=1.0):
+        super().__init__()
+        setback = number(setback, "setback", minimum=0.0, unit="m")
+        yz = np.asarray(radar_yz, dtype=float)
+        if yz.shape != (4, 2) or not np.all(np.isfinite(yz)):
+            raise ValueError(f"radar_yz must be a finite 4x2 array of (y, z) in m, "
+                             f"got {radar_yz!r}")
+        self._o_T = np.c_[np.full(4, -setback), yz]
+        self._R = number(disc_radius, "disc_radius", above=0.0, unit="m")
+        self._dark_s = number(dark_s, "dark_s", above=0.0, unit="s")
+        self._w = number(bandwidth, "bandwidth", above=0.0, unit="rad/s")
+        self._h = number(control_period_s, "control_period_s", above=0.0, unit="s")
+        self._min = number(min_range, "min_range", above=0.0, unit="m")
+        self._max = number(max_range, "max_range", above=self._min, unit="m")
+        self._ranges = self.DeclareVectorInputPort("ranges", 4)
+        self._arm = self.DeclareAbstractInputPort(
+            "arm_state", AbstractValue.Make(ArmState(np.zeros(6), np.zeros(6))))
+        self._t_impact = self.DeclareVectorInputPort("t_impact", 1)
+        self._ref = [self.DeclareVectorInputPort(name, 3) for name in ("r_d", "dr_d", "ddr_d")]
+        self._radars = self.DeclareDiscreteState([math.nan] * 12 + [0.0] * 4)
+        self._edge = self.DeclareDiscreteState(NO_EDGE)
+        self._pull = self.DeclareDiscreteState(2)  # c (m), c' (m/s)
+        self.DeclarePeriodicDiscreteUpdateEvent(self._h, 0.0, self._update)
+        for k, name in enumerate(("r_d", "dr_d", "ddr_d")):
+            self.DeclareVectorOutputPort(
+                name, 3, lambda context, out, k=k: out.SetFromVector(self._output(context, k)),
+                prerequisites_of_calc={self._ref[k].ticket(), self._ref[0].ticket(),
+                                       self.xd_ticket()})
+        self.DeclareVectorOutputPort("edge", 4, self._edge_output,
+                                     prerequisites_of_calc={self.xd_ticket()})
+
+    def _excess(self, e_u, r_d) -> float:
+        """m: c*, how far the disc centre at ``r_d`` lies past u . e - R along the edge
+        ``e_u`` = (e, u) (0 if not, or before any edge)."""
+        if not math.isfinite(e_u[0]):
+            return 0.0
+        return max(0.0, float(e_u[3:] @ (r_d - e_u[:3])) + self._R)
+
+    def _output(self, context, k: int) -> np.ndarray:
+        """The reference's derivative ``k`` (0, 1, 2) pulled back: minus c, c', c'' along u."""
+        reference = self._ref[k].Eval(context)
+        c, dc = context.get_discrete_state(self._pull).get_value()
+        e_u = context.get_discrete_state(self._edge).get_value()
+        if k < 2:
+            pull = (c, dc)[k]
+        else:
+            w = self._w
+            pull = w * w * (self._excess(e_u, self._ref[0].Eval(context)) - c) - 2.0 * w * dc
+        return reference - pull * e_u[3:] if pull else reference
+
+    def _edge_output(self, context, out):
+        e_u = context.get_discrete_state(self._edge).get_value()
+        u = e_u[3:]
+        out.SetFromVector(np.r_[u, u @ e_u[:3] - self._R if math.isfinite(e_u[0]) else math.nan])
+
+    def _update(self, context, discrete_state):
+        radars = context.get_discrete_state(self._radars).get_value()
+        points, dark = radars[:12].reshape(4, 3).copy(), radars[12:].copy()
+        ranges = self._ranges.Eval(context)
+        returns = (ranges >= self._min) & (ranges <= self._max)  # NaN: not
+        dark = np.where(returns, 0.0, dark + self._h)
+        arm = self._arm.Eval(context)
+        if arm.finite:
+            R_WT, p_WT = arm.R_WT, arm.p_WT
+            hit = self._o_T + np.outer(np.where(returns, ranges, 0.0), [1.0, 0.0, 0.0])
+            points = np.where(returns[:, None], p_WT + hit @ R_WT.T, points)
+            edge = self._found_edge(context, R_WT, points, dark, returns)
+            if edge is not None:
+                discrete_state.set_value(self._edge, edge)
+        discrete_state.set_value(self._radars, np.r_[points.ravel(), dark])
+        c, dc = context.get_discrete_state(self._pull).get_value()
+        excess = self._excess(discrete_state.get_value(self._edge), self._ref[0].Eval(context))
+        if excess > 0.0 or c != 0.0 or dc != 0.0:
+            w, h = self._w, self._h
+            dc += h * (w * w * (excess - c) - 2.0 * w * dc)
+            discrete_state.set_value(self._pull, [c + h * dc, dc])
+
+    def _found_edge(self, context, R_WT, points, dark, returns):
+        """(e, u) of an edge a leading radar has just found (see the class docstring), or
+        None."""
+        in_contact = math.isfinite(self._t_impact.Eval(context)[0])
+        if not in_contact or returns.sum() < 2:  # two others or more must see the wall
+            return None
+        x_T = R_WT[:, 0]
+        v = self._ref[1].Eval(context)
+        v = v - (v @ x_T) * x_T
+        speed = float(np.linalg.norm(v))
+        if speed == 0.0:
+            return None
+        leads = (self._o_T @ R_WT.T) @ v > 0.0
+        found = np.flatnonzero(leads & (dark >= self._dark_s - 1e-9)
+                               & (dark - self._h < self._dark_s - 1e-9)
+                               & np.isfinite(points[:, 0]))
+        if found.size == 0:
+            return None
+        u = v / speed
+        i = found[np.argmin(points[found] @ u)]  # the nearest edge along the slide
+        return np.r_[points[i], u]
+
+
+__all__ = ["EdgeStop"]

@@ -1,0 +1,142 @@
+"""EdgeStop: a leading radar dark in contact is the wall's edge; the reference is pulled back,
+smoothly, so the disc stays on the wall the radars have seen."""
+
+import math
+
+import numpy as np
+import pytest
+
+from grinding.model.arm_state import ArmState
+from grinding.systems.planning.edge_stop import EdgeStop
+
+H = 1e-3
+SETBACK, R = 0.05, 0.09
+YZ = [[-0.085, -0.085], [0.085, -0.085], [0.085, 0.085], [-0.085, 0.085]]
+W = 5.0  # rad/s: the task's a_max / v_max = 0.5 / 0.1
+DARK_S = 0.03
+WALL = [SETBACK] * 4  # the wall 5 cm before the radars: the disc face on it (x_W = 0)
+DARK = math.inf
+
+
+def tool(y):
+    """The tool square to the wall (T = W turned by nothing), its tcp at (0, y, 0)."""
+    z6, z3 = np.zeros(6), np.zeros(3)
+    return ArmState(z6, z6, H=np.eye(6), Cv=z6.copy(), tau_g=z6.copy(), R_WT=np.eye(3),
+                    p_WT=np.array([0.0, y, 0.0]), v_WT=z3.copy(), J_WT=np.zeros((3, 6)),
+                    Jdot_v_WT=z3.copy(), R_WS=np.eye(3), J_WS=np.zeros((6, 6)),
+                    R_WP=np.eye(3))
+
+
+class Rig:
+    """The block sliding along +y at 0.1 m/s in contact, the reference at y = 0.019 m."""
+
+    def __init__(self):
+        self.block = EdgeStop(SETBACK, YZ, R, dark_s=DARK_S, bandwidth=W, control_period_s=H)
+        self.context = self.block.CreateDefaultContext()
+        self.t = 0.0
+        self.set(ranges=WALL, arm_state=tool(0.014), t_impact=[1.0], r_d=[0.0, 0.019, 0.0],
+                 dr_d=[0.0, 0.1, 0.0], ddr_d=[0.0, 0.0, 0.0])
+
+    def set(self, **inputs):
+        for name, value in inputs.items():
+            port = self.block.GetInputPort(name)
+            port.FixValue(self.context, value if name == "arm_state" else np.asarray(value))
+
+    def step(self, n=1, **inputs):
+        self.set(**inputs)
+        for _ in range(n):
+            self.context.SetTime(self.t)
+            self.context.SetDiscreteState(
+                self.block.EvalUniquePeriodicDiscreteUpdate(self.context))
+            self.t += H
+
+    def out(self, name):
+        return self.block.GetOutputPort(name).Eval(self.context).copy()
+
+    def edge_after_the_leading_radars_go_dark(self, dark=(DARK, DARK)):
+        """Radars 2 and 3 (y = +85 mm, ahead) dark from the tcp at y = 16 mm: their last
+        returns at y = 14 + 85 = 99 mm; 30 periods dark (dark_s) make it the edge."""
+        self.step(5)
+        self.step(29, ranges=[SETBACK, *dark, SETBACK], arm_state=tool(0.016))
+        assert math.isnan(self.out("edge")[3])
+        self.step()
+
+
+def test_without_an_edge_the_reference_passes_bit_for_bit():
+    rig = Rig()
+    rig.step(50, r_d=[0.3, 0.123456789, -0.2], dr_d=[0.0, 0.1, 0.01], ddr_d=[0.1, 0.2, 0.3])
+    assert rig.out("r_d").tolist() == [0.3, 0.123456789, -0.2]
+    assert rig.out("dr_d").tolist() == [0.0, 0.1, 0.01]
+    assert rig.out("ddr_d").tolist() == [0.1, 0.2, 0.3]
+    edge = rig.out("edge")
+    assert edge[:3].tolist() == [0.0, 0.0, 0.0] and math.isnan(edge[3])
+
+
+@pytest.mark.parametrize("dark", [(DARK, DARK), (math.nan, 1e308), (0.0, 2.0)])
+def test_a_leading_radar_dark_in_contact_is_the_edge_and_the_reference_pulls_back(dark):
+    # Any reading that is no return (NaN, a sentinel, 0, beyond the 1 m range) is dark.
+    rig = Rig()
+    rig.edge_after_the_leading_radars_go_dark(dark)
+    # u = +y, the tcp at most u . e - R = 0.099 - 0.09 = 0.009 m along it.
+    np.testing.assert_allclose(rig.out("edge"), [0.0, 1.0, 0.0, 0.009], atol=1e-15)
+    # c* = 0.019 - 0.009 = 0.010 m; one semi-implicit Euler step from rest:
+    # c' = h w^2 c* = 1e-3 x 25 x 0.01 = 2.5e-4 m/s, c = h c' = 2.5e-7 m;
+    # c'' = w^2 (c* - c) - 2 w c' = 25 x (0.01 - 2.5e-7) - 10 x 2.5e-4 = 0.24749375 m/s^2.
+    np.testing.assert_allclose(rig.out("r_d"), [0.0, 0.019 - 2.5e-7, 0.0], atol=1e-15)
+    np.testing.assert_allclose(rig.out("dr_d"), [0.0, 0.1 - 2.5e-4, 0.0], atol=1e-15)
+    np.testing.assert_allclose(rig.out("ddr_d"), [0.0, -0.24749375, 0.0], atol=1e-12)
+
+
+def test_the_pull_back_settles_on_the_edge_without_overshoot_and_the_edge_is_kept():
+    rig = Rig()
+    rig.edge_after_the_leading_radars_go_dark()
+    farthest = []
+    for _ in range(3000):  # 3 s: 15 time constants of 1 / w; the radars see the wall again
+        rig.step(ranges=WALL, arm_state=tool(0.009))
+        farthest.append(rig.out("r_d")[1])
+    assert min(farthest) >= 0.009 - 1e-12  # never pulled back farther than the edge
+    np.testing.assert_allclose(rig.out("r_d"), [0.0, 0.009, 0.0], atol=1e-6)
+    np.testing.assert_allclose(rig.out("dr_d"), [0.0, 0.1, 0.0], atol=1e-5)
+    np.testing.assert_allclose(rig.out("edge"), [0.0, 1.0, 0.0, 0.009], atol=1e-15)
+
+
+def test_back_on_the_wall_the_reference_is_its_own_again():
+    # The plan turns back (-y): once the reference is 0.2 m inside, c* = 0 and c decays to 0.
+    rig = Rig()
+    rig.edge_after_the_leading_radars_go_dark()
+    rig.step(3000, ranges=WALL, r_d=[0.0, -0.2, 0.0], dr_d=[0.0, -0.1, 0.0])
+    np.testing.assert_allclose(rig.out("r_d"), [0.0, -0.2, 0.0], atol=1e-6)
+    np.testing.assert_allclose(rig.out("dr_d"), [0.0, -0.1, 0.0], atol=1e-5)
+
+
+@pytest.mark.parametrize("case", ["trailing", "out_of_contact", "still", "three_dark",
+                                  "short_dropout"])
+def test_no_edge_from_what_is_not_one(case):
+    # Trailing radars (1 and 4, y = -85 mm) dark; out of contact; the reference still; three
+    # dark, one return (the wall's plane unseen: the supervisor's case); 29 periods dark.
+    rig = Rig()
+    ranges, inputs, periods = [SETBACK, DARK, DARK, SETBACK], {}, 100
+    if case == "trailing":
+        ranges = [DARK, SETBACK, SETBACK, DARK]
+    elif case == "out_of_contact":
+        inputs = {"t_impact": [math.nan]}
+    elif case == "still":
+        inputs = {"dr_d": [0.05, 0.0, 0.0]}  # along the disc axis only
+    elif case == "three_dark":
+        ranges = [SETBACK, DARK, DARK, DARK]
+    else:
+        periods = 29
+    rig.step(periods, ranges=ranges, **inputs)
+    rig.step(100, ranges=WALL)
+    assert math.isnan(rig.out("edge")[3])
+    assert rig.out("r_d").tolist() == [0.0, 0.019, 0.0]
+
+
+@pytest.mark.parametrize("argument, value", [("disc_radius", 0.0), ("dark_s", -1.0),
+                                             ("bandwidth", math.nan),
+                                             ("control_period_s", 0.0)])
+def test_bad_arguments_are_refused_by_name(argument, value):
+    kwargs = dict(disc_radius=R, dark_s=DARK_S, bandwidth=W, control_period_s=H)
+    kwargs[argument] = value
+    with pytest.raises(ValueError, match=argument):
+        EdgeStop(SETBACK, YZ, **kwargs)
