@@ -17,7 +17,7 @@ import grinding.analysis.faults
 from grinding.analysis.fault_judging import HOLD_S, RECOVERY_DEADLINE_S, evaluate, fault_window
 from grinding.analysis.fault_report import write_matrix
 from grinding.analysis.faults import FAULTS, FAULTS_BY_NAME, Fault, apply_fault, run_fault, run_matrix
-from grinding.analysis.metrics import compute_metrics
+from grinding.analysis.metrics import compute_metrics, contact_signal
 from grinding.model.robot import joint_limits, make_arm_model
 from grinding.plant.contact_monitor import SIGNALS
 from grinding.plant.world import world_plant
@@ -431,6 +431,24 @@ def test_a_wall_feature_is_met_when_the_disc_rim_reaches_it(closed_loop, name, y
     assert row["t_fault_end_s"] == row["t_fault_s"]
 
 
+@pytest.mark.xdist_group("wall_edge")
+def test_at_the_wall_edge_the_slide_stops_with_the_disc_on_the_wall(closed_loop):
+    # The leading radars (85 mm ahead of the centre) go dark 5 mm after the rim passes the
+    # edge, are an edge after dark_samples x 10 ms (3 mm at 0.1 m/s), and the pull-back lags
+    # the plan's 0.1 m/s by 2 v / w = 2 v^2 / a_max = 40 mm: the rim at most 48 mm past the
+    # edge, the disc never pivoting over it (tilt within the project's 2 deg).
+    run, metrics, row = closed_loop("wall_edge")
+    s = run.scenario
+    v, a = s.task.v_max, s.task.a_max
+    dark = s.controller.edge_stop.dark_samples * s.sensors.radars.sample_period
+    R, ahead = run.op.disc_radius, run.op.radar_yz[:, 0].max()
+    overhang = run.logs["p_tcp"][:, 1] - s.wall.surface_point[1] + R - s.wall.feature_y
+    assert overhang.max() <= (R - ahead) + dark * v + 2 * v**2 / a
+    after = run.t >= row["t_fault_s"]
+    assert np.degrees(contact_signal(run, "tilt")[after].max()) <= 2.0
+    assert run.logs["p_tcp"][-1, 1] < s.wall.feature_y  # back on the wall at the end
+
+
 @pytest.mark.xdist_group("wall_hole")
 def test_the_hole_is_under_the_disc_from_the_first_contact(closed_loop):
     # The hole's square spans y 0.05-0.15 m, z -0.05-0.05 m: 0.05 m from the disc centre at
@@ -745,7 +763,7 @@ def test_run_matrix_rejects_unknown_faults():
         run_matrix(Scenario(), names=["radar_9_dead"])
 
 
-@pytest.mark.parametrize("name, code", [on("none", 0), on("wall_edge", 1)])
+@pytest.mark.parametrize("name, code", [on("none", 0), on("wall_step_5mm", 1)])
 def test_cli_faults_writes_the_table(closed_loop, tmp_path, capsys, monkeypatch, name, code):
     from grinding.cli import main
 

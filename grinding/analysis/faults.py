@@ -162,15 +162,17 @@ FAULTS = [
     _sensor_fault("curved_approach_radars_all_dead", "1 m column: all four radars dark "
                   "0.7-1.7 s, approaching", _DEAD_ALL, APPROACH, _CURVED,
                   snapshot_error_N=11.8, snapshot_recovery_s=2.56, failing={
-                      "force_recovery": "after the blind spell the plan resumes and the disc "
-                      "touches the column at 2.275 s, 0.575 s after the window (the "
-                      "fault-free touch is 0.58 s after the start), on its rim first: the "
-                      "force takes 0.25 s to reach the 1 N that starts the ramp (2.52 s) and "
-                      "lags the 180 N/s ramp by up to 9 N; back within 5 N at 2.73 s, 30 ms "
-                      "after the deadline (2.70 s). The deadline leaves 0.42 s after the "
-                      "touch for a 0.5 s ramp; with the wall estimator's D_wall the seek "
-                      "hands over 0.02 mm earlier and the touch comes 30 ms later than with "
-                      "the raw ranges (then 10 ms within)"}),
+                      "force_recovery": "the approach after the blind spell is the fault-free "
+                      "one (the plan paused where the radars went dark): the disc touches the "
+                      "column at 2.275 s, 0.575 s after the window, along its centre line; on "
+                      "that line contact (~1e4 N/m, 20 times softer than the face) the seek's "
+                      "2.7 N against the normal damping (Lambda K_Dn = 3900 N s/m) presses in "
+                      "at ~0.5 mm/s and the force takes 0.25 s to reach the 1 N that starts "
+                      "the ramp (2.525 s; 10 ms on the flat wall), then lags the 180 N/s ramp "
+                      "by up to 9.2 N: back within 5 N at 2.73 s, 30 ms after the deadline "
+                      "(2.70 s). The fault-free column lands the same (0.251 s to 1 N, 9.16 N "
+                      "behind the ramp): it is the landing on a curved wall, the force ramp's "
+                      "pace"}),
     _sensor_fault("curved_sliding_radars_all_dead", "1 m column: all four radars dark "
                   "2.5-3.5 s, sliding: the orientation holds while the wall's normal turns "
                   "by 0.1 rad", _DEAD_ALL, SLIDING, _CURVED,
@@ -208,26 +210,24 @@ FAULTS = [
     Fault("wall_step_5mm", "the surface steps 5 mm back past y = 0.1 m",
           "wall: {feature: step, feature_y: 0.1, step_depth: 0.005}",
           snapshot_error_N=9.3, snapshot_recovery_s=1.25, failing={
-              "force_recovery": "the disc's rim meets the step at 2.60 s (the fault's onset) "
-              "and, as it rides over the edge, the force sags to 87.6 N (3.45 s) while the "
-              "integral raises F_cmd to 100.8 N; when the disc drops the 5 mm into the step "
-              "the force overshoots to 96.2 N (3.60 s) and is back within 5 N at 3.615 s, "
-              "15 ms after the deadline (3.60 s). The wall estimator restarts on a step "
-              "after five radar samples (50 ms) off its fit, where the raw ranges moved at "
-              "once (then 3.56 s, 40 ms within)"}),
-    Fault("wall_edge", "the wall ends at y = 0.1 m",
+              "force_recovery": "the disc's rim meets the step at 2.60 s (the fault's onset); "
+              "riding over the edge, pressed on the upper level only, the wrist admittance "
+              "yields to the moment (1.7 N m at the 19 mm centre of pressure: 0.085 rad at "
+              "K_i = 20 N m/rad) and the disc pivots forward about the step's edge, its centre "
+              "advancing along the axis at up to 7.6 mm/s: the normal damping takes that off "
+              "the push, the force sags to 87.4 N (3.47 s) and the integral raises F_cmd to "
+              "101.8 N; once the centre passes the edge (3.50 s) the disc rocks onto the lower "
+              "level and the force overshoots to 97.1 N (3.58 s), back within 5 N at 3.616 s, "
+              "16 ms after the deadline (3.60 s). The wall estimator is not the cause (its "
+              "restart and feature counts, 1 to 20 samples, leave 3.616 s); a wrist that "
+              "yields faster lands in time (K_i or D_i halved: 3.59 s), but M_i is bound "
+              "by the stiff wall's feedthrough and K_i, D_i hold every other row"}),
+    # The leading radars go dark past the edge: EdgeStop pulls the reference back until the
+    # disc's rim is on the edge (at most ~40 mm past it meanwhile, the pull-back's lag).
+    Fault("wall_edge", "the wall ends at y = 0.1 m: the radars see it, the slide stops "
+          "with the disc on the wall",
           "wall: {feature: edge, feature_y: 0.1}",
-          snapshot_error_N=25.0, snapshot_recovery_s=2.27, failing={
-              "force_recovery": "the disc runs on to 5 cm past the edge, pressed at its centre "
-              "and borne by the segment still on the wall (the centre of pressure 64 mm off "
-              "the axis); the wrist admittance yields to that moment as it would to lay the "
-              "disc flat, so the disc pivots about the edge (its axis 14 deg off the wall "
-              "normal at 4.5 s; the monitor's tilt, against the patch's normal, reads 3.3 "
-              "deg) and its centre advances along the axis at up to 16 mm/s; the normal "
-              "damping (Lambda K_Dn v_n = 26 kg x 150/s x 16 mm/s = 63 N) takes that off "
-              "the push, the integral raises F_cmd to 150 N, the ForceLimiter clips it at "
-              "126 N from 3.75 s, and the true force falls to 71 N (19 N under F_d); back "
-              "within 5 N at 4.41 s, 0.81 s after the deadline (3.60 s)"}),
+          snapshot_error_N=0.5, snapshot_recovery_s=0.0),
     Fault("wall_stiffness_x10", "the wall 10 times stiffer past y = 0.1 m",
           "wall: {feature: stiffness_change, feature_y: 0.1, stiffness_factor: 10}",
           snapshot_error_N=10.5, snapshot_recovery_s=0.98),
