@@ -79,25 +79,43 @@ def test_a_leading_radar_dark_in_contact_is_the_edge_and_the_reference_pulls_bac
     rig.edge_after_the_leading_radars_go_dark(dark)
     # u = +y, the tcp at most u . e - R = 0.099 - 0.09 = 0.009 m along it.
     np.testing.assert_allclose(rig.out("edge"), [0.0, 1.0, 0.0, 0.009], atol=1e-15)
-    # c* = 0.019 - 0.009 = 0.010 m; one semi-implicit Euler step from rest:
-    # c' = h w^2 c* = 1e-3 x 25 x 0.01 = 2.5e-4 m/s, c = h c' = 2.5e-7 m;
-    # c'' = w^2 (c* - c) - 2 w c' = 25 x (0.01 - 2.5e-7) - 10 x 2.5e-4 = 0.24749375 m/s^2.
-    np.testing.assert_allclose(rig.out("r_d"), [0.0, 0.019 - 2.5e-7, 0.0], atol=1e-15)
-    np.testing.assert_allclose(rig.out("dr_d"), [0.0, 0.1 - 2.5e-4, 0.0], atol=1e-15)
-    np.testing.assert_allclose(rig.out("ddr_d"), [0.0, -0.24749375, 0.0], atol=1e-12)
+    # 2 / w = 0.4 s ahead at 0.1 m/s the reference is at 0.019 + 0.04 = 0.059 m: c* = 0.050 m;
+    # one semi-implicit Euler step from rest: c' = h w^2 c* = 1e-3 x 25 x 0.05 = 1.25e-3 m/s,
+    # c = h c' = 1.25e-6 m; c'' = w^2 (c* - c) - 2 w c' = 25 x (0.05 - 1.25e-6) - 10 x
+    # 1.25e-3 = 1.23746875 m/s^2.
+    np.testing.assert_allclose(rig.out("r_d"), [0.0, 0.019 - 1.25e-6, 0.0], atol=1e-15)
+    np.testing.assert_allclose(rig.out("dr_d"), [0.0, 0.1 - 1.25e-3, 0.0], atol=1e-15)
+    np.testing.assert_allclose(rig.out("ddr_d"), [0.0, -1.23746875, 0.0], atol=1e-12)
 
 
 def test_the_pull_back_settles_on_the_edge_without_overshoot_and_the_edge_is_kept():
     rig = Rig()
     rig.edge_after_the_leading_radars_go_dark()
+    # The plan stopped at y = 0.019 m: c* = 0.010 m.
     farthest = []
     for _ in range(3000):  # 3 s: 15 time constants of 1 / w; the radars see the wall again
-        rig.step(ranges=WALL, arm_state=tool(0.009))
+        rig.step(ranges=WALL, arm_state=tool(0.009), dr_d=[0.0, 0.0, 0.0])
         farthest.append(rig.out("r_d")[1])
     assert min(farthest) >= 0.009 - 1e-12  # never pulled back farther than the edge
     np.testing.assert_allclose(rig.out("r_d"), [0.0, 0.009, 0.0], atol=1e-6)
-    np.testing.assert_allclose(rig.out("dr_d"), [0.0, 0.1, 0.0], atol=1e-5)
+    np.testing.assert_allclose(rig.out("dr_d"), [0.0, 0.0, 0.0], atol=1e-5)
     np.testing.assert_allclose(rig.out("edge"), [0.0, 1.0, 0.0, 0.009], atol=1e-15)
+
+
+def test_on_a_known_edge_a_steady_reference_stops_on_it():
+    # The edge known (limit 0.009 m), the plan back at y = -0.1 m running to +y at 0.1 m/s
+    # for 3 s (to 0.2 m): the look ahead 2 / w cancels the lag, the reference stops at the
+    # limit (within 0.2 mm: the semi-implicit steps' error on the lag).
+    rig = Rig()
+    rig.edge_after_the_leading_radars_go_dark()
+    rig.step(3000, ranges=WALL, r_d=[0.0, -0.1, 0.0], dr_d=[0.0, 0.0, 0.0])
+    ys = []
+    for k in range(3000):
+        y = -0.1 + 0.1 * k * H
+        rig.step(r_d=[0.0, y, 0.0], dr_d=[0.0, 0.1, 0.0])
+        ys.append(rig.out("r_d")[1])
+    assert max(ys) <= 0.009 + 2e-4
+    assert ys[-1] == pytest.approx(0.009, abs=2e-4)
 
 
 def test_back_on_the_wall_the_reference_is_its_own_again():

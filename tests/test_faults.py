@@ -434,9 +434,10 @@ def test_a_wall_feature_is_met_when_the_disc_rim_reaches_it(closed_loop, name, y
 @pytest.mark.xdist_group("wall_edge")
 def test_at_the_wall_edge_the_slide_stops_with_the_disc_on_the_wall(closed_loop):
     # The leading radars (85 mm ahead of the centre) go dark 5 mm after the rim passes the
-    # edge, are an edge after dark_samples x 10 ms (3 mm at 0.1 m/s), and the pull-back lags
-    # the plan's 0.1 m/s by 2 v / w = 2 v^2 / a_max = 40 mm: the rim at most 48 mm past the
-    # edge, the disc never pivoting over it (tilt within the project's 2 deg).
+    # edge, are an edge after dark_samples x 10 ms (3 mm at 0.1 m/s), and the pull-back,
+    # without its look ahead, would lag the plan's 0.1 m/s by 2 v / w = 2 v^2 / a_max =
+    # 40 mm: the rim less than 48 mm past the edge, the disc never pivoting over it (tilt
+    # within the project's 2 deg).
     run, metrics, row = closed_loop("wall_edge")
     s = run.scenario
     v, a = s.task.v_max, s.task.a_max

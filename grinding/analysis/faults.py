@@ -223,7 +223,7 @@ FAULTS = [
               "yields faster lands in time (K_i or D_i halved: 3.59 s), but M_i is bound "
               "by the stiff wall's feedthrough and K_i, D_i hold every other row"}),
     # The leading radars go dark past the edge: EdgeStop pulls the reference back until the
-    # disc's rim is on the edge (at most ~40 mm past it meanwhile, the pull-back's lag).
+    # disc's rim is on the edge (13 mm past it at the most, the tilt 0.09 deg).
     Fault("wall_edge", "the wall ends at y = 0.1 m: the radars see it, the slide stops "
           "with the disc on the wall",
           "wall: {feature: edge, feature_y: 0.1}",

@@ -56,13 +56,16 @@ class EdgeStop(LeafSystem):
     edge is kept (the latest one seen replaces it).
 
     **The pull-back.** The disc (radius ``disc_radius`` R) stays on the wall seen when its
-    centre is no farther than u . e - R along u: the reference's excess
-    c* = max(0, u . r_d - (u . e - R)) is taken off, through a critically damped second
-    order at ``bandwidth`` w (c'' = w^2 (c* - c) - 2 w c'; semi-implicit Euler at the
-    control period), so the reference stays smooth when the edge is found with the disc
-    already past it (found ``dark_s`` late, while moving): the slide stops on the edge's
-    near side and goes on along it, and away from it, as the plan goes. A ramp of c* at
-    the task's speed v lags by 2 v / w; it never overshoots (c >= 0 stays 0 until an edge).
+    centre is no farther than u . e - R along u. The reference's excess, taken 2 / w ahead
+    on it, c* = max(0, u . (r_d + (2 / w) dr_d) - (u . e - R)), is taken off through a
+    critically damped second order at ``bandwidth`` w (c'' = w^2 (c* - c) - 2 w c';
+    semi-implicit Euler at the control period), so the reference stays smooth when the edge
+    is found with the disc already past it (found ``dark_s`` late, while moving). The look
+    ahead cancels the second order's lag behind a reference that runs on at a steady speed
+    (2 / w times it): on an edge already known, the pull-back starts 2 v / w before the
+    reference reaches it and the reference stops on it (at w = a_max / v_max, with the
+    task's a_max). The slide stops on the edge's near side and goes on along it, and away
+    from it, as the plan goes; c >= 0 stays 0 until an edge.
 
     State: per radar its last return point (3, m in W) and how long it has been dark (s);
     the edge (e, u); the pull-back (c, c').
@@ -101,16 +104,18 @@ class EdgeStop(LeafSystem):
             self.DeclareVectorOutputPort(
                 name, 3, lambda context, out, k=k: out.SetFromVector(self._output(context, k)),
                 prerequisites_of_calc={self._ref[k].ticket(), self._ref[0].ticket(),
-                                       self.xd_ticket()})
+                                       self._ref[1].ticket(), self.xd_ticket()})
         self.DeclareVectorOutputPort("edge", 4, self._edge_output,
                                      prerequisites_of_calc={self.xd_ticket()})
 
-    def _excess(self, e_u, r_d) -> float:
-        """m: c*, how far the disc centre at ``r_d`` lies past u . e - R along the edge
-        ``e_u`` = (e, u) (0 if not, or before any edge)."""
+    def _excess(self, context, e_u) -> float:
+        """m: c*, how far the disc centre ``2 / w`` ahead on the reference, r_d + (2 / w)
+        dr_d, lies past u . e - R along the edge ``e_u`` = (e, u) (0 if not, or before any
+        edge)."""
         if not math.isfinite(e_u[0]):
             return 0.0
-        return max(0.0, float(e_u[3:] @ (r_d - e_u[:3])) + self._R)
+        ahead = self._ref[0].Eval(context) + (2.0 / self._w) * self._ref[1].Eval(context)
+        return max(0.0, float(e_u[3:] @ (ahead - e_u[:3])) + self._R)
 
     def _output(self, context, k: int) -> np.ndarray:
         """The reference's derivative ``k`` (0, 1, 2) pulled back: minus c, c', c'' along u."""
@@ -121,7 +126,7 @@ class EdgeStop(LeafSystem):
             pull = (c, dc)[k]
         else:
             w = self._w
-            pull = w * w * (self._excess(e_u, self._ref[0].Eval(context)) - c) - 2.0 * w * dc
+            pull = w * w * (self._excess(context, e_u) - c) - 2.0 * w * dc
         return reference - pull * e_u[3:] if pull else reference
 
     def _edge_output(self, context, out):
@@ -145,7 +150,7 @@ class EdgeStop(LeafSystem):
                 discrete_state.set_value(self._edge, edge)
         discrete_state.set_value(self._radars, np.r_[points.ravel(), dark])
         c, dc = context.get_discrete_state(self._pull).get_value()
-        excess = self._excess(discrete_state.get_value(self._edge), self._ref[0].Eval(context))
+        excess = self._excess(context, discrete_state.get_value(self._edge))
         if excess > 0.0 or c != 0.0 or dc != 0.0:
             w, h = self._w, self._h
             dc += h * (w * w * (excess - c) - 2.0 * w * dc)
