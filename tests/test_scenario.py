@@ -80,6 +80,8 @@ def test_exponent_without_sign_is_a_float():
     ("task: {scan_speed: 5.0}", ["task.scan_speed", "[0.001, 2] m/s"]),
     ("controller: {plan_clock: {band: -1.0}}", ["controller.plan_clock.band", "positive"]),
     ("controller: {plan_clock: {max_wait_s: .nan}}", ["controller.plan_clock.max_wait_s"]),
+    ("controller: {edge_stop: {dark_samples: 0}}", ["controller.edge_stop.dark_samples",
+                                                    "[1, 1000]"]),
     ("removal: {cell_size: 0.1}", ["removal.cell_size", "0.05"]),
     ("removal: {sample_period: 0.0001}", ["removal.sample_period", "plant.time_step"]),
 ])

@@ -49,9 +49,10 @@ from grinding.systems.safety.ft_tare import FtTare
 from grinding.systems.safety.joint_limit_guard import JointLimitGuard
 from grinding.systems.safety.supervisor import COMMAND, COMMAND_SIZES, Supervisor, safe_switch
 
-ARM_STATE_READERS = ("direct_kinematics", "edge_stop", "hybrid_force_position_law", "orientation_command",
-                     "wrist_admittance", "joint_limit_guard", "ft_tare", "supervisor",
-                     "joint_state_observer", "radar_orientation", "normal_force_estimator")
+ARM_STATE_READERS = ("direct_kinematics", "edge_stop", "hybrid_force_position_law",
+                     "orientation_command", "wrist_admittance", "joint_limit_guard", "ft_tare",
+                     "supervisor", "joint_state_observer", "radar_orientation",
+                     "normal_force_estimator")
 """The blocks that read the arm's model at the estimated joint state (``ArmModel``)."""
 SENSING = (
     ("joint_state_observer.state_estimate", "arm_model.measured_state"),
@@ -261,8 +262,9 @@ def add_estimators(builder: DiagramBuilder, op: OperatingPoint, add) -> None:
 
 def add_motion(builder: DiagramBuilder, op: OperatingPoint, add) -> None:
     """The path (the trajectory generator; with an area planned on the map, the planner),
-    the plan's clock, the tcp's direct kinematics and the position loop (eq. 8, critically
-    damped at ``controller.position_bandwidth``)."""
+    the plan's clock, the edge stop (the reference kept on the wall the radars have seen,
+    pulled back at the task's a_max / v_max), the tcp's direct kinematics and the position
+    loop (eq. 8, critically damped at ``controller.position_bandwidth``)."""
     s = op.scenario
     c, task, period = s.controller, s.task, s.controller.control_period
     add("trajectory_generator", make_trajectory(op))
