@@ -227,7 +227,7 @@ FAULTS = [
     Fault("wall_edge", "the wall ends at y = 0.1 m: the radars see it, the slide stops "
           "with the disc on the wall",
           "wall: {feature: edge, feature_y: 0.1}",
-          snapshot_error_N=0.5, snapshot_recovery_s=0.0),
+          snapshot_error_N=0.55, snapshot_recovery_s=0.0),
     Fault("wall_stiffness_x10", "the wall 10 times stiffer past y = 0.1 m",
           "wall: {feature: stiffness_change, feature_y: 0.1, stiffness_factor: 10}",
           snapshot_error_N=10.5, snapshot_recovery_s=0.98),
