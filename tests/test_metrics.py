@@ -95,3 +95,20 @@ def test_every_contact_window_is_named_and_the_peak_between_impact_and_steady_sh
     assert m["contact"]["duration_s"] == pytest.approx(np.sum(windows(run)["contact"]) * H)
     assert m["contact"]["force_error_max_N"] == pytest.approx(12.0)
     assert m["contact"]["cop_max_mm"] == pytest.approx(5.0)  # hypot(4, 3) mm
+
+
+def test_the_centre_of_pressure_counts_only_where_the_force_shows_contact():
+    # The contact run's 5 mm centre of pressure, but at 4.0 s a graze of 0.01 N whose
+    # moment puts the centre of pressure 8 km off (8e6 mm), and at 5.0 s a touch of
+    # exactly the contact threshold (controller.contact_force_threshold, 1 N) 60 mm off.
+    run, _ = _contact_run()
+    assert run.scenario.controller.contact_force_threshold == 1.0
+    truth = run.logs["contact_truth"]
+    for when, force, cop_y in ((4.0, 0.01, 8000.0), (5.0, 1.0, 0.06)):
+        k = np.argmin(np.abs(run.t - when))
+        truth[k, SIGNALS.index("f_normal")] = force
+        truth[k, SIGNALS.index("cop_y")], truth[k, SIGNALS.index("cop_z")] = cop_y, 0.0
+    m = contact_metrics(run)
+    assert m["steady"]["cop_max_mm"] == pytest.approx(60.0)  # hypot(60, 0), not 8e6
+    assert m["contact"]["cop_max_mm"] == pytest.approx(60.0)
+    assert m["ramp"]["cop_max_mm"] == pytest.approx(5.0)

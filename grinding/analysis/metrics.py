@@ -56,6 +56,16 @@ def force_error(run: Run) -> np.ndarray:
     return contact_signal(run, "f_normal") - run.logs["f_d"][:, 0]
 
 
+def cop_offset(run: Run) -> np.ndarray:
+    """m per logged sample: the true centre of pressure's distance from the disc's centre,
+    NaN where the true normal force is below ``controller.contact_force_threshold`` (the
+    moment over a force near zero is no centre of pressure: a graze of a few mN gives one
+    metres off)."""
+    f_n = contact_signal(run, "f_normal")
+    cop = np.hypot(contact_signal(run, "cop_y"), contact_signal(run, "cop_z"))
+    return np.where(f_n >= run.scenario.controller.contact_force_threshold, cop, np.nan)
+
+
 def tangential(e: np.ndarray, axis: np.ndarray) -> np.ndarray:
     """Rows of ``e`` without their component along the rows of ``axis``."""
     return e - np.sum(e * axis, axis=1, keepdims=True) * axis
@@ -153,7 +163,7 @@ def contact_metrics(run: Run) -> dict:
     t = run.t
     f_n = contact_signal(run, "f_normal")
     f_err = np.abs(force_error(run))
-    cop = 1e3 * np.hypot(contact_signal(run, "cop_y"), contact_signal(run, "cop_z"))
+    cop = 1e3 * cop_offset(run)
     tilt = np.degrees(contact_signal(run, "tilt"))
     period = run.scenario.controller.control_period
     out = {}
@@ -231,7 +241,7 @@ def compute_metrics(run: Run) -> dict:
     e_p_pos = np.where(blending[:, None], tangential(e_p, axis), e_p)
     e_p_tan = np.linalg.norm(tangential(e_p, axis), axis=1)
     e_v_tan = np.linalg.norm(tangential(e_v, axis), axis=1)
-    cop = np.hypot(contact_signal(run, "cop_y"), contact_signal(run, "cop_z"))
+    cop = cop_offset(run)
     wrist = run.logs["actuation"][:, 3:6]
     steady = w["steady"]
     f_err = force_error(run)[steady]
