@@ -92,6 +92,48 @@ def test_seek_at_f_0_then_ramp_from_measured_contact_by_hand():
     assert _out(system, context, "f_d") == pytest.approx(90.0)
 
 
+def _updates(system, context, start, count, force):
+    """``count`` updates from ``start`` (s), every H, with S_f = 1 and ``force``."""
+    for k in range(count):
+        _update_at(system, context, start + k * H, force=force, s_f=1.0)
+
+
+def test_the_ramp_waits_while_the_force_lags_by_more_than_its_lead():
+    # F_0 = 10 N, r_f = 160 N/s (0.16 N a period), lead 2 N; contact latched at 1.0 s.
+    system = ForceLoop(f_final=90.0, ramp_duration_s=0.5, K_PF=0.5, f_0=10.0, K_IF=20.0,
+                       ramp_lead=2.0)
+    context = system.CreateDefaultContext()
+    _update_at(system, context, 0.999, force=0.0, s_f=1.0)  # seeking at F_0
+    # A rim barely loaded: 6 N from 1.0 s; eq. (14) asks 10.16 N at 1.001 s, more than
+    # 6 + 2: F_d holds at F_0 = 10 N (never below it), the clock held 0.1 s by 1.1 s.
+    _updates(system, context, 1.0, 100, force=6.0)
+    assert _out(system, context, "t_impact") == 1.0
+    assert _out(system, context, "f_d") == pytest.approx(10.0)
+    # 50 N from 1.1 s: the ramp runs on from 10 N (10.16 N at 1.101 s) up to 50 + 2 =
+    # 52 N, reached 42 / 160 = 0.2625 s later (1.3625 s), and holds there: at 1.5 s F_d =
+    # 52 N, F_cmd = 52 + 0.5 (52 - 50) = 53 N; no integral during the ramp.
+    _updates(system, context, 1.1, 1, force=50.0)
+    assert _out(system, context, "f_d") == pytest.approx(10.16)
+    _updates(system, context, 1.101, 399, force=50.0)
+    assert _out(system, context, "f_d") == pytest.approx(52.0)
+    assert _out(system, context, "f_cmd") == pytest.approx(53.0)
+    assert _out(system, context, "force_error_integral") == 0.0
+    # 45 N at 1.5 s: F_d falls with it, to 47 N; then 89 N: the ramp runs again from 47 N,
+    # to 90 N in 43 / 160 = 0.26875 s: it ends at 1.76975 s (0.26975 s later than eq. 14 by
+    # the clock); the integral starts with the update at 1.770 s: 30 updates of 1 N x 1 ms
+    # to 1.8 s = 0.030 N s.
+    _updates(system, context, 1.5, 1, force=45.0)
+    assert _out(system, context, "f_d") == pytest.approx(47.0)
+    _updates(system, context, 1.501, 237, force=89.0)
+    assert _out(system, context, "f_d") == pytest.approx(47.0 + 0.16 * 237)  # 84.92 N
+    _updates(system, context, 1.738, 62, force=89.0)
+    assert _out(system, context, "f_d") == 90.0
+    assert _out(system, context, "force_error_integral") == pytest.approx(0.030)
+    # Once over, the ramp is not held again: a dip to 50 N leaves F_d at F_final.
+    _updates(system, context, 1.8, 10, force=50.0)
+    assert _out(system, context, "f_d") == 90.0
+
+
 def test_contact_latched_by_force():
     system = ForceLoop(f_final=90.0, ramp_duration_s=0.5, K_PF=1.0, force_threshold=5.0)
     context = system.CreateDefaultContext()

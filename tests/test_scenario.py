@@ -55,6 +55,8 @@ def test_exponent_without_sign_is_a_float():
     ("controller: {wrist: {K_i: -5.0}}", ["controller.wrist.K_i", "-5.0", "[0.001, 10000]"]),
     ("controller: {transition: soft}", ["controller.transition", "'smooth' or 'direct'"]),
     ("controller: {seek_force: 0.5}", ["controller.seek_force", "contact_force_threshold"]),
+    ("controller: {ramp_lead: 0.0}", ["controller.ramp_lead", "positive, N"]),
+    ("controller: {ramp_lead: -2.0}", ["controller.ramp_lead", "-2.0", "positive, N"]),
     ("contact: {pressure_stiffness: -1.0}", ["contact.pressure_stiffness", "[1e4, 1e10]"]),
     ("contact: {static_friction: 0.01, dynamic_friction: 0.02}",
      ["contact.dynamic_friction", "static_friction"]),

@@ -117,6 +117,12 @@ class Controller:
     starts when the F/T sensor shows contact (ForceLoop)."""
     contact_force_threshold: float = 1.0
     """N: measured normal force that establishes contact (t_impact of eq. 14)."""
+    ramp_lead: float = 1.5
+    """N: how far the force ramp of eq. (14) may run ahead of the measured normal force
+    (ForceLoop): its clock waits while the force lags more (a disc landing on its rim).
+    Three quarters of the paper's force error (Fig. 12b: "an error less than 2 N"), the
+    rest for the force's change within a period and the estimate's error. One above
+    ``task.force`` never acts: the ramp by the clock alone, as eq. (14) prints it."""
     ft_tare_s: float = 0.1
     """s: the F/T tare (``grinding.systems.safety.ft_tare``) averages this long from the first
     step, while the radars see the wall farther than d_final (free space): 100 samples at 1 kHz

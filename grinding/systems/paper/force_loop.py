@@ -43,7 +43,7 @@ class ForceLoop(LeafSystem):
     - ``f_d`` (1, N): the force reference F_d(t) of eq. (14).
     - ``t_impact`` (1, s): the latched contact time, NaN until contact is established.
     - ``force_error_integral`` (1, N s): the anti-windup-clamped integral of
-      F_d - F_res since contact (0 before), i.e. the rest of the discrete state.
+      F_d - F_res since contact (0 before).
 
     **Contact** (t_impact of eq. 14). The paper leaves the criterion open: we use
     *either*: t_impact is latched to the current time at the first periodic update at
@@ -64,6 +64,20 @@ class ForceLoop(LeafSystem):
     prints 0 there; the two agree for the paper's F_0 = 0). F_d is computed from the
     context time and the t_impact held in the state, never from a hard-coded time.
 
+    **The ramp waits for the contact** (our addition): its reference never runs more than
+    ``ramp_lead`` (N) ahead of the measured force. Eq. (14) assumes the force follows a
+    ramp of F_final / w; a disc that lands on its rim (a crest, a fillet, a dome's slope)
+    does not: the rim's force rises only as the wrist lays the disc flat, and a ramp run
+    by the clock alone leaves it tens of N behind while F_cmd (eq. 7) grows with the gap,
+    drives the tool in at up to 10 mm/s and, once the disc lies flat, into a force peak.
+    So at each update F_d at the next sample is eq. (14)'s but at most F_res + ramp_lead
+    (and at least F_0): the ramp's clock stops, or goes back with a force that falls (t in
+    eq. 14 becomes t - ``ramp_lag``, in the state), until the force catches up, and F_cmd -
+    F_res stays (1 + K_PF) ramp_lead: the tool closes on the wall at a bounded speed (the
+    force axis' damping K_Dn turns the push into a speed). Once the ramp has reached F_final it
+    holds there (the band then is the integral's to keep). With ``ramp_lead`` = inf, eq.
+    (14) as printed; a missing measurement leaves the clock running.
+
     **Force law** (eq. 7, plus integral action)::
 
         F_cmd = F_d + K_PF (F_d - F_res) + K_IF * I,    I = integral of (F_d - F_res) dt
@@ -71,8 +85,8 @@ class ForceLoop(LeafSystem):
     K_IF = 0 (the default) is the paper's proportional law. The integral term is our
     addition (friction while sliding leaks into the normal axis and the
     proportional law leaves a steady error). I accumulates only once the ramp is over
-    (t >= t_impact + w: the ramp's tracking lag, ~2 N with K_PF = 0.8, stored in I came back
-    as a 2.4 N overshoot at its end) and while the measured force is at least
+    (t >= t_impact + w + ramp_lag: the ramp's tracking lag, ~2 N with K_PF = 0.8, stored in
+    I came back as a 2.4 N overshoot at its end) and while the measured force is at least
     ``force_threshold`` (the tool is on the wall: no windup across a hole): at each such
     update, I <- clip(I + h (F_final - F_res(t_k)), -integral_limit, +integral_limit) with
     h = ``control_period_s`` (a backward rectangle rule); the clamp is the anti-windup.
@@ -115,7 +129,8 @@ class ForceLoop(LeafSystem):
     Arguments: ``f_final`` >= 0 (N), ``ramp_duration_s`` = w > 0 (s), ``K_PF`` >= 0,
     ``f_0`` >= 0 (N), ``K_IF`` >= 0 (1/s), ``integral_limit`` > 0 (N s, may be inf
     for no clamp), ``s_f_contact`` in (0, 1], ``force_threshold`` > 0 (N),
-    ``control_period_s`` > 0 (s).
+    ``control_period_s`` > 0 (s), ``contact_loss_s`` > 0 (s), ``ramp_lead`` > 0 (N, may be
+    inf: eq. 14's ramp by the clock alone).
     """
 
     def __init__(
@@ -130,6 +145,7 @@ class ForceLoop(LeafSystem):
         force_threshold=5.0,
         control_period_s=1e-3,
         contact_loss_s=0.02,
+        ramp_lead=math.inf,
     ):
         super().__init__()
         self._f_final = number(f_final, "f_final", minimum=0.0, unit="N")
@@ -144,10 +160,11 @@ class ForceLoop(LeafSystem):
         self._force_threshold = number(force_threshold, "force_threshold", above=0.0, unit="N")
         self._h = number(control_period_s, "control_period_s", above=0.0, unit="s")
         self._loss_s = number(contact_loss_s, "contact_loss_s", above=0.0, unit="s")
+        self._lead = number(ramp_lead, "ramp_lead", above=0.0, allow_inf=True, unit="N")
         self._r_f = (self._f_final - self._f_0) / self._w  # corrected rate of eq. (14)
         self._constants = np.array([
             self._f_0, self._f_final, self._w, self._r_f, self._integral_limit,
-            self._s_f_contact, self._force_threshold, self._h, self._loss_s])
+            self._s_f_contact, self._force_threshold, self._h, self._loss_s, self._lead])
 
         self._force_port = self.DeclareVectorInputPort(name="normal_force_measured", size=1)
         self._s_f_port = self.DeclareVectorInputPort(name="s_f", size=1)
@@ -156,11 +173,13 @@ class ForceLoop(LeafSystem):
         # t_impact (s, NaN = not in contact); integral of F_d - F_res (N s);
         # [t_seek (s, NaN until S_f reaches s_f_contact), t_lost (s, when the measured force
         #  last fell below the threshold in contact, NaN: not), gone (1 while the radars see
-        #  no wall in reach and nothing touches: hold, F_d = 0)]; F_d at the next sample (N).
+        #  no wall in reach and nothing touches: hold, F_d = 0)]; F_d at the next sample (N);
+        # ramp_lag (s): how long the ramp's clock has been held for the force to follow.
         self._t_impact_index = self.DeclareDiscreteState([math.nan])
         self._integral_index = self.DeclareDiscreteState(1)
         self._memo_index = self.DeclareDiscreteState([math.nan, math.nan, 0.0])
         self._f_d_index = self.DeclareDiscreteState(1)
+        self._lag_index = self.DeclareDiscreteState(1)
         self.DeclarePeriodicDiscreteUpdateEvent(
             period_sec=self._h, offset_sec=0.0, update=self._update
         )
@@ -189,7 +208,8 @@ class ForceLoop(LeafSystem):
         wall_seen = 1.0 if touching else self._wall_seen_port.Eval(context)[0]
         s_f = self._s_f_port.Eval(context)[0] if math.isnan(memo[0]) else math.nan
         _step(context.get_time(), force, wall_seen, s_f, state(self._t_impact_index),
-              state(self._integral_index), memo, state(self._f_d_index), self._constants)
+              state(self._integral_index), memo, state(self._f_d_index), state(self._lag_index),
+              self._constants)
 
     def _calc_f_cmd(self, context, output):
         state = context.get_discrete_state()
@@ -213,10 +233,11 @@ def _force_reference(t, t_impact, constants):
 
 
 @kernel
-def _step(t, force, wall_seen, s_f, t_impact, integral, memo, f_d, constants):
+def _step(t, force, wall_seen, s_f, t_impact, integral, memo, f_d, lag, constants):
     """The update at t (the class's docstring), in place: t_impact, the integral, memo
-    [t_seek, t_lost, gone] and F_d at the next sample. constants: [F_0, F_final, w, r_f,
-    integral limit, s_f in contact, force threshold, h, contact loss time]."""
+    [t_seek, t_lost, gone], F_d at the next sample and the ramp's lag. constants: [F_0,
+    F_final, w, r_f, integral limit, s_f in contact, force threshold, h, contact loss time,
+    ramp lead]."""
     f_0, f_final, w = constants[0], constants[1], constants[2]
     limit, s_f_contact, threshold = constants[4], constants[5], constants[6]
     h, loss_s = constants[7], constants[8]
@@ -235,17 +256,17 @@ def _step(t, force, wall_seen, s_f, t_impact, integral, memo, f_d, constants):
         # (the paper). With F_0 > 0 the tool seeks the wall at F_0 and the ramp starts
         # when the measured force shows contact. The integral starts from 0 here.
         if not np.isnan(t_seek) and not gone and (f_0 == 0.0 or touching):
-            t_0, t_lost = t, np.nan
+            t_0, t_lost, lag[0] = t, np.nan, 0.0
     elif touching:
         t_lost = np.nan
-        if t - t_0 >= w:  # not the ramp's lag: it would overshoot at its end
+        if t - t_0 - lag[0] >= w:  # not the ramp's lag: it would overshoot at its end
             integral[0] = min(max(integral[0] + h * (f_final - force), -limit), limit)
     elif np.isnan(t_lost):
         t_lost = t  # the force fell away: a hole, a step, a sensor glitch
     elif t - t_lost >= loss_s:
         # Contact lost: seek again at F_0 rather than push with F_final into nothing
         # (the tool would lunge); the ramp restarts from F_0 at the next contact.
-        t_0, t_lost, integral[0] = np.nan, np.nan, 0.0
+        t_0, t_lost, integral[0], lag[0] = np.nan, np.nan, 0.0, 0.0
     # The integral holds while nothing is measured or nothing resists (no windup).
     t_impact[0], memo[0], memo[1], memo[2] = t_0, t_seek, t_lost, 1.0 if gone else 0.0
     # F_d at the next sample time as Drake's periodic event computes it (offset 0).
@@ -255,7 +276,22 @@ def _step(t, force, wall_seen, s_f, t_impact, integral, memo, f_d, constants):
     elif np.isnan(t_0):
         f_d[0] = f_0  # seeking the wall
     else:
-        f_d[0] = _force_reference(t_next, t_0, constants)
+        f_d[0] = _paced_reference(t_next, t_0, force, lag, constants)
+
+
+@kernel
+def _paced_reference(t_next, t_0, force, lag, constants):
+    """F_d at the next sample t_next: eq. (14) with its clock held by ``lag`` (s, in place),
+    at most ``force`` + the ramp's lead (at least F_0) while the ramp runs."""
+    f_0, w, r_f, lead = constants[0], constants[2], constants[3], constants[9]
+    f_next = _force_reference(t_next - lag[0], t_0, constants)
+    if t_next - t_0 - lag[0] <= w and r_f > 0.0 and np.isfinite(force) \
+            and f_next > force + lead:
+        f_held = max(f_0, force + lead)
+        if f_held < f_next:
+            lag[0] = t_next - t_0 - (f_held - f_0) / r_f  # the ramp's time at f_held
+            f_next = f_held
+    return f_next
 
 
 @kernel
