@@ -15,7 +15,8 @@ H = 1e-3
 
 
 def _run(pause_s):
-    """In contact from 2 s, t_impact 2 s, the plan held for ``pause_s`` before it."""
+    """In contact from 2 s, t_impact 2 s (F_d ramps 0 -> 90 N over 0.5 s), the plan held
+    for ``pause_s`` before it."""
     scenario = Scenario()
     t = np.arange(0.0, 20.0, H)
     truth = np.zeros((len(t), len(SIGNALS)))
@@ -25,8 +26,9 @@ def _run(pause_s):
     planned = make_trajectory(scenario).duration()
     path_end = np.where(t < 1.0, planned, np.where(t < 1.0 + pause_s, np.inf,
                                                    planned + pause_s))[:, None]
+    f_d = np.where(t >= 2.0, np.minimum(90.0, 180.0 * (t - 2.0)), 0.0)[:, None]
     logs = dict(contact_truth=truth, t_impact=np.full((len(t), 1), 2.0), pause=pause,
-                path_end=path_end)
+                path_end=path_end, f_d=f_d)
     return Run(operating_point(scenario), t, logs, wall_time_s=0.0)
 
 
@@ -52,8 +54,7 @@ def _contact_run():
     contact = (t >= 2.0) & ~((t >= 8.0) & (t < 8.2))
     truth = logs["contact_truth"]
     truth[:, SIGNALS.index("in_contact")] = contact
-    f_d = np.where(t >= 2.0, np.minimum(90.0, 180.0 * (t - 2.0)), 0.0)
-    f_n = f_d.copy()
+    f_n = logs["f_d"][:, 0].copy()
     t_end = make_trajectory(run.scenario).duration()
     for when, force in ((2.7, 102.0), (8.6, 95.0), (t_end + 0.2, 93.0)):
         f_n[np.argmin(np.abs(t - when))] = force
@@ -62,7 +63,7 @@ def _contact_run():
     truth[:, SIGNALS.index("cop_z")] = np.where(contact, 0.003, np.nan)
     truth[:, SIGNALS.index("tilt")] = np.radians(np.where(t < 3.0, 1.0, 0.5))
     limited = ((t >= 2.6) & (t < 2.7)).astype(float)
-    logs.update(f_d=f_d[:, None], force_limiter_active=np.c_[limited, 0 * t],
+    logs.update(force_limiter_active=np.c_[limited, 0 * t],
                 joint_guard_active=np.zeros((len(t), 3)))
     return run, t_end
 
@@ -112,3 +113,24 @@ def test_the_centre_of_pressure_counts_only_where_the_force_shows_contact():
     assert m["steady"]["cop_max_mm"] == pytest.approx(60.0)  # hypot(60, 0), not 8e6
     assert m["contact"]["cop_max_mm"] == pytest.approx(60.0)
     assert m["ramp"]["cop_max_mm"] == pytest.approx(5.0)
+
+
+def test_the_steady_window_starts_after_the_ramp_even_when_it_waited_for_the_force():
+    # The ramp held at 40 N from 2.2 s to 3.0 s (its clock waited for the force: it ends
+    # at 3.3 s, not 2.5 s); the true force follows F_d but for 5 N more at 3.5 s. The
+    # steady window starts 0.5 s after the ramp's end, at 3.8 s: the 5 N are the ramp's.
+    run, _ = _contact_run()
+    t, f_d = run.t, run.logs["f_d"][:, 0]
+    f_d[:] = np.where(t >= 2.0, np.minimum(90.0, 180.0 * (t - 2.0 - np.clip(t - 2.2, 0.0, 0.8))),
+                      0.0)
+    f_n = run.logs["contact_truth"][:, SIGNALS.index("f_normal")]
+    f_n[:] = np.where(f_n > 0.0, f_d, 0.0)
+    f_n[np.argmin(np.abs(t - 3.5))] += 5.0
+    w = windows(run)
+    assert w["steady_start"] == pytest.approx(3.3 + SETTLE_AFTER_RAMP_S, abs=1.5 * H)
+    m = contact_metrics(run)
+    assert m["ramp"]["t_last_s"] == pytest.approx(3.8 - H, abs=1.5 * H)
+    assert m["ramp"]["force_error_max_N"] == pytest.approx(5.0)
+    assert m["ramp"]["force_error_max_t_s"] == pytest.approx(3.5)
+    assert m["steady"]["t_first_s"] == pytest.approx(3.8, abs=1.5 * H)
+    assert m["steady"]["force_error_max_N"] == pytest.approx(0.0)

@@ -1,10 +1,11 @@
 """How well a run did: the numbers of metrics.json, from the logs and ground truth.
 
 Windows (s): *free* is before the first contact; *contact* is every sample in contact
-after it; *steady* grinding runs from t_impact + w + 0.5 s (the force ramp of eq. 14 done
-and settled) to the end of the path on the wall. Position and velocity errors are those of
-the position-controlled directions: all three axes while S_f <= 0.01, the plane normal to
-the disc axis once S_f rises (the normal axis is then force controlled by design).
+after it; *steady* grinding runs from 0.5 s after the force ramp of eq. (14) reached F_final
+(t_impact + w, later by the time the ramp waited for the force: ``ramp_end``) to the end
+of the path on the wall. Position and velocity errors are those of the position-controlled
+directions: all three axes while S_f <= 0.01, the plane normal to the disc axis once S_f
+rises (the normal axis is then force controlled by design).
 
 No time in contact goes unseen: ``contact_windows`` splits the whole contact into named
 windows (``CONTACT_WINDOWS``: the touch and the ramp, the steady grinding, every re-contact,
@@ -97,6 +98,15 @@ def path_end(run: Run) -> float:
     return float(ends[-1]) if len(ends) and ends[-1] <= run.t[-1] else math.inf
 
 
+def ramp_end(run: Run, t_impact: float) -> float:
+    """s: when the force ramp (eq. 14) from ``t_impact`` reached F_final (the logged F_d
+    at task.force): t_impact + w, or later by the time its clock waited for the force
+    (``controller.ramp_lead``); +inf if it had not by the run's end."""
+    w, f_final = run.scenario.task.force_ramp_s, run.scenario.task.force
+    done = np.flatnonzero((run.t >= t_impact) & (run.logs["f_d"][:, 0] >= f_final))
+    return max(t_impact + w, float(run.t[done[0]])) if done.size else math.inf
+
+
 def windows(run: Run) -> dict:
     """Boolean masks over ``run.t``: free, contact, impact, steady; each ends where the
     supervisor tripped (what follows is the safe state, not grinding)."""
@@ -108,9 +118,9 @@ def windows(run: Run) -> dict:
     t_impact = run.logs["t_impact"][-1, 0] if len(t) else np.nan
     t_impact = t_impact if np.isfinite(t_impact) else t_contact
     t_end = path_end(run)
-    steady_start = t_impact + run.scenario.task.force_ramp_s + SETTLE_AFTER_RAMP_S
+    steady_start = ramp_end(run, t_impact) + SETTLE_AFTER_RAMP_S
     return dict(
-        t_contact=t_contact, t_impact=t_impact, t_end=t_end,
+        t_contact=t_contact, t_impact=t_impact, t_end=t_end, steady_start=steady_start,
         free=(t < t_contact) & grinding,
         contact=(t >= t_contact) & in_contact & grinding,
         impact=(t >= t_contact) & (t <= t_contact + IMPACT_WINDOW_S) & grinding,
@@ -134,7 +144,7 @@ def contact_windows(run: Run) -> dict:
     w = windows(run)
     t, contact = run.t, w["contact"]
     s = run.scenario
-    steady_start = w["t_impact"] + s.task.force_ramp_s + SETTLE_AFTER_RAMP_S
+    steady_start = w["steady_start"]
     starts = np.flatnonzero(contact[1:] & ~contact[:-1]) + 1
     starts = starts[t[starts] >= steady_start]
     recontact = np.zeros(len(t), bool)
