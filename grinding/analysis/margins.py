@@ -201,9 +201,11 @@ def settle(scenario: Scenario, t: float | None = None, progress=None) -> Operati
             progress(now, t)
     op = Operating(point, diagram, built, context)
     t_impact = float(_controller_output(op, "t_impact")[0])
-    if not math.isfinite(t_impact) or t < t_impact + scenario.task.force_ramp_s:
+    f_d = float(_controller_output(op, "f_d")[0])
+    if not math.isfinite(t_impact) or f_d < scenario.task.force:
         raise ScenarioError(f"no settled contact at t = {t:.3f} s (contact at {t_impact:.3f} "
-                            f"s, force ramp {scenario.task.force_ramp_s} s): simulate longer")
+                            f"s, the force ramp at {f_d:.1f} of {scenario.task.force:g} N): "
+                            "simulate longer")
     return op
 
 

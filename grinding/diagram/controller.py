@@ -292,7 +292,7 @@ def add_force_axis(builder: DiagramBuilder, op: OperatingPoint, add) -> None:
         f_final=task.force, ramp_duration_s=task.force_ramp_s, K_PF=c.K_PF, f_0=c.seek_force,
         K_IF=c.K_IF, integral_limit=0.5 * task.force / max(c.K_IF, 1e-9),
         force_threshold=c.contact_force_threshold, control_period_s=period,
-        ramp_lead=c.ramp_lead))
+        ramp_lead=c.ramp_lead or np.inf))
     add("hybrid_force_position_law", HybridForcePositionLaw(
         op.model, K_Dn=op.K_Dn, control_period_s=period))
 

@@ -117,12 +117,15 @@ class Controller:
     starts when the F/T sensor shows contact (ForceLoop)."""
     contact_force_threshold: float = 1.0
     """N: measured normal force that establishes contact (t_impact of eq. 14)."""
-    ramp_lead: float = 1.5
+    ramp_lead: float = 0.0
     """N: how far the force ramp of eq. (14) may run ahead of the measured normal force
     (ForceLoop): its clock waits while the force lags more (a disc landing on its rim).
-    Three quarters of the paper's force error (Fig. 12b: "an error less than 2 N"), the
-    rest for the force's change within a period and the estimate's error. One above
-    ``task.force`` never acts: the ramp by the clock alone, as eq. (14) prints it."""
+    0 (the default): off, the ramp by the clock alone, as eq. (14) prints it. The area
+    scenarios ship 1.5 N, three quarters of the paper's force error (Fig. 12b: "an error
+    less than 2 N"), the rest for the force's change within a period and the estimate's
+    error. While it waits, the tool closes on the wall at (1 + K_PF) ramp_lead / (Lambda
+    K_Dn), ~0.7 mm/s on the project arm: on a contact softer than ~1.3e5 N/m (a line on a
+    column, a rim) the ramp takes longer than ``task.force_ramp_s``."""
     ft_tare_s: float = 0.1
     """s: the F/T tare (``grinding.systems.safety.ft_tare``) averages this long from the first
     step, while the radars see the wall farther than d_final (free space): 100 samples at 1 kHz

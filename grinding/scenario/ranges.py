@@ -190,8 +190,8 @@ def check_controller(s: Scenario) -> None:
             "controller.seek_force", c.seek_force,
             f"0 or above controller.contact_force_threshold = {c.contact_force_threshold} N "
             "(the ramp starts when the seek push is measured)")
-    require(finite(c.ramp_lead) and c.ramp_lead > 0, "controller.ramp_lead", c.ramp_lead,
-            "positive, N")
+    require(finite(c.ramp_lead) and c.ramp_lead >= 0, "controller.ramp_lead", c.ramp_lead,
+            "non-negative, N (0: off)")
     check_wrist(c.wrist, fastest)
     p = c.plan_clock
     for f, v, ok, allowed in (("band", p.band, p.band > 0, "positive, N"),

@@ -17,4 +17,5 @@ task:
   force_ramp_s: 1.0  # eq. (14)'s w: at 90 N/s the force's ~16 ms lag is 1.5 N, in its 2 N band
   approach_depth: 0.04
 controller:
+  ramp_lead: 1.5  # N: eq. (14)'s ramp waits while the force lags more: a disc landing on its rim
   wall_curvature_max: 1.33

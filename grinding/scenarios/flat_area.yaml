@@ -7,3 +7,5 @@ task:
   pass_spacing: 0.09
   overlap: 0.09  # the disc's radius: the lead-in and the turns lie beside the area
   force_ramp_s: 1.0  # eq. (14)'s w: at 90 N/s the force's ~16 ms lag is 1.5 N, in its 2 N band
+controller:
+  ramp_lead: 1.5  # N: eq. (14)'s ramp waits while the force lags more: a disc landing on its rim

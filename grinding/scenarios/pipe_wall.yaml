@@ -16,3 +16,5 @@ task:
   # 0.85, 73 N force error at the touch); on the plane the disc stays clear of it.
   planner: plane
   force_ramp_s: 1.0  # eq. (14)'s w: at 90 N/s the force's ~16 ms lag is 1.5 N, in its 2 N band
+controller:
+  ramp_lead: 1.5  # N: eq. (14)'s ramp waits while the force lags more: a disc landing on its rim
