@@ -105,7 +105,7 @@ def test_the_ramp_waits_while_the_force_lags_by_more_than_its_lead():
     context = system.CreateDefaultContext()
     _update_at(system, context, 0.999, force=0.0, s_f=1.0)  # seeking at F_0
     # A rim barely loaded: 6 N from 1.0 s; eq. (14) asks 10.16 N at 1.001 s, more than
-    # 6 + 2: F_d holds at F_0 = 10 N (never below it), the clock held 0.1 s by 1.1 s.
+    # 6 + 2: F_d holds at F_0 = 10 N (never below F_d now), the clock held 0.1 s by 1.1 s.
     _updates(system, context, 1.0, 100, force=6.0)
     assert _out(system, context, "t_impact") == 1.0
     assert _out(system, context, "f_d") == pytest.approx(10.0)
@@ -118,17 +118,18 @@ def test_the_ramp_waits_while_the_force_lags_by_more_than_its_lead():
     assert _out(system, context, "f_d") == pytest.approx(52.0)
     assert _out(system, context, "f_cmd") == pytest.approx(53.0)
     assert _out(system, context, "force_error_integral") == 0.0
-    # 45 N at 1.5 s: F_d falls with it, to 47 N; then 89 N: the ramp runs again from 47 N,
-    # to 90 N in 43 / 160 = 0.26875 s: it ends at 1.76975 s (0.26975 s later than eq. 14 by
-    # the clock); the integral starts with the update at 1.770 s: 30 updates of 1 N x 1 ms
-    # to 1.8 s = 0.030 N s.
+    # 45 N at 1.5 s: F_d stays at 52 N (never back: the loop pushes after the wall), F_cmd =
+    # 52 + 0.5 (52 - 45) = 55.5 N; then 89 N: the ramp runs again from 52 N, to 90 N in
+    # 38 / 160 = 0.2375 s: it ends at 1.7385 s (0.2385 s later than eq. 14 by the clock);
+    # the integral starts with the update at 1.739 s: 61 updates of 1 N x 1 ms to 1.8 s.
     _updates(system, context, 1.5, 1, force=45.0)
-    assert _out(system, context, "f_d") == pytest.approx(47.0)
+    assert _out(system, context, "f_d") == pytest.approx(52.0)
+    assert _out(system, context, "f_cmd") == pytest.approx(55.5)
     _updates(system, context, 1.501, 237, force=89.0)
-    assert _out(system, context, "f_d") == pytest.approx(47.0 + 0.16 * 237)  # 84.92 N
+    assert _out(system, context, "f_d") == pytest.approx(52.0 + 0.16 * 237)  # 89.92 N
     _updates(system, context, 1.738, 62, force=89.0)
     assert _out(system, context, "f_d") == 90.0
-    assert _out(system, context, "force_error_integral") == pytest.approx(0.030)
+    assert _out(system, context, "force_error_integral") == pytest.approx(0.061)
     # Once over, the ramp is not held again: a dip to 50 N leaves F_d at F_final.
     _updates(system, context, 1.8, 10, force=50.0)
     assert _out(system, context, "f_d") == 90.0

@@ -70,11 +70,12 @@ class ForceLoop(LeafSystem):
     does not: the rim's force rises only as the wrist lays the disc flat, and a ramp run
     by the clock alone leaves it tens of N behind while F_cmd (eq. 7) grows with the gap,
     drives the tool in at up to 10 mm/s and, once the disc lies flat, into a force peak.
-    So at each update F_d at the next sample is eq. (14)'s but at most F_res + ramp_lead
-    (and at least F_0): the ramp's clock stops, or goes back with a force that falls (t in
-    eq. 14 becomes t - ``ramp_lag``, in the state), until the force catches up, and F_cmd -
-    F_res stays (1 + K_PF) ramp_lead: the tool closes on the wall at a bounded speed (the
-    force axis' damping K_Dn turns the push into a speed). Once the ramp has reached F_final it
+    So at each update F_d at the next sample is eq. (14)'s but at most F_res + ramp_lead,
+    and never less than F_d now: the ramp's clock stops (t in eq. 14 becomes t -
+    ``ramp_lag``, in the state) until the force catches up, and F_cmd - F_res stays (1 +
+    K_PF) ramp_lead: the tool closes on the wall at a bounded speed (the force axis' damping
+    K_Dn turns the push into a speed). A force that falls (the wall receding under a
+    sliding disc) does not take F_d down with it: the loop pushes after the wall. Once the ramp has reached F_final it
     holds there (the band then is the integral's to keep). With ``ramp_lead`` = inf, eq.
     (14) as printed; a missing measurement leaves the clock running.
 
@@ -276,18 +277,18 @@ def _step(t, force, wall_seen, s_f, t_impact, integral, memo, f_d, lag, constant
     elif np.isnan(t_0):
         f_d[0] = f_0  # seeking the wall
     else:
-        f_d[0] = _paced_reference(t_next, t_0, force, lag, constants)
+        f_d[0] = _paced_reference(t_next, t_0, force, f_d[0], lag, constants)
 
 
 @kernel
-def _paced_reference(t_next, t_0, force, lag, constants):
+def _paced_reference(t_next, t_0, force, f_d_now, lag, constants):
     """F_d at the next sample t_next: eq. (14) with its clock held by ``lag`` (s, in place),
-    at most ``force`` + the ramp's lead (at least F_0) while the ramp runs."""
+    at most ``force`` + the ramp's lead while the ramp runs, never below ``f_d_now``."""
     f_0, w, r_f, lead = constants[0], constants[2], constants[3], constants[9]
     f_next = _force_reference(t_next - lag[0], t_0, constants)
     if t_next - t_0 - lag[0] <= w and r_f > 0.0 and np.isfinite(force) \
             and f_next > force + lead:
-        f_held = max(f_0, force + lead)
+        f_held = max(f_d_now, force + lead)
         if f_held < f_next:
             lag[0] = t_next - t_0 - (f_held - f_0) / r_f  # the ramp's time at f_held
             f_next = f_held
