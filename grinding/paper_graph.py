@@ -16,9 +16,10 @@ from pydrake.systems.framework import Diagram, OutputPortIndex
 GROUPS = {
     "sensors: encoders, F/T, radars": ("inputs",),
     "estimation": ("arm_model", "joint_state_observer", "normal_force_estimator",
-                   "wrench_filter", "ft_tare"),
+                   "wrench_filter", "ft_tare", "surface_map"),
     "radar geometry (eqs. 9, 21)": ("radar_orientation",),
-    "trajectory (jerk-limited)": ("trajectory_generator", "plan_clock"),
+    "trajectory (jerk-limited)": ("trajectory_generator", "plan_clock", "edge_stop",
+                                  "surface_planner"),
     "selection blender (eqs. 10-13)": ("selection_blender",),
     "force loop (eqs. 7, 14)": ("normal_force_from_ft", "force_control_loop"),
     "safety": ("force_limiter", "supervisor", "wrench_switch", "command_switch",

@@ -12,7 +12,7 @@ from grinding.cli import main
 from grinding.diagram import build_diagram
 from grinding.paper_graph import (BUS_READERS, GROUPS, LOGGING, MERGED, WIDTH_PX, edges,
                                   paper_graph_dot)
-from grinding.scenario import Scenario
+from grinding.scenario import Scenario, load_scenario
 from grinding.visualization import find_system, render
 
 
@@ -67,6 +67,15 @@ def test_a_bus_is_named_in_its_readers_and_feedback_is_dashed(controller):
     assert all(re.search(rf'"{r}" \[label="[^"]*reads arm_state', dot) for r in readers)
     assert re.search(r'"joint_limit_guard" -> "joint_state_observer" '
                      r'\[xlabel="tau", constraint=false, style=dashed\]', dot)
+
+
+def test_an_area_tasks_blocks_have_their_groups_too():
+    # The scan's map and the planner on it join the controller with an area task.
+    controller = find_system(build_diagram(load_scenario("flat_area")).diagram, "controller")
+    clusters = _clusters(paper_graph_dot(controller))
+    assert "other" not in clusters
+    assert "surface_map" in clusters["estimation"]
+    assert "surface_planner" in clusters["trajectory (jerk-limited)"]
 
 
 def test_a_block_no_group_names_is_drawn_under_other():
