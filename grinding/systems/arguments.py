@@ -46,6 +46,18 @@ def number(value, name, *, minimum=None, above=None, maximum=None, below=None,
     return x
 
 
+def radar_mounts(setback, radar_yz):
+    """(setback, yz): the radars' origins in T, o_i = (-setback, y_i, z_i), checked: ``setback``
+    a float (m, >= 0), ``radar_yz`` a new finite (4, 2) float array (m). Raises ValueError
+    naming the argument."""
+    setback = number(setback, "setback", minimum=0.0, unit="m")
+    yz = np.array(radar_yz, dtype=float)
+    if yz.shape != (4, 2) or not np.all(np.isfinite(yz)):
+        raise ValueError(f"radar_yz must be a finite 4x2 array of (y, z) in m, "
+                         f"got {radar_yz!r}")
+    return setback, yz
+
+
 def vector(value, name, size, *, allow_zero=False, unit=None):
     """``value``, one number for all ``size`` entries or ``size`` numbers, as a new (size,) float
     array, every entry finite and > 0 (>= 0 with ``allow_zero``).

@@ -9,7 +9,7 @@ from pydrake.systems.framework import LeafSystem
 
 from grinding.planning.height_map import Grid, HeightMap
 from grinding.systems.estimation import wall_fit
-from grinding.systems.arguments import number
+from grinding.systems.arguments import number, radar_mounts
 from grinding.model.arm_state import ArmState
 from grinding.systems.estimation.wall_estimator import MIN_RANGE, MIN_RANGE_STD
 
@@ -62,11 +62,7 @@ class SurfaceMap(LeafSystem):
                  sample_delay_s=1e-3, control_period_s=1e-3, min_range=MIN_RANGE,
                  max_range=1.0, contact_force=1.0, contact_period_s=0.01):
         super().__init__()
-        self._setback = number(setback, "setback", minimum=0.0, unit="m")
-        yz = np.asarray(radar_yz, dtype=float)
-        if yz.shape != (4, 2) or not np.all(np.isfinite(yz)):
-            raise ValueError(f"radar_yz must be a finite 4x2 array of (y, z) in m, "
-                             f"got {radar_yz!r}")
+        self._setback, yz = radar_mounts(setback, radar_yz)
         self._o_T = np.c_[np.full(4, -self._setback), yz]
         self._grid = grid
         sigma = max(number(range_noise_std, "range_noise_std", minimum=0.0, unit="m"),

@@ -8,7 +8,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem
 
-from grinding.systems.arguments import number
+from grinding.systems.arguments import number, radar_mounts
 from grinding.model.arm_state import ArmState
 from grinding.systems.estimation import wall_fit
 
@@ -158,11 +158,7 @@ class WallEstimator(LeafSystem):
                  lead_s=0.0, control_period_s=1e-3, feature_samples=5, min_range=MIN_RANGE,
                  max_range=1.0):
         super().__init__()
-        setback = number(setback, "setback", minimum=0.0, unit="m")
-        yz = np.asarray(radar_yz, dtype=float)
-        if yz.shape != (4, 2) or not np.all(np.isfinite(yz)):
-            raise ValueError(f"radar_yz must be a finite 4x2 array of (y, z) in m, "
-                             f"got {radar_yz!r}")
+        setback, yz = radar_mounts(setback, radar_yz)
         planes = np.zeros(16)  # by the mask of the radars that returned: do they span a plane
         for k in (3, 4):
             for subset in itertools.combinations(range(4), k):

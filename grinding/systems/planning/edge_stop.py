@@ -7,7 +7,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem
 
 from grinding.model.arm_state import ArmState
-from grinding.systems.arguments import number
+from grinding.systems.arguments import number, radar_mounts
 from grinding.systems.estimation.wall_estimator import MIN_RANGE
 
 NO_EDGE = [math.nan] * 3 + [0.0] * 3
@@ -79,11 +79,7 @@ class EdgeStop(LeafSystem):
     def __init__(self, setback, radar_yz, disc_radius, dark_s, bandwidth,
                  control_period_s=1e-3, min_range=MIN_RANGE, max_range=1.0):
         super().__init__()
-        setback = number(setback, "setback", minimum=0.0, unit="m")
-        yz = np.asarray(radar_yz, dtype=float)
-        if yz.shape != (4, 2) or not np.all(np.isfinite(yz)):
-            raise ValueError(f"radar_yz must be a finite 4x2 array of (y, z) in m, "
-                             f"got {radar_yz!r}")
+        setback, yz = radar_mounts(setback, radar_yz)
         self._o_T = np.c_[np.full(4, -setback), yz]
         self._R = number(disc_radius, "disc_radius", above=0.0, unit="m")
         self._dark_s = number(dark_s, "dark_s", above=0.0, unit="s")
