@@ -1,7 +1,9 @@
 """The controller drawn as the paper's Figs. 2 and 3 (grinding/paper_graph.py): every block
-in the paper's groups, every connection of the diagram drawn once (or named as a bus), at
-most 1600 px wide, and ``grinding graph`` draws it by default."""
+in the paper's groups, every connection of the diagram drawn once (or named as a bus), the
+outer loop's row above the inner loop's, at most 1600 px wide with no text under 11 px
+there, and ``grinding graph`` draws it by default."""
 
+import json
 import re
 
 import pytest
@@ -10,8 +12,8 @@ from pydrake.systems.primitives import PassThrough
 
 from grinding.cli import main
 from grinding.diagram import build_diagram
-from grinding.paper_graph import (BUS_READERS, GROUPS, LOGGING, MERGED, WIDTH_PX, edges,
-                                  paper_graph_dot)
+from grinding.paper_graph import (BUS_READERS, GROUPS, INNER_LOOP, LOGGING, MERGED,
+                                  OUTER_LOOP, SYMBOLS, WIDTH_PX, edges, paper_graph_dot)
 from grinding.scenario import Scenario, load_scenario
 from grinding.visualization import find_system, render
 
@@ -24,9 +26,9 @@ def controller():
 def _clusters(dot: str) -> dict:
     """{group label: [block names]} of the drawing."""
     found = {}
-    for block in re.findall(r"subgraph cluster_\d+ \{(.*?)\n  \}", dot, re.S):
+    for block in re.findall(r"subgraph cluster_\d+ \{(.*?)\n    \}", dot, re.S):
         label = re.search(r'label="([^"]*)"; style', block)[1]
-        found[label] = re.findall(r'^    "(\w+)" \[label=', block, re.M)
+        found[label] = re.findall(r'^      "(\w+)" \[label=', block, re.M)
     return found
 
 
@@ -62,11 +64,21 @@ def test_a_bus_is_named_in_its_readers_and_feedback_is_dashed(controller):
     dot = paper_graph_dot(controller)
     readers = [b for a, b, s in edges(controller) if (a, s) == ("arm_model", "arm_state")]
     assert len(readers) >= BUS_READERS
-    assert '"arm_model" -> ' not in dot
+    assert not re.search(r'"arm_model" -> "\w+" \[xlabel', dot)  # drawn arrows are labelled
     assert f"arm_state: {len(readers)} readers" in dot
     assert all(re.search(rf'"{r}" \[label="[^"]*reads arm_state', dot) for r in readers)
     assert re.search(r'"joint_limit_guard" -> "joint_state_observer" '
-                     r'\[xlabel="tau", constraint=false, style=dashed\]', dot)
+                     rf'\[xlabel="{SYMBOLS["tau"]}", constraint=false, style=dashed\]', dot)
+
+
+def test_arrows_between_two_boxes_are_one_labelled_with_every_signal(controller):
+    dot = paper_graph_dot(controller)
+    # the trajectory's r_d, dr_d and ddr_d into the edge stop: one arrow, three symbols
+    drawn = re.findall(r'"trajectory_generator" -> "edge_stop" \[xlabel="([^"]*)"', dot)
+    assert drawn == [", ".join(SYMBOLS.get(s, s) for s in ("r_d", "dr_d", "ddr_d"))]
+    pairs = {(a, b) for a, b, s in edges(controller) if (a, s) != ("arm_model", "arm_state")
+             and (a, s) != ("supervisor", "wrench_tared")}
+    assert len(re.findall(r'^  "\w+" -> "\w+" \[xlabel=', dot, re.M)) == len(pairs)
 
 
 def test_an_area_tasks_blocks_have_their_groups_too():
@@ -87,10 +99,35 @@ def test_a_block_no_group_names_is_drawn_under_other():
     assert clusters["other"] == ["my_block"]
 
 
-def test_at_most_1600_px_wide(controller):
+MIN_TEXT_PX = 11
+"""Legible at 1600 px wide: no text smaller than this, px, as drawn."""
+
+
+@pytest.mark.parametrize("scenario", ["paper", "flat_area"])
+def test_at_most_1600_px_wide_with_no_text_under_11_px(scenario):
+    controller = find_system(build_diagram(load_scenario(scenario)).diagram, "controller")
     svg = render(paper_graph_dot(controller), "svg").decode()
     width_pt = float(re.search(r'<svg width="([\d.]+)pt"', svg)[1])
     assert width_pt * 96 / 72 <= WIDTH_PX + 1
+    # Graphviz scales the layout (in pt) by the factor of its outer group; each text
+    # keeps its font size in the layout's pt: drawn at size * scale * 96/72 px.
+    scale = float(re.search(r'<g id="graph0" class="graph" transform="scale\(([\d.]+)', svg)[1])
+    sizes = [float(size) for size in re.findall(r'<text [^>]*font-size="([\d.]+)"', svg)]
+    assert len(sizes) > 50  # boxes, groups and arrows are labelled
+    assert min(sizes) * scale * 96 / 72 >= MIN_TEXT_PX
+
+
+@pytest.mark.parametrize("scenario", ["paper", "flat_area"])
+def test_the_outer_loop_is_drawn_above_the_inner_loop(scenario):
+    controller = find_system(build_diagram(load_scenario(scenario)).diagram, "controller")
+    layout = json.loads(render(paper_graph_dot(controller), "json"))
+    bottom, top = {}, {}  # of each group's box, pt, y up
+    for group in layout["objects"]:
+        if re.fullmatch(r"cluster_\d+", group.get("name", "")):  # the groups, not the rows
+            x0, y0, x1, y1 = map(float, group["bb"].split(","))
+            bottom[group["label"]], top[group["label"]] = y0, y1
+    assert set(bottom) == set(GROUPS)
+    assert min(bottom[g] for g in OUTER_LOOP) > max(top[g] for g in INNER_LOOP)
 
 
 def test_grinding_graph_draws_the_papers_figure_by_default(tmp_path, capsys):
