@@ -3,6 +3,7 @@ in the paper's groups, every connection of the diagram drawn once (or named as a
 outer loop's row above the inner loop's, at most 1600 px wide with no text under 11 px
 there, and ``grinding graph`` draws it by default."""
 
+import collections
 import json
 import re
 
@@ -76,8 +77,9 @@ def test_arrows_between_two_boxes_are_one_labelled_with_every_signal(controller)
     # the trajectory's r_d, dr_d and ddr_d into the edge stop: one arrow, three symbols
     drawn = re.findall(r'"trajectory_generator" -> "edge_stop" \[xlabel="([^"]*)"', dot)
     assert drawn == [", ".join(SYMBOLS.get(s, s) for s in ("r_d", "dr_d", "ddr_d"))]
-    pairs = {(a, b) for a, b, s in edges(controller) if (a, s) != ("arm_model", "arm_state")
-             and (a, s) != ("supervisor", "wrench_tared")}
+    arrows = edges(controller)
+    readers = collections.Counter((a, s) for a, _, s in arrows)
+    pairs = {(a, b) for a, b, s in arrows if readers[a, s] < BUS_READERS}
     assert len(re.findall(r'^  "\w+" -> "\w+" \[xlabel=', dot, re.M)) == len(pairs)
 
 
@@ -103,24 +105,26 @@ MIN_TEXT_PX = 11
 """Legible at 1600 px wide: no text smaller than this, px, as drawn."""
 
 
-@pytest.mark.parametrize("scenario", ["paper", "flat_area"])
-def test_at_most_1600_px_wide_with_no_text_under_11_px(scenario):
-    controller = find_system(build_diagram(load_scenario(scenario)).diagram, "controller")
-    svg = render(paper_graph_dot(controller), "svg").decode()
+@pytest.fixture(scope="module", params=["paper", "flat_area"])
+def shipped(request):
+    """The controller of the paper's scenario and of an area task (a map, a planner)."""
+    return find_system(build_diagram(load_scenario(request.param)).diagram, "controller")
+
+
+def test_at_most_1600_px_wide_with_no_text_under_11_px(shipped):
+    svg = render(paper_graph_dot(shipped), "svg").decode()
     width_pt = float(re.search(r'<svg width="([\d.]+)pt"', svg)[1])
     assert width_pt * 96 / 72 <= WIDTH_PX + 1
-    # Graphviz scales the layout (in pt) by the factor of its outer group; each text
-    # keeps its font size in the layout's pt: drawn at size * scale * 96/72 px.
-    scale = float(re.search(r'<g id="graph0" class="graph" transform="scale\(([\d.]+)', svg)[1])
+    # Graphviz draws a wider layout (in pt) scaled down by its outer group's transform;
+    # each text keeps its layout font size (pt): drawn at size * scale * 96/72 px.
+    scale = float(re.search(r'<g id="graph0" [^>]*transform="scale\(([\d.]+)', svg)[1])
     sizes = [float(size) for size in re.findall(r'<text [^>]*font-size="([\d.]+)"', svg)]
     assert len(sizes) > 50  # boxes, groups and arrows are labelled
     assert min(sizes) * scale * 96 / 72 >= MIN_TEXT_PX
 
 
-@pytest.mark.parametrize("scenario", ["paper", "flat_area"])
-def test_the_outer_loop_is_drawn_above_the_inner_loop(scenario):
-    controller = find_system(build_diagram(load_scenario(scenario)).diagram, "controller")
-    layout = json.loads(render(paper_graph_dot(controller), "json"))
+def test_the_outer_loop_is_drawn_above_the_inner_loop(shipped):
+    layout = json.loads(render(paper_graph_dot(shipped), "json"))
     bottom, top = {}, {}  # of each group's box, pt, y up
     for group in layout["objects"]:
         if re.fullmatch(r"cluster_\d+", group.get("name", "")):  # the groups, not the rows
