@@ -17,7 +17,7 @@ from __future__ import annotations
 from pydrake.systems.framework import Diagram, OutputPortIndex
 
 OUTER_LOOP = {
-    "sensors: encoders, F/T, radars": ("inputs",),
+    "sensors: encoders, F/T, radars": ("inputs", "sensor_gate"),
     "estimation": ("arm_model", "joint_state_observer", "normal_force_estimator",
                    "wrench_filter", "ft_tare", "surface_map"),
     "radar geometry (eqs. 9, 21)": ("radar_orientation",),

@@ -47,8 +47,11 @@ def test_every_block_is_in_one_of_the_papers_groups(controller):
 def test_every_connection_once_the_command_named_after_what_goes_in(controller):
     arrows = edges(controller)
     assert len(arrows) == len(set(arrows))
-    assert {("inputs", "radar_orientation", "ranges"), ("inputs", "ft_tare", "wrench"),
-            ("inputs", "joint_state_observer", "measured_state"),
+    # The sensors come in through the gate; every reader reads the gated reading.
+    assert {("inputs", "sensor_gate", name) for name in ("ranges", "wrench", "measured_state")} \
+        == {arrow for arrow in arrows if arrow[0] == "inputs"}
+    assert {("sensor_gate", "radar_orientation", "ranges"), ("sensor_gate", "ft_tare", "wrench"),
+            ("sensor_gate", "joint_state_observer", "measured_state"),
             ("joint_state_observer", "arm_model", "state_estimate")} <= set(arrows)
     assert ("joint_limit_guard", "outputs", "actuation") in arrows
     # The supervisor passes the command on through its switch and demultiplexer: the

@@ -14,6 +14,8 @@ Any block can be replaced by the user's own, by its name
 (``grinding.diagram.replacement``).
 """
 
+import math
+
 import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import (ConstantVectorSource, Demultiplexer, MatrixGain,
@@ -30,7 +32,7 @@ from grinding.plant.removal_map import preston_coefficient
 from grinding.systems.estimation.joint_state_observer import JointStateObserver
 from grinding.systems.estimation.normal_force_estimator import NormalForceEstimator
 from grinding.systems.estimation.surface_map import SurfaceMap
-from grinding.systems.estimation.wall_estimator import WallEstimator
+from grinding.systems.estimation.wall_estimator import MIN_RANGE, WallEstimator
 from grinding.systems.estimation.wrench_filter import WrenchFilter
 from grinding.systems.paper.arm_model import ArmModel
 from grinding.systems.paper.force_loop import ForceLoop
@@ -47,6 +49,7 @@ from grinding.systems.planning.surface_planner import SurfacePlanner
 from grinding.systems.safety.force_limiter import ForceLimiter
 from grinding.systems.safety.ft_tare import FtTare
 from grinding.systems.safety.joint_limit_guard import JointLimitGuard
+from grinding.systems.safety.sensor_gate import SensorGate
 from grinding.systems.safety.supervisor import COMMAND, COMMAND_SIZES, Supervisor, safe_switch
 
 ARM_STATE_READERS = ("direct_kinematics", "edge_stop", "hybrid_force_position_law",
@@ -125,10 +128,11 @@ COMMAND_READERS = ("position_control_loop",) * 3 + ("hybrid_force_position_law",
 """Who writes and who reads each part of ``COMMAND``, through the supervisor's switch."""
 INPUTS = {"measured_state": "joint_state_observer", "wrench": "ft_tare",
           "ranges": "radar_orientation"}
-RANGE_READERS = ("edge_stop",)
-"""Blocks besides ``INPUTS``' own that read the radars' ``ranges`` as they come."""
 """The controller's inputs (the sensors) and the block that reads each; the supervisor
-reads them too, as they come."""
+reads them too. Each comes in through the SensorGate (``add_safety``): every reader sees
+the gated reading."""
+RANGE_READERS = ("edge_stop",)
+"""Blocks besides ``INPUTS``' own that read the radars' ``ranges``."""
 OUTPUTS = {"actuation": "joint_limit_guard.tau", "joint_guard_active": "joint_limit_guard.active",
            "drive_stop": "supervisor.drive_stop"}
 
@@ -191,10 +195,13 @@ def build_controller(op_or_scenario, *, open_signals=(),
     wire(builder, connect, LOOPS + (MAP_LOOPS if mapped(op) else ()))
     wire_command(builder, connect)
     for name, reader in INPUTS.items():
-        builder.ExportInput(port(builder, f"{reader}.{name}", "input"), name)
-        builder.ConnectInput(name, port(builder, f"supervisor.{name}", "input"))
+        builder.ExportInput(port(builder, f"sensor_gate.{name}", "input"), name)
+        gated = port(builder, f"sensor_gate.{name}", "output")
+        for destination in (reader, "supervisor"):
+            builder.Connect(gated, port(builder, f"{destination}.{name}", "input"))
     for reader in RANGE_READERS + (("surface_map",) if mapped(op) else ()):
-        builder.ConnectInput("ranges", port(builder, f"{reader}.ranges", "input"))
+        builder.Connect(port(builder, "sensor_gate.ranges", "output"),
+                        port(builder, f"{reader}.ranges", "input"))
     for name, source in OUTPUTS.items():
         builder.ExportOutput(port(builder, source, "output"), name)
     add.check_used()
@@ -330,8 +337,9 @@ def add_wrist(builder: DiagramBuilder, op: OperatingPoint, add) -> None:
 def add_safety(builder: DiagramBuilder, op: OperatingPoint, add) -> None:
     """The safety layer: the ForceLimiter between the force loop and the hybrid law (the
     reflex recovers at the force ramp's rate, eq. 14), the JointLimitGuard between the
-    joint torques and ``actuation``, and the F/T tare (the offset averaged in free space,
-    the radars farther than D_final)."""
+    joint torques and ``actuation``, the F/T tare (the offset averaged in free space,
+    the radars farther than D_final) and the SensorGate in front of every sensor's reader
+    (the encoders' velocity bounded by half a turn per period, pi / h)."""
     s = op.scenario
     safety, task, period = s.safety, s.task, s.controller.control_period
     add("force_limiter", ForceLimiter(
@@ -342,6 +350,10 @@ def add_safety(builder: DiagramBuilder, op: OperatingPoint, add) -> None:
         op.model, position_margin=safety.position_margin,
         velocity_fraction=safety.velocity_fraction, control_period_s=period,
         position_limits=safety.joint_position_limits or None))
+    add("sensor_gate", SensorGate(
+        op.model.num_positions(), position_range=s.sensors.encoders.position_range,
+        velocity_range=math.pi / period, wrench_range=s.sensors.force_torque.range,
+        min_range=MIN_RANGE, max_range=s.sensors.radars.max_range))
     add("ft_tare", FtTare(op.model, d_far=op.d_final, tare_s=s.controller.ft_tare_s,
                           control_period_s=period,
                           contact_force_N=s.controller.contact_force_threshold))

@@ -96,6 +96,8 @@ def check_sensors(sensors: Sensors) -> None:
                 getattr(ft, f), "non-negative")
     require(1e-4 <= ft.sample_period <= 1, "sensors.force_torque.sample_period",
             ft.sample_period, "in [1e-4, 1] s (10 kHz to 1 Hz)")
+    require(len(ft.range) == 6 and all(finite(x) and x > 0 for x in ft.range),
+            "sensors.force_torque.range", ft.range, "6 positive numbers [torque N m; force N]")
     r = sensors.radars
     require(1e-4 <= r.sample_period <= 1, "sensors.radars.sample_period", r.sample_period,
             "in [1e-4, 1] s (10 kHz to 1 Hz)")
@@ -106,6 +108,8 @@ def check_sensors(sensors: Sensors) -> None:
             e.position_resolution, "non-negative, rad")
     require(e.velocity_noise_std >= 0, "sensors.encoders.velocity_noise_std",
             e.velocity_noise_std, "non-negative, rad/s")
+    require(finite(e.position_range) and e.position_range > 0,
+            "sensors.encoders.position_range", e.position_range, "positive, rad")
 
 
 def check_task(t: Task) -> None:
@@ -365,6 +369,10 @@ def check_safety(s: Scenario) -> None:
             "empty or 6 pairs [lower, upper], rad, lower < upper")
     require(finite(f.position_margin) and f.position_margin > 0, "safety.position_margin",
             f.position_margin, "positive, rad")
+    axial = s.sensors.force_torque.range[3]
+    require(f.force_limit_factor * s.task.force < axial, "safety.force_limit_factor",
+            f.force_limit_factor, f"below sensors.force_torque.range's axial {axial:g} N / "
+            f"task.force = {s.task.force:g} N: the F/T must see the force limit")
     check_supervisor(s)
 
 

@@ -10,6 +10,7 @@ towards the wall).
 """
 
 import dataclasses as dc
+import math
 import typing
 
 from grinding.scenario.control import Bridge, Controller, Safety
@@ -112,6 +113,11 @@ class ForceTorqueSensor:
     bias and noise); 0 = not rounded."""
     sample_period: float = 1e-3
     """s."""
+    range: list[float] = dc.field(default_factory=lambda: [20.0, 20.0, 20.0, 900.0, 500.0, 500.0])
+    """The calibrated range per component, N m and N ([torque; force] in S, x_S the disc
+    axle): a reading at or beyond it is saturated and the controller takes it for no
+    reading (``grinding.systems.safety.sensor_gate``). The default: an ATI Axia80-M20 at its
+    SI-500-20 calibration (F_z 900 N along the axle, F_x, F_y 500 N, each torque 20 N m)."""
 
 
 @dc.dataclass
@@ -134,6 +140,12 @@ class Encoders:
     """rad per count; 0 = ideal. (A 20-bit encoder is 6e-6 rad.)"""
     velocity_noise_std: float = 0.0
     """rad/s."""
+    position_range: float = 2 * math.pi * 2048
+    """rad: the encoder's measuring range each way from zero; a reading beyond it is no
+    reading (``grinding.systems.safety.sensor_gate``). The default: a multi-turn absolute
+    encoder's 12-bit turn counter, +-2048 turns. A velocity reading is bounded by the encoder
+    itself: more than half a turn per control period cannot be told from less, so
+    |v| <= pi / ``controller.control_period``."""
 
 
 @dc.dataclass
