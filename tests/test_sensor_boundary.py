@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 import pytest
-from pydrake.systems.analysis import Simulator
+from pydrake.systems.analysis import InitializeParams, Simulator
 
 from grinding.model.robot import joint_limits
 from grinding.model.operating_point import operating_point
@@ -114,3 +114,70 @@ def test_a_bad_value_never_poisons_a_state_or_the_actuation(recorded, clean, cha
         assert cause is None, f"{bad} is a value like any other: tripped {cause}"
     else:
         assert cause in (None, *SENSOR_CAUSES[channel]), cause
+
+
+# --- each block alone -----------------------------------------------------------------------
+# Each block of the controller, in its state of the replay's first period, alone, with one of
+# its vector inputs replaced whole by a bad value for one period and then given its clean
+# inputs again: its outputs evaluate without an error and, RECOVER periods later, every state
+# entry is finite that is finite when the block runs clean (a NaN a block keeps on purpose for
+# a while, "not yet in contact", is not poison; one that stays is). A block does not count on
+# the blocks before it for this (the gate, the tare, the switches).
+RECOVER = 50
+"""Control periods of clean inputs after the bad one (five of the radars' samples)."""
+
+
+def _discrete(context):
+    """Every discrete state group of a leaf context, end to end."""
+    state = context.get_discrete_state()
+    return np.concatenate([np.array(state.get_vector(g).value())
+                           for g in range(state.num_groups())] or [np.zeros(0)])
+
+
+def _run_alone(block, sub, clean, h, bad_port=None, bad_value=None):
+    """The block's own context from ``sub``, run RECOVER + 1 periods from T_START with its
+    ``clean`` inputs fixed (``bad_port`` replaced whole by ``bad_value`` in the first);
+    returns its discrete state at the end."""
+    own = block.CreateDefaultContext()
+    own.SetTimeStateAndParametersFrom(sub)
+    simulator = Simulator(block, own)
+    params = InitializeParams()
+    params.suppress_initialization_events = True
+    for k in range(RECOVER + 1):
+        for port, value in clean.items():
+            if port == bad_port and k == 0:
+                value = np.full(block.get_input_port(port).size(), bad_value)
+            block.get_input_port(port).FixValue(own, value)
+        for i in range(block.num_output_ports()):
+            block.get_output_port(i).EvalAbstract(own)
+        if k == 0:
+            simulator.Initialize(params)
+        simulator.AdvanceTo(T_START + k * h + h / 2)
+    return _discrete(own)
+
+
+def _block_names():
+    from grinding.diagram.controller import build_controller
+    return sorted(s.get_name() for s in build_controller(Scenario()).GetSystems()
+                  if any(s.get_input_port(i).get_data_type().name == "kVectorValued"
+                         for i in range(s.num_input_ports())))
+
+
+@pytest.mark.parametrize("name", _block_names())
+def test_a_bad_input_never_poisons_a_blocks_state(recorded, name):
+    op, controller, start, streams = recorded
+    h = op.scenario.controller.control_period
+    context = controller.CreateDefaultContext()
+    context.SetTimeStateAndParametersFrom(start)
+    for port_name, reading in streams[0].items():
+        controller.GetInputPort(port_name).FixValue(context, reading)
+    block = controller.GetSubsystemByName(name)
+    sub = controller.GetSubsystemContext(block, context)
+    clean = {i: block.get_input_port(i).EvalAbstract(sub).Clone()
+             for i in range(block.num_input_ports())}
+    finite = np.isfinite(_run_alone(block, sub, clean, h))
+    poisoned = [f"{block.get_input_port(i).get_name()} = {bad}"
+                for i in clean if block.get_input_port(i).get_data_type().name == "kVectorValued"
+                for bad, value in BAD.items()
+                if np.any(finite & ~np.isfinite(_run_alone(block, sub, clean, h, i, value)))]
+    assert not poisoned, f"{name}: non-finite state {RECOVER} periods after {poisoned}"

@@ -100,7 +100,8 @@ class OrientationCommand(LeafSystem):
     ``valid`` (1): 1 when theta is usable. ``arm_state`` (abstract ``ArmState``): the
     model of the arm at the encoders' reading (``ArmModel``: q, R_WT, R_WP).
     ``normal_ref`` (3): the disc's normal the plan asks, in W (TrajectorySource's, from the
-    surface the scan saw); non-finite: none. ``feature`` (4): WallEstimator's per radar (0:
+    surface the scan saw; its direction, any length); non-finite or of no length (its squared
+    norm below 1e-12): none. ``feature`` (4): WallEstimator's per radar (0:
     the radar sees the surface the fit describes). ``q_cmd``
     (3, rad): the command of joints 4-6 for WristAdmittance (eq. 19). ``axis_W`` (3): the
     disc-axis direction it holds, in W. Both outputs are discrete state (no feedthrough).
@@ -215,7 +216,8 @@ class OrientationCommand(LeafSystem):
             estimated = valid[0] > 0.5 and math.isfinite(theta[0] + theta[1])
             n_ref = self._normal_ref_port.Eval(context)
             # The plan's normal where it gives one, the estimator's near a feature.
-            use_plan = math.isfinite(n_ref[0] + n_ref[1] + n_ref[2]) and not (
+            length = n_ref[0] ** 2 + n_ref[1] ** 2 + n_ref[2] ** 2
+            use_plan = math.isfinite(length) and length > 1e-12 and not (
                 estimated and np.any(self._feature_port.Eval(context) != 0.0))
             state = discrete_state.get_mutable_value  # (the state as it is, written in place)
             _command(arm.terms, theta, n_ref, turn and (use_plan or estimated), use_plan,
