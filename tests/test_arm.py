@@ -1,6 +1,10 @@
 """The project's arm and its tool: structure, mass properties and holding still under
 gravity compensation."""
 
+import importlib
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
@@ -127,21 +131,40 @@ def test_torques_reach_their_joints_by_name(tmp_path):
     np.testing.assert_array_equal(u, [3.0, 1.0, 2.0, 4.0, 5.0, 6.0])
 
 
-def test_the_kuka_model_keeps_the_data_sheet():
-    # urdf/kuka_kr16_2.urdf (scripts/make_kuka_kr16_2.py): 235 kg in all (KUKA's weight),
-    # every inertia physically valid, the specification's speeds (deg/s), A2 0.675 m up
-    # and 0.26 m out, the wrist centre 1.611 m from A1 at q = 0 (its reach).
-    plant = make_arm_model(Arm(urdf="package://grinding/kuka_kr16_2.urdf", flange="tool0",
+@pytest.mark.parametrize("name, mass, speeds, a2, reach", [
+    # urdf/kuka_kr16_2.urdf (scripts/make_kuka_kr16_2.py): 235 kg in all (KUKA's weight), A2
+    # 0.675 m up and 0.26 m out, the wrist centre 1.611 m from A1 at q = 0 (its reach).
+    ("kuka_kr16_2", 235.0, [156, 156, 156, 330, 330, 615], [0.26, 0, 0.675], 1.611),
+    # urdf/kuka_kr6_r900.urdf (scripts/make_kuka_kr6_r900.py): about 52 kg, A2 0.400 m up and
+    # 0.025 m out, the wrist centre 0.025 + 0.455 + 0.420 = 0.900 m from A1.
+    ("kuka_kr6_r900", 51.8, [360, 300, 360, 381, 388, 615], [0.025, 0, 0.400], 0.900)])
+def test_the_kuka_models_keep_their_data_sheets(name, mass, speeds, a2, reach):
+    # Every inertia physically valid, the specification's speeds (deg/s).
+    plant = make_arm_model(Arm(urdf=f"package://grinding/{name}.urdf", flange="tool0",
                                tool_mount=Pose()))
-    arm = plant.GetModelInstanceByName("kuka_kr16_2")
+    arm = plant.GetModelInstanceByName(name)
     masses = [plant.get_body(b).default_mass() for b in plant.GetBodyIndices(arm)]
-    assert sum(masses) == pytest.approx(235.0)
+    assert sum(masses) == pytest.approx(mass)
     for b in plant.GetBodyIndices(arm):
         assert plant.get_body(b).default_spatial_inertia().IsPhysicallyValid()
-    speeds = [j.velocity_upper_limits()[0] for j in arm_joints(plant)]
-    np.testing.assert_allclose(np.degrees(speeds), [156, 156, 156, 330, 330, 615], rtol=1e-6)
+    joint_speeds = [j.velocity_upper_limits()[0] for j in arm_joints(plant)]
+    np.testing.assert_allclose(np.degrees(joint_speeds), speeds, rtol=1e-6)
     context = plant.CreateDefaultContext()
     p = {j.name(): j.frame_on_parent().CalcPoseInWorld(context).translation()
          for j in arm_joints(plant)}
-    np.testing.assert_allclose(p["joint_a2"], [0.26, 0, 0.675], atol=1e-12)
-    assert np.hypot(*p["joint_a5"][:2]) == pytest.approx(1.611, abs=1e-3)
+    np.testing.assert_allclose(p["joint_a2"], a2, atol=1e-12)
+    assert np.hypot(*p["joint_a5"][:2]) == pytest.approx(reach, abs=1e-3)
+
+
+@pytest.mark.parametrize("script, arm, urdf", [
+    ("make_kuka_kr16_2", "KR16_2", "kuka_kr16_2.urdf"),
+    ("make_kuka_kr6_r900", "KR6_R900", "kuka_kr6_r900.urdf")])
+def test_each_kuka_file_is_what_its_script_writes(script, arm, urdf):
+    scripts = Path(__file__).resolve().parents[1] / "scripts"
+    sys.path.insert(0, str(scripts))
+    try:
+        module = importlib.import_module(script)
+        from arm_urdf import urdf as text
+    finally:
+        sys.path.remove(str(scripts))
+    assert (MODELS_DIR / urdf).read_text() == text(getattr(module, arm))
