@@ -13,6 +13,7 @@ from grinding.model.arm_dynamics import ArmDynamics, supports
 from grinding.model.arm_terms import LAYOUT, PARTS, SIZE
 
 KUKA = "grinding/scenarios/kuka_kr16_2_paper.yaml"
+KUKA_SMALL = "grinding/scenarios/kuka_kr6_r900_paper.yaml"
 
 
 def drake_terms(plant, pointing, x):
@@ -69,8 +70,9 @@ def test_project_arm_equals_drake():
     assert_equal_to_drake(make_arm_model())
 
 
-def test_kuka_equals_drake():
-    assert_equal_to_drake(make_arm_model(load_scenario(KUKA).arm), "link_3")
+@pytest.mark.parametrize("scenario", [KUKA, KUKA_SMALL])
+def test_kuka_equals_drake(scenario):
+    assert_equal_to_drake(make_arm_model(load_scenario(scenario).arm), "link_3")
 
 
 def test_reflected_inertia_and_a_welded_branch_equal_drake():
