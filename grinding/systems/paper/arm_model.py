@@ -33,6 +33,10 @@ class ArmModel(LeafSystem):
       ``ArmState``): H, C v, tau_g and the poses, velocities and Jacobians of the frames
       T, S and P, in joint order.
 
+    A reading with a non-finite entry (a dropout, the SensorGate's NaN), or one whose terms
+    overflow, gives an ArmState with ``finite`` False and only q and v: every reader holds
+    or refuses on it (``ArmState.finite``); nothing of it is kept.
+
     Stateless, direct feedthrough. The output's only prerequisite is ``measured_state``:
     every reader of one reading shares one evaluation, as Drake's InverseDynamics shares
     its model context: one compiled call for a model of the arm alone in joint order

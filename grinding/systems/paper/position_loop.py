@@ -47,7 +47,8 @@ class PositionLoop(LeafSystem):
 
     The block is stateless and direct-feedthrough: alpha_v is a pure function of the
     current inputs, evaluated at the control rate by the discrete-time law that reads
-    it.
+    it. A non-finite input gives a non-finite alpha_v on its axes (IEEE arithmetic,
+    nothing held); the hybrid law refuses it (``HybridForcePositionLaw``: held torques).
     """
 
     def __init__(self, K_Pr, K_Dr):

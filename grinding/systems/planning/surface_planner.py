@@ -25,7 +25,8 @@ class SurfacePlanner(LeafSystem):
         - plan
 
     **Ports.** ``height_map`` (abstract ``HeightMap``): the SurfaceMap's. ``stage`` (1):
-    TrajectorySource's; at 1 (the scan over, the trajectory waiting) the plan is made.
+    TrajectorySource's; at 1 (the scan over, the trajectory waiting) the plan is made; any
+    other value, a non-finite one too, waits.
     ``plan`` (abstract ``SurfacePlan``): empty until made; abstract state.
 
     **Update**, a periodic unrestricted one: at the first period with ``stage`` = 1, the map

@@ -125,7 +125,9 @@ class Supervisor(LeafSystem):
     plan clock's ``pause``, 1 while the plan is held because the radars cannot give the
     wall's plane before contact).
 
-    **Trips** (sample by sample, at the control period h; the first latches):
+    **Trips** (sample by sample, at the control period h; the first latches). In the
+    controller the readings come through the SensorGate: one outside its sensor's range
+    (an F/T saturated, an encoder past its counter) is NaN here, a non-finite one:
 
     - ``ft_nonfinite``: the F/T reading non-finite for longer than ``ft_timeout_s``;
     - ``ft_frozen``: ``ft_frozen_samples`` readings in a row each bit for bit the one
