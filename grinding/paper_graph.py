@@ -16,7 +16,7 @@ from pydrake.systems.framework import Diagram, OutputPortIndex
 GROUPS = {
     "sensors: encoders, F/T, radars": ("inputs",),
     "estimation": ("arm_model", "joint_state_observer", "normal_force_estimator",
-                   "wrench_filter", "ft_tare", "surface_map"),
+                   "wrench_filter", "centre_of_pressure", "ft_tare", "surface_map"),
     "radar geometry (eqs. 9, 21)": ("radar_orientation",),
     "trajectory (jerk-limited)": ("trajectory_generator", "plan_clock", "edge_stop",
                                   "surface_planner"),

@@ -11,18 +11,19 @@ from grinding.systems.paper.force_loop import ForceLoop
 H = 1e-3  # s, control period
 
 
-def _fix(system, context, force, s_f, wall_seen=1.0):
+def _fix(system, context, force, s_f, wall_seen=1.0, cop_offset=0.0):
     system.GetInputPort("normal_force_measured").FixValue(context, [force])
     system.GetInputPort("s_f").FixValue(context, [s_f])
     system.GetInputPort("wall_seen").FixValue(context, [wall_seen])
+    system.GetInputPort("cop_offset").FixValue(context, [cop_offset])
 
 
-def _update_at(system, context, t, force, s_f):
+def _update_at(system, context, t, force, s_f, cop_offset=0.0):
     """The periodic update at time t with the given inputs, copied into the context, which
     then moves on to the next sample t + H, where Drake's simulator reads the outputs
     (``f_d`` is the value the update wrote for that sample)."""
     context.SetTime(t)
-    _fix(system, context, force, s_f)
+    _fix(system, context, force, s_f, cop_offset=cop_offset)
     # the result of the system's (unique) periodic discrete update at the context time
     new_state = system.EvalUniquePeriodicDiscreteUpdate(context)
     context.SetDiscreteState(new_state)
@@ -76,6 +77,11 @@ def test_seek_at_f_0_then_ramp_from_measured_contact_by_hand():
     assert math.isnan(_out(system, context, "t_impact"))
     # seeking: F_d = F_0 = 10; F_cmd = 10 + 0.5 * (10 - 0) = 15
     assert _out(system, context, "f_d") == pytest.approx(10.0)
+    assert _out(system, context, "f_cmd") == pytest.approx(15.0)
+    # the force rising below the 5 N threshold does not take the push down: F_cmd = (1 +
+    # K_PF) F_0 = 15 N at 4 N (eq. 7's feedback would give 10 + 0.5 * (10 - 4) = 13 N)
+    _update_at(system, context, 1.44, force=4.0, s_f=1.0)
+    assert math.isnan(_out(system, context, "t_impact"))
     assert _out(system, context, "f_cmd") == pytest.approx(15.0)
     _update_at(system, context, 1.45, force=6.0, s_f=1.0)  # 6 N >= 5 N: contact, ramp
     assert _out(system, context, "t_impact") == 1.45
@@ -205,6 +211,26 @@ def test_integral_in_simulator_runs_at_the_control_period():
     assert _out(system, context, "f_cmd") == pytest.approx(0.24)
 
 
+def test_integral_holds_while_the_disc_is_off_its_seat():
+    # integral_cop_max = 10 mm: with the centre of pressure 20 mm off the disc centre the
+    # integral holds (the disc rocking), at 10 mm (not beyond) and unknown (NaN) it runs.
+    system = ForceLoop(f_final=0.9, ramp_duration_s=H, K_PF=0.5, K_IF=20.0,
+                       force_threshold=0.5, control_period_s=H, integral_cop_max=0.010)
+    context = system.CreateDefaultContext()
+    _update_at(system, context, 0.0, force=2.0, s_f=1.0)  # contact at t = 0, I = 0
+    for k in range(1, 3):  # e = 0.9 - 2 = -1.1: I = 2 * 1e-3 * -1.1
+        _update_at(system, context, k * H, force=2.0, s_f=1.0, cop_offset=0.005)
+    assert _out(system, context, "force_error_integral") == pytest.approx(-2.2e-3)
+    for k in range(3, 6):  # off its seat: held
+        _update_at(system, context, k * H, force=2.0, s_f=1.0, cop_offset=0.020)
+    assert _out(system, context, "force_error_integral") == pytest.approx(-2.2e-3)
+    # F_cmd = 0.9 + 0.5 * (0.9 - 2) + 20 * (-2.2e-3) = 0.306: the held integral still acts
+    assert _out(system, context, "f_cmd") == pytest.approx(0.306)
+    for k, cop in enumerate((0.010, math.nan), start=6):
+        _update_at(system, context, k * H, force=2.0, s_f=1.0, cop_offset=cop)
+    assert _out(system, context, "force_error_integral") == pytest.approx(-4.4e-3)
+
+
 def test_integral_clamped_without_windup():
     system = _integral_system(integral_limit=0.004)
     context = system.CreateDefaultContext()
@@ -247,7 +273,7 @@ def test_nan_force_is_no_measurement():
 
 def test_ports_and_feedthrough():
     system = ForceLoop(f_final=90.0, ramp_duration_s=0.5, K_PF=0.5)
-    for name in ("normal_force_measured", "s_f"):
+    for name in ("normal_force_measured", "s_f", "wall_seen", "cop_offset"):
         assert system.GetInputPort(name).size() == 1
     for name in ("f_cmd", "f_d", "t_impact", "force_error_integral"):
         assert system.GetOutputPort(name).size() == 1
@@ -277,6 +303,8 @@ def test_ports_and_feedthrough():
         (dict(force_threshold=0.0), "force_threshold"),
         (dict(control_period_s=-1e-3), "control_period_s"),
         (dict(K_PF="high"), "K_PF"),
+        (dict(integral_cop_max=0.0), "integral_cop_max"),
+        (dict(integral_cop_max=math.nan), "integral_cop_max"),
     ],
 )
 def test_bad_arguments_raise(kwargs, name):

@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from grinding.model.gains import axis_inertia
 from grinding.model.operating_point import (SEED_OFFSETS, as_operating_point, checked,
                                             operating_point, seeds)
 from grinding.model.robot import set_arm_positions
@@ -71,6 +72,24 @@ def test_the_start_and_the_gains_the_model_gives(paper):
     np.testing.assert_allclose(M_i, 20.0 / paper.omega_i**2)
     np.testing.assert_allclose(K_i, 20.0 * paper.stiffness_shares)
     np.testing.assert_allclose(D_i, 2 * np.sqrt(M_i * K_i))  # zeta_i = 1
+
+
+def test_the_seek_closes_the_gap_at_the_ramps_speed_on_the_design_wall(paper):
+    # v = F_final / (w k) = 90 / (0.5 x 2e5) = 0.9 mm/s; the push (1 + K_PF) F_0 = Lambda_nn
+    # K_Dn v: F_0 = Lambda_nn x 149.5 x 0.9e-3 / 1.8 = 1.93 N with Lambda_nn = 25.8 kg.
+    c = paper.scenario.controller
+    lam = axis_inertia(paper.start)
+    assert lam == pytest.approx(25.8, abs=0.05)
+    assert c.seek_force == pytest.approx(lam * paper.K_Dn * 0.9e-3 / 1.8, rel=1e-12)
+    assert c.seek_force == pytest.approx(1.93, abs=0.005)
+    # a scenario's own seek force is kept; a ramp too slow for a push above the contact
+    # threshold (w = 5 s: 0.09 mm/s, a 0.35 N push) is refused, one line naming the field
+    own = Scenario()
+    own = dc.replace(own, controller=dc.replace(own.controller, seek_force=1.5))
+    assert operating_point(own).scenario.controller.seek_force == 1.5
+    slow = dc.replace(Scenario(), task=dc.replace(Scenario().task, force_ramp_s=5.0))
+    with pytest.raises(ScenarioError, match=r"controller.seek_force.*push of 0.347 N.*contact_force_threshold"):
+        operating_point(slow)
 
 
 def test_the_complete_scenario_runs_as_it_ran(paper):

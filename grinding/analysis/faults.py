@@ -159,24 +159,21 @@ FAULTS = [
     _sensor_fault("tilted_sliding_radars_all_dead", "10 deg wall: all four radars dark "
                   "2.5-3.5 s, sliding", _DEAD_ALL, SLIDING, _TILTED,
                   snapshot_error_N=0.7, snapshot_recovery_s=0.0),
+    # The approach after the blind spell is the fault-free one: the disc touches the column
+    # at 2.27 s along its centre line, a contact ~20 times softer than the face; the seek's
+    # push raises the 1 N that starts the ramp by 2.424 s and the force lags the ramp by
+    # up to 9.1 N, back within 5 N at 2.626 s (deadline 2.70 s).
     _sensor_fault("curved_approach_radars_all_dead", "1 m column: all four radars dark "
                   "0.7-1.7 s, approaching", _DEAD_ALL, APPROACH, _CURVED,
-                  snapshot_error_N=11.8, snapshot_recovery_s=2.56, failing={
-                      "force_recovery": "the approach after the blind spell is the fault-free "
-                      "one (the plan paused where the radars went dark): the disc touches the "
-                      "column at 2.275 s, 0.575 s after the window, along its centre line; on "
-                      "that line contact (~1e4 N/m, 20 times softer than the face) the seek's "
-                      "2.7 N against the normal damping (Lambda K_Dn = 3900 N s/m) presses in "
-                      "at ~0.5 mm/s and the force takes 0.25 s to reach the 1 N that starts "
-                      "the ramp (2.525 s; 10 ms on the flat wall), then lags the 180 N/s ramp "
-                      "by up to 9.2 N: back within 5 N at 2.73 s, 30 ms after the deadline "
-                      "(2.70 s). The fault-free column lands the same (0.251 s to 1 N, 9.16 N "
-                      "behind the ramp): it is the landing on a curved wall, the force ramp's "
-                      "pace"}),
+                  snapshot_error_N=11.8, snapshot_recovery_s=2.5),
+    # Blind, the disc's face no longer turns with the column: the centre of pressure drifts
+    # 23 mm off centre (the integral holds) and the force sags to 87.6 N; when the radars
+    # return the disc turns back and the force dips to 82.9 N (3.54 s), back within 5 N at
+    # 3.59 s; 91.2 N at the most after.
     _sensor_fault("curved_sliding_radars_all_dead", "1 m column: all four radars dark "
                   "2.5-3.5 s, sliding: the orientation holds while the wall's normal turns "
                   "by 0.1 rad", _DEAD_ALL, SLIDING, _CURVED,
-                  snapshot_error_N=6.7, snapshot_recovery_s=1.36),
+                  snapshot_error_N=9.3, snapshot_recovery_s=1.42),
     _sensor_fault("curved_sliding_radar_spikes", "1 m column: radar samples +50 mm with "
                   "probability 0.1, 2.5-3.5 s, sliding", _SPIKES, SLIDING, _CURVED,
                   snapshot_error_N=3.6, snapshot_recovery_s=0.0),
@@ -207,21 +204,13 @@ FAULTS = [
           "the first contact on)",
           "wall: {feature: hole, feature_y: 0.1}", snapshot_error_N=3.7,
           snapshot_recovery_s=0.0),
+    # Riding over the edge on the upper level only, the disc pivots about it (the centre of
+    # pressure up to 21 mm off centre: the integral holds) and the force sags to 85.0 N;
+    # landing on the lower level it peaks at 94.9 N, back within 5 N at 3.483 s (deadline
+    # 3.60 s).
     Fault("wall_step_5mm", "the surface steps 5 mm back past y = 0.1 m",
           "wall: {feature: step, feature_y: 0.1, step_depth: 0.005}",
-          snapshot_error_N=9.3, snapshot_recovery_s=1.25, failing={
-              "force_recovery": "the disc's rim meets the step at 2.60 s (the fault's onset); "
-              "riding over the edge, pressed on the upper level only, the wrist admittance "
-              "yields to the moment (1.7 N m at the 19 mm centre of pressure: 0.085 rad at "
-              "K_i = 20 N m/rad) and the disc pivots forward about the step's edge, its centre "
-              "advancing along the axis at up to 7.6 mm/s: the normal damping takes that off "
-              "the push, the force sags to 87.4 N (3.47 s) and the integral raises F_cmd to "
-              "101.8 N; once the centre passes the edge (3.50 s) the disc rocks onto the lower "
-              "level and the force overshoots to 97.1 N (3.58 s), back within 5 N at 3.616 s, "
-              "16 ms after the deadline (3.60 s). The wall estimator is not the cause (its "
-              "restart and feature counts, 1 to 20 samples, leave 3.616 s); a wrist that "
-              "yields faster lands in time (K_i or D_i halved: 3.59 s), but M_i is bound "
-              "by the stiff wall's feedthrough and K_i, D_i hold every other row"}),
+          snapshot_error_N=6.6, snapshot_recovery_s=1.15),
     # The leading radars go dark past the edge: EdgeStop pulls the reference back until the
     # disc's rim is on the edge (13 mm past it at the most, the tilt 0.09 deg).
     Fault("wall_edge", "the wall ends at y = 0.1 m: the radars see it, the slide stops "

@@ -27,6 +27,7 @@ from grinding.model.operating_point import OperatingPoint, as_operating_point
 from grinding.planning import raster, scan
 from grinding.planning.height_map import Grid
 from grinding.plant.removal_map import preston_coefficient
+from grinding.systems.estimation.centre_of_pressure import CentreOfPressure
 from grinding.systems.estimation.joint_state_observer import JointStateObserver
 from grinding.systems.estimation.normal_force_estimator import NormalForceEstimator
 from grinding.systems.estimation.surface_map import SurfaceMap
@@ -90,6 +91,8 @@ LOOPS = (
     ("normal_force_from_ft.y0", "force_limiter.normal_force_measured"),
     ("selection_blender.s_f", "force_control_loop.s_f"),
     ("selection_blender.wall_seen", "force_control_loop.wall_seen"),
+    ("wrench_filter.wrench_filtered", "centre_of_pressure.wrench"),
+    ("centre_of_pressure.cop_offset", "force_control_loop.cop_offset"),
     ("position_control_loop.alpha_v", "hybrid_force_position_law.alpha_v"),
     ("force_control_loop.f_cmd", "force_limiter.f_cmd"),
     ("radar_orientation.theta", "orientation_command.theta"),
@@ -295,10 +298,12 @@ def add_force_axis(builder: DiagramBuilder, op: OperatingPoint, add) -> None:
     """The force axis: the smooth transition (eqs. 10-13) between the blender's distances,
     the force loop (eqs. 7, 14), the hybrid law (eqs. 1-6) with the normal damping K_Dn,
     and the reading's normal force for the safety layer (the wall pushes along -x_S, the
-    disc axis: the sensor itself, no model between it and the reflex)."""
+    disc axis: the sensor itself, no model between it and the reflex); the centre of
+    pressure from the filtered wrench tells the force loop whether the disc is seated."""
     s = op.scenario
     c, task, period = s.controller, s.task, s.controller.control_period
     add("normal_force_from_ft", MatrixGain(np.array([[0, 0, 0, -1.0, 0, 0]])))
+    add("centre_of_pressure", CentreOfPressure(op.model))
     add("selection_blender", SelectionBlender(
         d_initial=op.d_initial, d_final=op.d_final, s_f_final=c.s_f_final, mode=c.transition,
         force_threshold=c.contact_force_threshold, control_period_s=period))
@@ -306,7 +311,7 @@ def add_force_axis(builder: DiagramBuilder, op: OperatingPoint, add) -> None:
         f_final=task.force, ramp_duration_s=task.force_ramp_s, K_PF=c.K_PF, f_0=c.seek_force,
         K_IF=c.K_IF, integral_limit=0.5 * task.force / max(c.K_IF, 1e-9),
         force_threshold=c.contact_force_threshold, control_period_s=period,
-        ramp_lead=c.ramp_lead or np.inf))
+        ramp_lead=c.ramp_lead or np.inf, integral_cop_max=c.integral_cop_max or np.inf))
     add("hybrid_force_position_law", HybridForcePositionLaw(
         op.model, K_Dn=op.K_Dn, control_period_s=period))
 

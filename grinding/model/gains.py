@@ -2,7 +2,7 @@
 
 The position loop's PD from a bandwidth (eq. 8, ``gains_from_bandwidth``); the normal
 damping K_Dn from the operational inertia along the disc axis at the start
-(``normal_damping``); the wrist admittance of eq. (18) (``admittance_gains``), its exact
+(``normal_damping``) and the seek force F_0 of eq. (14) (``seek_force``); the wrist admittance of eq. (18) (``admittance_gains``), its exact
 discretization (``admittance_zoh``) and how much of a stiff wall's torque it feeds straight
 back (``feedthrough_gain``), from which its inertia M_i, so omega_i, follows
 (``admittance_frequency``); each wrist joint's share of the stiffness
@@ -16,7 +16,7 @@ from pydrake.systems.analysis import DiscreteTimeApproximation
 from pydrake.systems.primitives import LinearSystem
 
 from grinding.model.arm_state import ArmState, WristRoles
-from grinding.scenario import Controller, ScenarioError, Wrist
+from grinding.scenario import Controller, ScenarioError, Task, Wrist
 
 _N = 3  # the wrist joints 4, 5, 6
 
@@ -94,6 +94,32 @@ def feedthrough_gain(inertia, M_i, D_i, K_i, K_p, K_d, control_period_s):
     return inertia * ((1.0 - D * b_v - K * b_p) / M + K_p * b_p + K_d * b_v)
 
 
+def axis_inertia(start: ArmState) -> float:
+    """kg: Lambda_nn, the operational inertia of eq. (2) (joints 1-3) along the disc axis
+    at ``start``."""
+    J_a, H_a = start.J_WT[:, :3], start.H[:3, :3]
+    Lambda = np.linalg.inv(J_a @ np.linalg.solve(H_a, J_a.T))
+    n = start.R_WT[:, 0]
+    return float(n @ Lambda @ n)
+
+
+def seek_force(c: Controller, task: Task, start: ArmState, K_Dn: float) -> float:
+    """N: F_0 of eq. (14), ``controller.seek_force`` if given, else the push that closes
+    the last gap at the speed the force ramp asks of the design wall: (1 + K_PF) F_0 =
+    Lambda_nn K_Dn v with v = F_final / (w k), k the design wall's stiffness (the hybrid
+    law's normal damping turns the push into that speed, ForceLoop). ScenarioError if the
+    push is not above the contact threshold (the ramp starts when it is measured)."""
+    if c.seek_force is not None:
+        return float(c.seek_force)
+    speed = task.force / (task.force_ramp_s * c.design_contact_stiffness)
+    push = axis_inertia(start) * K_Dn * speed
+    if not push > c.contact_force_threshold:
+        raise ScenarioError(
+            f"controller.seek_force: the arm's model gives a push of {push:.3g} N, not above "
+            f"controller.contact_force_threshold = {c.contact_force_threshold} N: give it")
+    return float(push / (1 + c.K_PF))
+
+
 def normal_damping(c: Controller, start: ArmState) -> float:
     """K_Dn (1/s): ``controller.K_Dn`` if given, else from the model at the start:
     K_Dn = 2 zeta_f omega_f - d / Lambda_nn with omega_f = sqrt((1 + K_PF) k / Lambda_nn),
@@ -102,10 +128,7 @@ def normal_damping(c: Controller, start: ArmState) -> float:
     if it would be negative."""
     if c.K_Dn is not None:
         return float(c.K_Dn)
-    J_a, H_a = start.J_WT[:, :3], start.H[:3, :3]
-    Lambda = np.linalg.inv(J_a @ np.linalg.solve(H_a, J_a.T))
-    n = start.R_WT[:, 0]
-    lam = float(n @ Lambda @ n)
+    lam = axis_inertia(start)
     omega_f = math.sqrt((1 + c.K_PF) * c.design_contact_stiffness / lam)
     K_Dn = 2 * c.force_damping_ratio * omega_f - c.design_contact_damping / lam
     if K_Dn < 0:

@@ -4,7 +4,7 @@ from the two, computed once.
 ``operating_point(scenario)`` parses the arm's model once, checks the scenario against it
 (``grinding.model.checks``), fills in what the model decides where the scenario leaves it
 out (the start ``arm.q0`` from ``task.start``, ``controller.K_Dn``,
-``controller.wrist.omega_i``) and derives what the controller's blocks, the metrics, the
+``controller.seek_force``, ``controller.wrist.omega_i``) and derives what the controller's blocks, the metrics, the
 faults and the margins read: the wrist's roles and admittance gains, the force limit and the
 reflex's trip force, the radars' geometry and their allowed blind spell, the selection
 blender's distances, the estimators' noise figures, the disc's radius and the tool's mass,
@@ -24,8 +24,8 @@ from grinding.model.checks import (arm_model, check_force_estimation, check_path
                                    check_reflex, check_safety, check_start,
                                    effective_limits, start_configuration)
 from grinding.model.estimation import EstimatorNoise, estimator_noise
-from grinding.model.gains import (admittance_frequency, normal_damping, stiffness_shares,
-                                  wrist_admittance_gains)
+from grinding.model.gains import (admittance_frequency, normal_damping, seek_force,
+                                  stiffness_shares, wrist_admittance_gains)
 from grinding.model.robot import (TOOL_BODY, disc_radius, joint_limits, make_arm_model,
                                   radar_geometry)
 from grinding.scenario import Scenario
@@ -47,8 +47,8 @@ class OperatingPoint:
 
     scenario: Scenario
     """The scenario checked and complete: ``arm.q0`` (then no ``task.start``),
-    ``controller.K_Dn`` and ``controller.wrist.omega_i`` filled in; written out it loads and
-    runs as it ran."""
+    ``controller.K_Dn``, ``controller.seek_force`` and ``controller.wrist.omega_i`` filled
+    in; written out it loads and runs as it ran."""
     model: MultibodyPlant
     """The controller's model of the arm and tool (``make_arm_model``), parsed once: every
     block that needs it shares it."""
@@ -141,13 +141,15 @@ def operating_point(scenario: Scenario, *, check: bool = True,
         check_path_start(task, start.p_WT)
         check_force_estimation(scenario, noise)
     K_Dn = normal_damping(c, start)
+    f_0 = seek_force(c, task, start, K_Dn)
     shares = stiffness_shares(start, roles)
     omega_i = admittance_frequency(c, start, shares, check=check)
     # The solved start replaces task.start: the scenario runs again as it ran.
     complete = dc.replace(
         scenario, arm=dc.replace(scenario.arm, q0=[float(x) for x in q0]),
         task=dc.replace(task, start=[]),
-        controller=dc.replace(c, K_Dn=K_Dn, wrist=dc.replace(c.wrist, omega_i=omega_i)))
+        controller=dc.replace(c, K_Dn=K_Dn, seek_force=f_0,
+                              wrist=dc.replace(c.wrist, omega_i=omega_i)))
     setback, radar_yz = radar_geometry(model)
     d_final = setback + np.max(np.abs(radar_yz))**2 * c.wall_curvature_max / 2 + c.d_final_gap
     force_margin = safety.force_margin_factor * task.force

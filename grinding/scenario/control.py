@@ -123,9 +123,13 @@ class Controller:
     """1/m: the most convex wall the task expects (1/radius; 0 = flat). The radars sit
     85 mm off the disc axis, so on a convex wall they see it c^2 kappa / 2 further than the
     disc centre; D_initial grows by that much so S_f reaches 1 before the disc touches."""
-    seek_force: float = 1.5
+    seek_force: typing.Optional[float] = None
     """N: F_0 of eq. (14), the push that closes the last gap once S_f = 1; the ramp
-    starts when the F/T sensor shows contact (ForceLoop)."""
+    starts when the F/T sensor shows contact (ForceLoop). None (the default): from the
+    arm's model when the scenario is run (``grinding.model.gains.seek_force``): the push
+    (1 + K_PF) F_0 against the normal damping Lambda_nn K_Dn closes the gap at the speed
+    the force ramp asks of the design wall, F_final / (w k): the ramp then starts with the
+    tool already moving as it must (1.93 N, 0.9 mm/s on the project arm)."""
     contact_force_threshold: float = 1.0
     """N: measured normal force that establishes contact (t_impact of eq. 14)."""
     ramp_lead: float = 0.0
@@ -137,6 +141,14 @@ class Controller:
     error. While it waits, the tool closes on the wall at (1 + K_PF) ramp_lead / (Lambda
     K_Dn), ~0.7 mm/s on the project arm: on a contact softer than ~1.3e5 N/m (a line on a
     column, a rim) the ramp takes longer than ``task.force_ramp_s``."""
+    integral_cop_max: float = 0.010
+    """m: the force loop's integral (``K_IF``) holds while the contact's centre of pressure,
+    from the F/T wrench, is further than this from the disc centre (ForceLoop): the disc
+    bearing on part of its face (riding over a step, over a hole) rocks as the wrist lays it
+    flat, and the integral would store that transient as a bias. 10 mm, the project's
+    target for the centre of pressure ("near the disc centre", the paper's Fig. 15): a disc
+    pressed beyond it is not seated as the task asks. 0: off, the integral runs wherever
+    the disc bears."""
     ft_tare_s: float = 0.1
     """s: the F/T tare (``grinding.systems.safety.ft_tare``) averages this long from the first
     step, while the radars see the wall farther than d_final (free space): 100 samples at 1 kHz

@@ -184,14 +184,19 @@ def check_controller(s: Scenario) -> None:
     require(0 < c.s_f_final < 1, "controller.s_f_final", c.s_f_final, "in (0, 1)")
     require(finite(c.wall_curvature_max) and 0 <= c.wall_curvature_max <= 10,
             "controller.wall_curvature_max", c.wall_curvature_max, "in [0, 10] 1/m")
-    require(finite(c.seek_force) and 0 <= c.seek_force < s.task.force,
-            "controller.seek_force", c.seek_force, f"in [0, task.force = {s.task.force}) N")
-    require(c.seek_force == 0 or c.seek_force > c.contact_force_threshold,
+    require(c.seek_force is None or (finite(c.seek_force) and 0 <= c.seek_force < s.task.force),
+            "controller.seek_force", c.seek_force, f"in [0, task.force = {s.task.force}) N, "
+            "or left out: from the arm's model")
+    require(c.seek_force is None or c.seek_force == 0
+            or (1 + c.K_PF) * c.seek_force > c.contact_force_threshold,
             "controller.seek_force", c.seek_force,
-            f"0 or above controller.contact_force_threshold = {c.contact_force_threshold} N "
-            "(the ramp starts when the seek push is measured)")
+            f"0 or, times 1 + K_PF (the seek's push), above "
+            f"controller.contact_force_threshold = {c.contact_force_threshold} N (the ramp "
+            "starts when the push is measured)")
     require(finite(c.ramp_lead) and c.ramp_lead >= 0, "controller.ramp_lead", c.ramp_lead,
             "non-negative, N (0: off)")
+    require(finite(c.integral_cop_max) and c.integral_cop_max >= 0,
+            "controller.integral_cop_max", c.integral_cop_max, "non-negative, m (0: off)")
     check_wrist(c.wrist, fastest)
     p = c.plan_clock
     for f, v, ok, allowed in (("band", p.band, p.band > 0, "positive, N"),

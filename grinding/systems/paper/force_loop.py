@@ -21,6 +21,7 @@ class ForceLoop(LeafSystem):
         - normal_force_measured
         - s_f
         - wall_seen
+        - cop_offset
         output_ports:
         - f_cmd
         - f_d
@@ -36,6 +37,8 @@ class ForceLoop(LeafSystem):
       (compensated for the tool's weight and inertia upstream). NaN = no measurement.
     - ``s_f`` (1): S_f from the SelectionBlender.
     - ``wall_seen`` (1): 1 while the radars see the wall within reach (SelectionBlender).
+    - ``cop_offset`` (1, m): the contact's centre of pressure, its distance from the disc
+      centre (CentreOfPressure); NaN: not known.
 
     Outputs:
 
@@ -91,6 +94,12 @@ class ForceLoop(LeafSystem):
     ``force_threshold`` (the tool is on the wall: no windup across a hole): at each such
     update, I <- clip(I + h (F_final - F_res(t_k)), -integral_limit, +integral_limit) with
     h = ``control_period_s`` (a backward rectangle rule); the clamp is the anti-windup.
+    **The integral holds while the disc is not seated**: ``cop_offset`` above
+    ``integral_cop_max`` (the disc bearing on part of its face: riding over a step, a hole
+    under its rim). The force error then comes from the disc rocking as the wrist lays it
+    flat, not from the steady leak the integral is there for, and an integral wound up
+    against it comes back as a force peak once the face seats again (the disc pivoting over
+    a 5 mm step: 10 N of integral, 7 N over F_final on landing).
     Before contact F_cmd = 0: in free space F_res = 0 and F_cmd = (1 + K_PF) F_d would
     drive the tool into the wall, which is why the ramp starts only at
     contact.
@@ -104,10 +113,14 @@ class ForceLoop(LeafSystem):
 
     **Seeking the wall with F_0** (our reading of eq. 14's F_0). With ``f_0`` = 0 the
     ramp starts when S_f reaches ``s_f_contact`` (the paper). With ``f_0`` > 0, from
-    that moment F_d = F_0, a gentle constant push that closes the last gap (the
+    that moment F_d = F_0 and F_cmd = (1 + K_PF) F_0, eq. (7) with F_res = 0, held until
+    the contact is established: a gentle constant push that closes the last gap (the
     force-axis damping of the hybrid law turns it into a constant approach speed), and
     t_impact, where the ramp starts from F_0, is the moment the measured force reaches
     ``force_threshold``: contact as the F/T sensor sees it, not as the radars guess it.
+    The push does not fall as the force rises towards the threshold: eq. (7)'s feedback
+    would take K_PF F_res off it and, on a soft first contact (a disc touching a column
+    along a line), slow the tool to half its speed before the threshold is reached.
     The seek start is latched only while the wall is in view (``wall_seen``) and dropped
     when it leaves the view before contact: the blender's blind hold sets S_f = 1 with
     ``wall_seen`` = 0, and a latch set then would push F_0 once the radars see the wall
@@ -131,7 +144,8 @@ class ForceLoop(LeafSystem):
     ``f_0`` >= 0 (N), ``K_IF`` >= 0 (1/s), ``integral_limit`` > 0 (N s, may be inf
     for no clamp), ``s_f_contact`` in (0, 1], ``force_threshold`` > 0 (N),
     ``control_period_s`` > 0 (s), ``contact_loss_s`` > 0 (s), ``ramp_lead`` > 0 (N, may be
-    inf: eq. 14's ramp by the clock alone).
+    inf: eq. 14's ramp by the clock alone), ``integral_cop_max`` > 0 (m, may be inf: the
+    integral runs wherever the disc bears).
     """
 
     def __init__(
@@ -147,6 +161,7 @@ class ForceLoop(LeafSystem):
         control_period_s=1e-3,
         contact_loss_s=0.02,
         ramp_lead=math.inf,
+        integral_cop_max=math.inf,
     ):
         super().__init__()
         self._f_final = number(f_final, "f_final", minimum=0.0, unit="N")
@@ -162,6 +177,8 @@ class ForceLoop(LeafSystem):
         self._h = number(control_period_s, "control_period_s", above=0.0, unit="s")
         self._loss_s = number(contact_loss_s, "contact_loss_s", above=0.0, unit="s")
         self._lead = number(ramp_lead, "ramp_lead", above=0.0, allow_inf=True, unit="N")
+        self._cop_max = number(integral_cop_max, "integral_cop_max", above=0.0,
+                               allow_inf=True, unit="m")
         self._r_f = (self._f_final - self._f_0) / self._w  # corrected rate of eq. (14)
         self._constants = np.array([
             self._f_0, self._f_final, self._w, self._r_f, self._integral_limit,
@@ -170,6 +187,7 @@ class ForceLoop(LeafSystem):
         self._force_port = self.DeclareVectorInputPort(name="normal_force_measured", size=1)
         self._s_f_port = self.DeclareVectorInputPort(name="s_f", size=1)
         self._wall_seen_port = self.DeclareVectorInputPort(name="wall_seen", size=1)
+        self._cop_port = self.DeclareVectorInputPort(name="cop_offset", size=1)
 
         # t_impact (s, NaN = not in contact); integral of F_d - F_res (N s);
         # [t_seek (s, NaN until S_f reaches s_f_contact), t_lost (s, when the measured force
@@ -208,14 +226,17 @@ class ForceLoop(LeafSystem):
         touching = math.isfinite(force) and force >= self._force_threshold
         wall_seen = 1.0 if touching else self._wall_seen_port.Eval(context)[0]
         s_f = self._s_f_port.Eval(context)[0] if math.isnan(memo[0]) else math.nan
-        _step(context.get_time(), force, wall_seen, s_f, state(self._t_impact_index),
+        # Seated unless the centre of pressure is known to be off centre (read in contact).
+        seated = not (touching and self._cop_port.Eval(context)[0] > self._cop_max)
+        _step(context.get_time(), force, wall_seen, s_f, seated, state(self._t_impact_index),
               state(self._integral_index), memo, state(self._f_d_index), state(self._lag_index),
               self._constants)
 
     def _calc_f_cmd(self, context, output):
         state = context.get_discrete_state()
         output.SetAtIndex(0, _f_cmd(
-            state.get_value(self._memo_index), state.get_value(self._f_d_index),
+            state.get_value(self._memo_index), state.get_value(self._t_impact_index)[0],
+            state.get_value(self._f_d_index),
             state.get_value(self._integral_index), self._force_port.Eval(context)[0],
             self._K_IF, self._K_PF))
 
@@ -234,11 +255,11 @@ def _force_reference(t, t_impact, constants):
 
 
 @kernel
-def _step(t, force, wall_seen, s_f, t_impact, integral, memo, f_d, lag, constants):
-    """The update at t (the class's docstring), in place: t_impact, the integral, memo
-    [t_seek, t_lost, gone], F_d at the next sample and the ramp's lag. constants: [F_0,
-    F_final, w, r_f, integral limit, s_f in contact, force threshold, h, contact loss time,
-    ramp lead]."""
+def _step(t, force, wall_seen, s_f, seated, t_impact, integral, memo, f_d, lag, constants):
+    """The update at t (the class's docstring), in place: t_impact, the integral (held
+    unless ``seated``), memo [t_seek, t_lost, gone], F_d at the next sample and the ramp's
+    lag. constants: [F_0, F_final, w, r_f, integral limit, s_f in contact, force threshold,
+    h, contact loss time, ramp lead]."""
     f_0, f_final, w = constants[0], constants[1], constants[2]
     limit, s_f_contact, threshold = constants[4], constants[5], constants[6]
     h, loss_s = constants[7], constants[8]
@@ -260,7 +281,8 @@ def _step(t, force, wall_seen, s_f, t_impact, integral, memo, f_d, lag, constant
             t_0, t_lost, lag[0] = t, np.nan, 0.0
     elif touching:
         t_lost = np.nan
-        if t - t_0 - lag[0] >= w:  # not the ramp's lag: it would overshoot at its end
+        # Not the ramp's lag (it would overshoot at its end), not a disc off its seat.
+        if seated and t - t_0 - lag[0] >= w:
             integral[0] = min(max(integral[0] + h * (f_final - force), -limit), limit)
     elif np.isnan(t_lost):
         t_lost = t  # the force fell away: a hole, a step, a sensor glitch
@@ -296,10 +318,13 @@ def _paced_reference(t_next, t_0, force, f_d_now, lag, constants):
 
 
 @kernel
-def _f_cmd(memo, f_d, integral, force, K_IF, K_PF):
-    """F_cmd, eq. (7) with the integral: no force command in free space."""
+def _f_cmd(memo, t_impact, f_d, integral, force, K_IF, K_PF):
+    """F_cmd, eq. (7) with the integral: no force command in free space, the seek's
+    (1 + K_PF) F_0 until contact."""
     if np.isnan(memo[0]) or memo[2] > 0.5:
         return 0.0
+    if np.isnan(t_impact):
+        return (1.0 + K_PF) * f_d[0]  # seeking: eq. (7) with F_res = 0
     f_cmd = f_d[0] + K_IF * integral[0]
     if np.isfinite(force):
         f_cmd += K_PF * (f_d[0] - force)  # eq. (7)
