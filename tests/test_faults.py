@@ -285,7 +285,6 @@ def test_a_fault_on_another_wall_merges_its_scenario_file_first():
     (dict(base="tilted.yaml"), ["fault x", "base", "'tilted.yaml'", "no such file"]),
     (dict(snapshot_error_N=-1.0), ["fault x", "snapshot_error_N", "-1.0", ">= 0"]),
     (dict(snapshot_recovery_s=math.inf), ["fault x", "snapshot_recovery_s", "inf"]),
-    (dict(failing={"force_limt": "why"}), ["fault x", "failing", "force_limt", "force_limit"]),
 ])
 def test_bad_fault_names_the_field(kwargs, names):
     with pytest.raises(ScenarioError) as error:
@@ -389,18 +388,10 @@ def _met(requirement, run, fault):
                 and np.all(np.abs(run.logs["actuation"]) < limits["effort"]))
 
 
-def _requirement_cases():
-    for fault in FAULTS:
-        for key in fault.requirements:
-            marks = [pytest.mark.xfail(reason=fault.failing[key], strict=True)] \
-                if key in fault.failing else []
-            yield on(fault.name, key, marks=marks)
-
-
-@pytest.mark.parametrize("name, requirement", list(_requirement_cases()))
+@pytest.mark.parametrize("name, requirement", [
+    on(fault.name, key) for fault in FAULTS for key in fault.requirements])
 def test_fault_meets_the_requirement(closed_loop, name, requirement):
-    # A fault known to fail a requirement (Fault.failing, with its cause) is an expected
-    # failure here; strict, so a fault that comes to meet it must lose its entry.
+    # Every row meets every requirement: a miss is a failing test, with the requirement.
     fault = FAULTS_BY_NAME[name]
     run, metrics, row = closed_loop(name)
     met = _met(requirement, run, fault)
@@ -716,7 +707,7 @@ def test_a_bias_from_the_start_is_tared_away(closed_loop):
 
 
 def _row(**values):
-    base = dict(fault="x", meets_requirements=True, failed=[], cause="",
+    base = dict(fault="x", meets_requirements=True, failed=[],
                 normal_force_max_after_impact_N=93.6, normal_force_limit_N=135.0,
                 actuation_nonfinite_samples=0, t_fault_end_s=3.5, force_back_in_band_s=3.5,
                 force_recovery_deadline_s=4.5, position_error_along_wall_max_mm=0.5,
@@ -729,20 +720,19 @@ def _row(**values):
 
 def test_write_matrix(tmp_path):
     rows = [_row(), _row(fault="y", meets_requirements=False, failed=["force_recovery"],
-                         cause="force_recovery: it pivots", force_back_in_band_s=None,
+                         force_back_in_band_s=None,
                          t_fault_end_s=None, within_snapshot=False,
                          force_error_max_from_onset_N=float("nan"), recovery_from_onset_s=None)]
     write_matrix(rows, tmp_path)
     table = (tmp_path / "faults.md").read_text()
     assert "1 of 2 faults meet the requirements" in table
-    assert "| x | yes | none | 93.6 | 135 | 0 | 3.50 | 3.50 | 4.50 | 0.5 | none | - |  |" \
+    assert "| x | yes | none | 93.6 | 135 | 0 | 3.50 | 3.50 | 4.50 | 0.5 | none | - |" in table
+    assert "| y | **no** | force_recovery | 93.6 | 135 | 0 | - | - | 4.50 | 0.5 | none | - |" \
         in table
-    assert ("| y | **no** | force_recovery | 93.6 | 135 | 0 | - | - | 4.50 | 0.5 | none | - | "
-            "force_recovery: it pivots |") in table
     assert "| y | **no** | 93.6 | - | 2.0 | - | 0.50 | 2.50 | d |" in table  # the snapshot
     assert "Sustained faults" not in table
     sustained = dict(
-        fault="z", meets_requirements=True, failed=[], cause="", expected_cause="ft_frozen",
+        fault="z", meets_requirements=True, failed=[], expected_cause="ft_frozen",
         safe_stop={"cause": "ft_frozen", "t_s": 2.541}, trip_deadline_s=2.542,
         force_below_threshold_from_s=3.1, force_release_deadline_s=3.341, held_from_s=4.5,
         held_target="50 mm from the wall", held_distance_min_mm=50.17,
@@ -753,7 +743,7 @@ def test_write_matrix(tmp_path):
     table = (tmp_path / "faults.md").read_text()
     assert "2 of 3 faults meet the requirements" in table and "## Sustained faults" in table
     assert ("| z | yes | none | ft_frozen at 2.541 s | 2.542 | 3.100 | 3.341 | 4.500 | 50 mm "
-            "from the wall | 50.17 | 50.18 | 0.200 | 90.5 | 0 | none |  |") in table
+            "from the wall | 50.17 | 50.18 | 0.200 | 90.5 | 0 | none |") in table
     assert table.count("| z |") == 1  # no snapshot for a sustained fault
     data = json.loads((tmp_path / "faults.json").read_text())
     assert data[1]["force_error_max_from_onset_N"] is None and data[0]["meets_requirements"]
@@ -769,9 +759,14 @@ def test_cli_faults_writes_the_table(closed_loop, tmp_path, capsys, monkeypatch,
     from grinding.cli import main
 
     # The module's run stands in for the simulation: the command's table, files and exit
-    # (0 only when every fault run meets the requirements).
-    monkeypatch.setattr(grinding.analysis.faults, "run_fault",
-                        lambda base, fault, end_time=None, progress=None: closed_loop(fault.name))
+    # (0 only when every fault run meets the requirements; for code 1 its row is told it
+    # missed the force recovery, as a row that misses it is).
+    def run_fault(base, fault, end_time=None, progress=None):
+        run, metrics, row = closed_loop(fault.name)
+        if code:
+            row = {**row, "meets_requirements": False, "failed": ["force_recovery"]}
+        return run, metrics, row
+    monkeypatch.setattr(grinding.analysis.faults, "run_fault", run_fault)
     out = tmp_path / "faults"
     assert main(["faults", "--only", name, "--out", str(out)]) == code
     (row,) = json.loads((out / "faults.json").read_text())
@@ -780,7 +775,7 @@ def test_cli_faults_writes_the_table(closed_loop, tmp_path, capsys, monkeypatch,
     if code == 0:
         assert row["failed"] == [] and f"| {name} | yes | none |" in table
     else:
-        assert row["failed"] == ["force_recovery"] and "pivots" in row["cause"]
+        assert row["failed"] == ["force_recovery"]
         assert f"| {name} | **no** | force_recovery |" in table
     assert main(["faults", "--only", "nosuch", "--out", str(out)]) == 2
     assert "unknown" in capsys.readouterr().err

@@ -29,8 +29,7 @@ once: its onset and end are the first sample at which the disc, in contact, over
 stiffer patch), and from then on the disc runs on the changed wall, where the force must be
 held as anywhere; a fault acting over the whole run (``faults.impact_factor``, and "none")
 has no end, and the force error must stay in the band from the end of the impact window, as
-the force limit. A fault that fails a requirement for a cause that was investigated names
-it in ``Fault.failing``; the table shows the measured pass or fail regardless.
+the force limit.
 
 Every fault to ride through must also meet
 ``no_safe_stop``: the supervisor (``grinding.systems.safety.supervisor``) does not trip.
@@ -190,15 +189,12 @@ def _back_in_band(t, error, since: float):
 
 
 def _verdict(fault, met: dict, run) -> dict:
-    """A row's head: the requirements ``met`` (name -> bool), which failed and, for those
-    the fault declares failing, their causes (``Fault.failing``)."""
+    """A row's head: the requirements ``met`` (name -> bool) and which failed."""
     failed = [key for key, ok in met.items() if not ok]
     return {
         "fault": fault.name,
         "meets_requirements": not failed,
         "failed": failed,
-        "cause": "; ".join(f"{key}: {fault.failing[key]}" for key in failed
-                           if key in fault.failing),
         "requirements": met,
         "failure": run.failure,
     }

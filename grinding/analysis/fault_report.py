@@ -38,8 +38,7 @@ REQUIREMENT_COLUMNS = (
     ("force_recovery_deadline_s", "deadline (s)", 2),
     ("position_error_along_wall_max_mm", "error along wall (mm)", 1),
     ("joint_limits_reached", "joint limits reached", 0),
-    ("safe_stop", "safe stop", 0),
-    ("cause", "cause of the failure", 0))
+    ("safe_stop", "safe stop", 0))
 SAFE_STATE_COLUMNS = (
     ("fault", "fault", 0), ("meets_requirements", "meets requirements", 0),
     ("failed", "failed", 0), ("safe_stop", "safe stop", 0),
@@ -51,8 +50,7 @@ SAFE_STATE_COLUMNS = (
     ("held_speed_max_mm_s", "max speed held (mm/s)", 3),
     ("normal_force_max_after_impact_N", "max F after impact (N)", 1),
     ("actuation_nonfinite_samples", "non-finite actuation", 0),
-    ("joint_limits_reached", "joint limits reached", 0),
-    ("cause", "cause of the failure", 0))
+    ("joint_limits_reached", "joint limits reached", 0))
 SNAPSHOT_COLUMNS = (
     ("fault", "fault", 0), ("within_snapshot", "within snapshot", 0),
     ("peak_normal_force_N", "peak F (N)", 1),

@@ -54,7 +54,7 @@ its centre 5 cm past ``feature_y`` (the features' onsets are at ~1.2-2.3 s), the
 @dc.dataclass(frozen=True)
 class Fault:
     """One entry of the matrix: a name, what it does, the YAML merged onto the base, how
-    long it runs, its regression snapshot and, if it fails a requirement, why."""
+    long it runs and its regression snapshot."""
 
     name: str
     description: str
@@ -69,9 +69,6 @@ class Fault:
     scenario before ``override``: the fault on that wall. Empty: the base as given."""
     end_s: float = END_S
     """s: how long the fault runs: ``HOLD_S`` past its recovery deadline at the least."""
-    failing: dict = dc.field(default_factory=dict, hash=False)
-    """Requirement key -> the investigated cause, for each requirement this fault is known
-    to fail (tests/test_faults.py expects those to fail, and only those)."""
     safe_stop: str = ""
     """A sustained fault: the cause (``grinding.systems.safety.supervisor.CAUSES``) the supervisor
     must trip on; it is judged against ``SAFE_STOP_REQUIREMENTS`` and has no snapshot.
@@ -94,10 +91,6 @@ class Fault:
         if self.safe_stop and self.safe_stop not in CAUSES:
             raise ScenarioError(f"fault {self.name}: safe_stop = {self.safe_stop!r}: not a "
                                 f"cause (known: {', '.join(CAUSES)})")
-        unknown = sorted(set(self.failing) - set(self.requirements))
-        if unknown:
-            raise ScenarioError(f"fault {self.name}: failing = {unknown}: not requirements "
-                                f"(known: {', '.join(self.requirements)})")
 
 
 def _sensor_fault(name, description, faults, window=SLIDING, base="", **kwargs):
