@@ -10,9 +10,8 @@
 # floor at the origin the wrist would reach the wall with A5 bent only ~12 deg, near the
 # wrist's singularity (A4 in line with A6); from the riser the forearm hangs down to the
 # wall and A5 bends ~85 deg, the wrist's axes square to each other, and A4, square to the
-# disc axle, takes none of the grinding torque (at 50 deg of bend, a 0.5 m riser, it took
-# cos 50 = 64 % of it and the centre of pressure on the 1 m column reached 8.5 mm; here
-# 6.8 mm, the project arm's 5.7 mm). No q0: the start is solved by inverse kinematics (the
+# disc axle, takes none of the grinding torque (at 50 deg of bend, a 0.5 m riser, it would
+# take cos 50 = 64 % of it). No q0: the start is solved by inverse kinematics (the
 # disc centre at task.start, the disc axis along +x), and the gains K_Dn and omega_i come
 # from this arm's model (grinding/model/checks.py).
 arm:
