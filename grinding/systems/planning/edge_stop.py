@@ -6,6 +6,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem
 
+from grinding.compiled import kernel
 from grinding.model.arm_state import ArmState
 from grinding.systems.arguments import number, radar_mounts
 from grinding.systems.estimation.wall_estimator import MIN_RANGE
@@ -87,6 +88,8 @@ class EdgeStop(LeafSystem):
         self._h = number(control_period_s, "control_period_s", above=0.0, unit="s")
         self._min = number(min_range, "min_range", above=0.0, unit="m")
         self._max = number(max_range, "max_range", above=self._min, unit="m")
+        self._parameters = np.array(
+            [self._R, self._dark_s, self._w, self._h, self._min, self._max])
         self._ranges = self.DeclareVectorInputPort("ranges", 4)
         self._arm = self.DeclareAbstractInputPort(
             "arm_state", AbstractValue.Make(ArmState(np.zeros(6), np.zeros(6))))
@@ -104,25 +107,20 @@ class EdgeStop(LeafSystem):
         self.DeclareVectorOutputPort("edge", 4, self._edge_output,
                                      prerequisites_of_calc={self.xd_ticket()})
 
-    def _excess(self, context, e_u) -> float:
-        """m: c*, how far the disc centre ``2 / w`` ahead on the reference, r_d + (2 / w)
-        dr_d, lies past u . e - R along the edge ``e_u`` = (e, u) (0 if not, or before any
-        edge)."""
-        if not math.isfinite(e_u[0]):
-            return 0.0
-        ahead = self._ref[0].Eval(context) + (2.0 / self._w) * self._ref[1].Eval(context)
-        return max(0.0, float(e_u[3:] @ (ahead - e_u[:3])) + self._R)
-
     def _output(self, context, k: int) -> np.ndarray:
         """The reference's derivative ``k`` (0, 1, 2) pulled back: minus c, c', c'' along u."""
         reference = self._ref[k].Eval(context)
         c, dc = context.get_discrete_state(self._pull).get_value()
-        e_u = context.get_discrete_state(self._edge).get_value()
         if k < 2:
             pull = (c, dc)[k]
-        else:
-            w = self._w
-            pull = w * w * (self._excess(context, e_u) - c) - 2.0 * w * dc
+            if not pull:
+                return reference
+            return reference - pull * context.get_discrete_state(self._edge).get_value()[3:]
+        e_u = context.get_discrete_state(self._edge).get_value()
+        w = self._w
+        excess = _excess(e_u, self._ref[0].Eval(context), self._ref[1].Eval(context), w,
+                         self._R) if math.isfinite(e_u[0]) else 0.0
+        pull = w * w * (excess - c) - 2.0 * w * dc
         return reference - pull * e_u[3:] if pull else reference
 
     def _edge_output(self, context, out):
@@ -131,48 +129,83 @@ class EdgeStop(LeafSystem):
         out.SetFromVector(np.r_[u, u @ e_u[:3] - self._R if math.isfinite(e_u[0]) else math.nan])
 
     def _update(self, context, discrete_state):
-        radars = context.get_discrete_state(self._radars).get_value()
-        points, dark = radars[:12].reshape(4, 3).copy(), radars[12:].copy()
-        ranges = self._ranges.Eval(context)
-        returns = (ranges >= self._min) & (ranges <= self._max)  # NaN: not
-        dark = np.where(returns, 0.0, dark + self._h)
         arm = self._arm.Eval(context)
-        if arm.finite:
-            R_WT, p_WT = arm.R_WT, arm.p_WT
-            hit = self._o_T + np.outer(np.where(returns, ranges, 0.0), [1.0, 0.0, 0.0])
-            points = np.where(returns[:, None], p_WT + hit @ R_WT.T, points)
-            edge = self._found_edge(context, R_WT, points, dark, returns)
-            if edge is not None:
-                discrete_state.set_value(self._edge, edge)
-        discrete_state.set_value(self._radars, np.r_[points.ravel(), dark])
-        c, dc = context.get_discrete_state(self._pull).get_value()
-        excess = self._excess(context, discrete_state.get_value(self._edge))
-        if excess > 0.0 or c != 0.0 or dc != 0.0:
-            w, h = self._w, self._h
-            dc += h * (w * w * (excess - c) - 2.0 * w * dc)
-            discrete_state.set_value(self._pull, [c + h * dc, dc])
+        _update(discrete_state.get_mutable_value(self._radars),
+                discrete_state.get_mutable_value(self._edge),
+                discrete_state.get_mutable_value(self._pull), self._ranges.Eval(context),
+                arm.finite, arm.R_WT, arm.p_WT, math.isfinite(self._t_impact.Eval(context)[0]),
+                self._ref[0].Eval(context), self._ref[1].Eval(context), self._o_T,
+                self._parameters)
 
-    def _found_edge(self, context, R_WT, points, dark, returns):
-        """(e, u) of an edge a leading radar has just found (see the class docstring), or
-        None."""
-        in_contact = math.isfinite(self._t_impact.Eval(context)[0])
-        if not in_contact or returns.sum() < 2:  # two others or more must see the wall
-            return None
-        x_T = R_WT[:, 0]
-        v = self._ref[1].Eval(context)
-        v = v - (v @ x_T) * x_T
-        speed = float(np.linalg.norm(v))
-        if speed == 0.0:
-            return None
-        leads = (self._o_T @ R_WT.T) @ v > 0.0
-        found = np.flatnonzero(leads & (dark >= self._dark_s - 1e-9)
-                               & (dark - self._h < self._dark_s - 1e-9)
-                               & np.isfinite(points[:, 0]))
-        if found.size == 0:
-            return None
-        u = v / speed
-        i = found[np.argmin(points[found] @ u)]  # the nearest edge along the slide
-        return np.r_[points[i], u]
+
+@kernel
+def _excess(e_u, r_d, dr_d, w, R):
+    """m: c*, how far the disc centre ``2 / w`` ahead on the reference, r_d + (2 / w) dr_d,
+    lies past u . e - R along the edge ``e_u`` = (e, u) (finite) (0 if not)."""
+    lead = 2.0 / w
+    along = 0.0
+    for j in range(3):
+        along += e_u[3 + j] * (r_d[j] + lead * dr_d[j] - e_u[j])
+    return max(0.0, along + R)
+
+
+@kernel
+def _update(radars, e_u, pull, ranges, finite, R_WT, p_WT, in_contact, r_d, dr_d, o_T,
+            parameters):
+    """One period, in place on the state (the class's docstring): ``radars`` [last return
+    points (4x3, m in W), dark time (4, s)], the edge ``e_u`` (6), the pull-back ``pull``
+    (c, c') from the readings ``ranges`` (4, m), the tool frame's pose (R_WT, p_WT; used if
+    ``finite``), whether in contact, the reference r_d, dr_d (3 each, W). parameters:
+    [disc radius R, dark_s, bandwidth w, period h, min_range, max_range]."""
+    R, dark_s, w, h, low, high = parameters
+    returns = np.empty(4, np.bool_)
+    for i in range(4):
+        returns[i] = ranges[i] >= low and ranges[i] <= high  # NaN: not
+        radars[12 + i] = 0.0 if returns[i] else radars[12 + i] + h
+    if finite:
+        for i in range(4):
+            if returns[i]:
+                hit = (o_T[i, 0] + ranges[i], o_T[i, 1], o_T[i, 2])
+                for j in range(3):
+                    radars[3 * i + j] = p_WT[j] + (R_WT[j, 0] * hit[0] + R_WT[j, 1] * hit[1]
+                                                   + R_WT[j, 2] * hit[2])
+        _found_edge(radars, returns, in_contact, R_WT, dr_d, o_T, dark_s, h, e_u)
+    excess = _excess(e_u, r_d, dr_d, w, R) if np.isfinite(e_u[0]) else 0.0
+    c, dc = pull[0], pull[1]
+    if excess > 0.0 or c != 0.0 or dc != 0.0:
+        dc += h * (w * w * (excess - c) - 2.0 * w * dc)
+        pull[0], pull[1] = c + h * dc, dc
+
+
+@kernel
+def _found_edge(radars, returns, in_contact, R_WT, dr_d, o_T, dark_s, h, e_u):
+    """Writes into ``e_u`` the edge (e, u) a leading radar has just found (the class's
+    docstring), if one has."""
+    if not in_contact or returns.sum() < 2:  # two others or more must see the wall
+        return
+    along_x = R_WT[0, 0] * dr_d[0] + R_WT[1, 0] * dr_d[1] + R_WT[2, 0] * dr_d[2]
+    v = np.empty(3)
+    for j in range(3):
+        v[j] = dr_d[j] - along_x * R_WT[j, 0]  # in the disc's plane
+    speed = np.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+    if speed == 0.0:
+        return
+    u = v / speed
+    best, nearest = -1, np.inf
+    for i in range(4):
+        ahead = 0.0
+        for j in range(3):
+            ahead += (R_WT[j, 0] * o_T[i, 0] + R_WT[j, 1] * o_T[i, 1]
+                      + R_WT[j, 2] * o_T[i, 2]) * v[j]
+        dark = radars[12 + i]
+        if (ahead > 0.0 and dark >= dark_s - 1e-9 and dark - h < dark_s - 1e-9
+                and np.isfinite(radars[3 * i])):
+            along = radars[3 * i] * u[0] + radars[3 * i + 1] * u[1] + radars[3 * i + 2] * u[2]
+            if along < nearest:  # the nearest edge along the slide
+                best, nearest = i, along
+    if best >= 0:
+        e_u[:3] = radars[3 * best:3 * best + 3]
+        e_u[3:] = u
 
 
 __all__ = ["EdgeStop"]
