@@ -9,10 +9,10 @@ from pydrake.common.value import AbstractValue
 from pydrake.multibody.plant import ContactResults, MultibodyPlant
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+from grinding.compiled import kernel
 from grinding.plant import tool_state
 from grinding.model.robot import TCP_FRAME
 from grinding.plant.grinding_process import disc_patches
-from grinding.plant.vectors import cross, expressed_in
 from grinding.plant.wall import WallSurface
 
 SIGNALS = ("f_normal", "f_tangential", "cop_y", "cop_z", "tilt", "in_contact")
@@ -63,34 +63,63 @@ class ContactMonitor(LeafSystem):
             prerequisites_of_calc={self._contact.ticket(), self._tool_state.ticket()})
 
     def _calc(self, context, output: BasicVector):
-        R_WTool, p_WTo = tool_state.unpack(self._tool_state.Eval(context))[:2]
-        p_WT = p_WTo + R_WTool @ self._p_ToTcp
-        R_WT = R_WTool @ self._R_ToTcp
-        x_T = R_WT[:, 0]
         patches = disc_patches(self._contact.Eval(context), self._disc_id)
-        if not patches:
-            n = self._wall.inward_normal_W(p_WT)
-            output.SetFromVector([0.0, 0.0, np.nan, np.nan, _angle(n, x_T), 0.0])
-            return
-        # The resultant on the tool about the tcp, in W: the patches' forces and moments;
-        # the wall's normal at their area centroid.
-        f_W, m_W, p_WC_area, total_area = np.zeros(3), np.zeros(3), np.zeros(3), 0.0
-        for p_WC, F, _, area in patches:
-            f_C = F.translational()
-            f_W += f_C
-            m_W += F.rotational() + cross(p_WC - p_WT, f_C)
-            p_WC_area += area * p_WC
-            total_area += area
-        n = self._wall.inward_normal_W(p_WC_area / total_area)
-        f, m = expressed_in(R_WT, f_W, m_W)  # in T
-        # Line of action through (0, y, z) on the face plane x = 0: m = r x f, r = (0, y, z),
-        # m_y = z f_x - 0, m_z = -y f_x  (for the normal part, which dominates).
-        cop_y, cop_z = (-m[2] / f[0], m[1] / f[0]) if abs(f[0]) > 1e-9 else (np.nan, np.nan)
-        f_normal = -float(f_W @ n)
-        t = -f_W - f_normal * n
-        output.SetFromVector([f_normal, math.sqrt(t @ t), cop_y, cop_z, _angle(n, x_T), 1.0])
+        rows = np.array([np.concatenate((p_WC, F.get_coeffs(), (area,)))
+                         for p_WC, F, _, area in patches]).reshape(len(patches), 10)
+        R_WT, p_WT, f_W, m_W, p_WC = _resultant(self._tool_state.Eval(context), self._R_ToTcp,
+                                                self._p_ToTcp, rows)
+        # The wall's normal at the patches' area centroid (near the tcp out of contact).
+        n = self._wall.inward_normal_W(p_WC if patches else p_WT)
+        output.SetFromVector(_signals(R_WT, f_W, m_W, n, bool(patches)))
 
 
-def _angle(n, x) -> float:
-    """rad between the unit vectors n and x."""
-    return math.acos(max(-1.0, min(1.0, float(n @ x))))
+@kernel
+def _resultant(x, R_ToTcp, p_ToTcp, patches):
+    """(R_WT, p_WT, f_W, m_W, p_WC): the tcp frame's pose from the tool's state ``x``
+    (``tool_state``), the resultant (N, N m, W) on the tool about the tcp of the disc's
+    contact ``patches`` (rows [p_WC (m), F_C_W (torque, force), area (m^2)]), and their area
+    centroid (m, W)."""
+    R_WTool = x[:9].reshape(3, 3)  # row-major
+    R_WT, p_WT = np.empty((3, 3)), np.empty(3)
+    for i in range(3):
+        p_WT[i] = x[9 + i] + (R_WTool[i, 0] * p_ToTcp[0] + R_WTool[i, 1] * p_ToTcp[1]
+                              + R_WTool[i, 2] * p_ToTcp[2])
+        for j in range(3):
+            R_WT[i, j] = (R_WTool[i, 0] * R_ToTcp[0, j] + R_WTool[i, 1] * R_ToTcp[1, j]
+                          + R_WTool[i, 2] * R_ToTcp[2, j])
+    f_W, m_W, p_WC_area, total_area = np.zeros(3), np.zeros(3), np.zeros(3), 0.0
+    r = np.empty(3)
+    for row in patches:
+        p_WC, tau_C, f_C, area = row[:3], row[3:6], row[6:9], row[9]
+        for i in range(3):
+            r[i] = p_WC[i] - p_WT[i]
+        for i in range(3):
+            j, k = (i + 1) % 3, (i + 2) % 3  # (a x b)_i = a_j b_k - a_k b_j
+            f_W[i] += f_C[i]
+            m_W[i] += tau_C[i] + (r[j] * f_C[k] - r[k] * f_C[j])
+            p_WC_area[i] += area * p_WC[i]
+        total_area += area
+    return R_WT, p_WT, f_W, m_W, p_WC_area / total_area if total_area > 0.0 else p_WC_area
+
+
+@kernel
+def _signals(R_WT, f_W, m_W, n, in_contact):
+    """The ``contact`` output (``SIGNALS``) from the tcp frame's orientation, the resultant
+    about the tcp (N, N m, W) and the wall's inward normal n (W)."""
+    tilt = math.acos(max(-1.0, min(1.0, n[0] * R_WT[0, 0] + n[1] * R_WT[1, 0]
+                                   + n[2] * R_WT[2, 0])))  # between x_T and n
+    if not in_contact:
+        return np.array([0.0, 0.0, np.nan, np.nan, tilt, 0.0])
+    f, m = np.empty(3), np.empty(3)  # in T
+    for i in range(3):
+        f[i] = R_WT[0, i] * f_W[0] + R_WT[1, i] * f_W[1] + R_WT[2, i] * f_W[2]
+        m[i] = R_WT[0, i] * m_W[0] + R_WT[1, i] * m_W[1] + R_WT[2, i] * m_W[2]
+    # Line of action through (0, y, z) on the face plane x = 0: m = r x f, r = (0, y, z),
+    # m_y = z f_x - 0, m_z = -y f_x  (for the normal part, which dominates).
+    cop_y, cop_z = (-m[2] / f[0], m[1] / f[0]) if abs(f[0]) > 1e-9 else (np.nan, np.nan)
+    f_normal = -(f_W[0] * n[0] + f_W[1] * n[1] + f_W[2] * n[2])
+    t2 = 0.0
+    for i in range(3):
+        t_i = -f_W[i] - f_normal * n[i]
+        t2 += t_i * t_i
+    return np.array([f_normal, math.sqrt(t2), cop_y, cop_z, tilt, 1.0])

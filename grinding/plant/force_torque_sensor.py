@@ -9,9 +9,9 @@ from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
+from grinding.compiled import kernel
 from grinding.plant import tool_state
 from grinding.model.robot import FT_JOINT, TOOL_BODY
-from grinding.plant.vectors import cross, expressed_in
 from grinding.random_draws import BlockDraws
 
 
@@ -153,19 +153,11 @@ class ForceTorqueSensor(LeafSystem):
 
     def _reading(self, context):
         """The sample's reading, every injected fault but the freeze applied."""
-        R_WT, _, w_W, _, alpha_W, a_W = tool_state.unpack(self._tool_state.Eval(context))
-        F_flange_T = self._reactions.Eval(context)[self._joint_index]  # on the tool, in S = T
-        w, alpha, a = expressed_in(R_WT, w_W, alpha_W, a_W)
-        m, p, p_cross, I = self._mass, self._p_ToTcm_T, self._p_cross, self._I_To_T
-        # The rate of change of the tool's spatial momentum about To, in T (its inertial
-        # wrench, which the driver removes): m (a + alpha x p + w x (w x p)) and
-        # I alpha + w x (I w) + p x m a, with w x (w x p) = w (w . p) - p (w . w) and p x
-        # the constant matrix p_cross; less the flange's force, it is F_ext + F_gravity.
-        f_ext = m * (a - p_cross @ alpha + (w @ p) * w - (w @ w) * p) \
-            - F_flange_T.translational()
-        t_ext = I @ alpha + cross(w, I @ w) + m * (p_cross @ a) - F_flange_T.rotational()
         x = context.get_discrete_state(self._state).get_value()
-        wrench = np.concatenate([t_ext, f_ext]) + self._bias + x[1:7]
+        wrench = _wrench(self._tool_state.Eval(context),
+                         self._reactions.Eval(context)[self._joint_index].get_coeffs(),
+                         self._mass, self._p_ToTcm_T, self._p_cross, self._I_To_T, self._bias,
+                         x[1:7])
         if self._any_rounded:
             r = self._steps
             wrench = np.where(self._rounded, r * np.round(wrench / r), wrench)
@@ -176,3 +168,38 @@ class ForceTorqueSensor(LeafSystem):
             if x[13] > 0.5:
                 wrench = np.full(6, np.nan)  # a dropped sample
         return wrench
+
+
+@kernel
+def _wrench(x, F_flange, m, p, p_cross, I, bias, noise):
+    """[torque; force] (N m; N, at So in S = T): F_ext + F_gravity from the tool's state
+    ``x`` (``tool_state``) and the flange's force on the tool F_flange ([torque; force] in
+    S), less the tool's inertial wrench (mass m, centre of mass p and rotational inertia I
+    about To in T; p_cross = p x), plus ``bias`` and ``noise``.
+
+    The rate of change of the tool's spatial momentum about To, in T (its inertial wrench,
+    which the driver removes): m (a + alpha x p + w x (w x p)) and I alpha + w x (I w) +
+    p x m a, with w x (w x p) = w (w . p) - p (w . w); less the flange's force, it is
+    F_ext + F_gravity."""
+    R = x[:9].reshape(3, 3)  # R_WT, row-major
+    w, alpha, a = np.empty(3), np.empty(3), np.empty(3)  # in T: R_TW v_W
+    for i in range(3):
+        w[i] = R[0, i] * x[12] + R[1, i] * x[13] + R[2, i] * x[14]
+        alpha[i] = R[0, i] * x[18] + R[1, i] * x[19] + R[2, i] * x[20]
+        a[i] = R[0, i] * x[21] + R[1, i] * x[22] + R[2, i] * x[23]
+    wp = w[0] * p[0] + w[1] * p[1] + w[2] * p[2]
+    ww = w[0] * w[0] + w[1] * w[1] + w[2] * w[2]
+    Iw = np.empty(3)
+    for i in range(3):
+        Iw[i] = I[i, 0] * w[0] + I[i, 1] * w[1] + I[i, 2] * w[2]
+    out = np.empty(6)
+    for i in range(3):
+        j, k = (i + 1) % 3, (i + 2) % 3  # (a x b)_i = a_j b_k - a_k b_j
+        p_alpha = p_cross[i, 0] * alpha[0] + p_cross[i, 1] * alpha[1] + p_cross[i, 2] * alpha[2]
+        p_a = p_cross[i, 0] * a[0] + p_cross[i, 1] * a[1] + p_cross[i, 2] * a[2]
+        I_alpha = I[i, 0] * alpha[0] + I[i, 1] * alpha[1] + I[i, 2] * alpha[2]
+        out[3 + i] = m * (a[i] - p_alpha + wp * w[i] - ww * p[i]) - F_flange[3 + i]
+        out[i] = I_alpha + (w[j] * Iw[k] - w[k] * Iw[j]) + m * p_a - F_flange[i]
+    for i in range(6):
+        out[i] = out[i] + bias[i] + noise[i]
+    return out

@@ -9,9 +9,9 @@ from pydrake.multibody.plant import (ContactResults, ExternallyAppliedSpatialFor
                                      MultibodyPlant)
 from pydrake.systems.framework import LeafSystem
 
+from grinding.compiled import kernel
 from grinding.plant import tool_state
 from grinding.model.robot import TCP_FRAME, TOOL_BODY
-from grinding.plant.vectors import cross, expressed_in
 
 
 def disc_patches(contact_results: ContactResults, disc_id) -> list:
@@ -67,17 +67,39 @@ class ToolMotion(LeafSystem):
             prerequisites_of_calc={self._tool_state.ticket(), self._contact.ticket()})
 
     def _calc(self, context, output):
-        R_WT, _, w, v_To, alpha, a_To = tool_state.unpack(self._tool_state.Eval(context))
-        p = R_WT @ self._p_ToTcp  # from the tool's origin To to the tcp, in W
         f_W, area = _ZERO3, 0.0
         for _, F, _, patch_area in disc_patches(self._contact.Eval(context), self._disc_id):
             f_W = f_W + F.translational()
             area += patch_area
-        # The tcp's velocity and acceleration (shifted from To; w x (w x p) =
-        # w (w . p) - p (w . w)), and the force, in T.
-        v, a, f = expressed_in(R_WT, v_To + cross(w, p),
-                               a_To + cross(alpha, p) + (w @ p) * w - (w @ w) * p, f_W)
-        output.SetFromVector(np.concatenate([v, a, (-f[0], area)]))
+        output.SetFromVector(
+            _tool_motion(self._tool_state.Eval(context), f_W, area, self._p_ToTcp))
+
+
+@kernel
+def _tool_motion(x, f_W, area, p_ToTcp):
+    """``tool_motion`` from the tool's state ``x`` (``tool_state``), the disc's contact force
+    f_W (N, W), its patches' area (m^2) and the tcp's position in the tool frame (m): the
+    tcp's velocity and acceleration shifted from To (w x (w x p) = w (w . p) - p (w . w)),
+    and the force, in T."""
+    R = x[:9].reshape(3, 3)  # R_WT, row-major
+    w, v_To, alpha, a_To = x[12:15], x[15:18], x[18:21], x[21:24]
+    p = np.empty(3)  # from the tool's origin To to the tcp, in W
+    for i in range(3):
+        p[i] = R[i, 0] * p_ToTcp[0] + R[i, 1] * p_ToTcp[1] + R[i, 2] * p_ToTcp[2]
+    wp = w[0] * p[0] + w[1] * p[1] + w[2] * p[2]
+    ww = w[0] * w[0] + w[1] * w[1] + w[2] * w[2]
+    v_W, a_W = np.empty(3), np.empty(3)
+    for i in range(3):
+        j, k = (i + 1) % 3, (i + 2) % 3  # (a x b)_i = a_j b_k - a_k b_j
+        v_W[i] = v_To[i] + (w[j] * p[k] - w[k] * p[j])
+        a_W[i] = a_To[i] + (alpha[j] * p[k] - alpha[k] * p[j]) + wp * w[i] - ww * p[i]
+    out = np.empty(8)
+    for i in range(3):  # R_TW v_W: the columns of R_WT
+        out[i] = R[0, i] * v_W[0] + R[1, i] * v_W[1] + R[2, i] * v_W[2]
+        out[3 + i] = R[0, i] * a_W[0] + R[1, i] * a_W[1] + R[2, i] * a_W[2]
+    out[6] = -(R[0, 0] * f_W[0] + R[1, 0] * f_W[1] + R[2, 0] * f_W[2])
+    out[7] = area
+    return out
 
 
 class DiscTorqueApplier(LeafSystem):

@@ -66,6 +66,6 @@ class ToolState(LeafSystem):
         X = self._poses.Eval(context)[self._tool]
         V = self._velocities.Eval(context)[self._tool]
         A = self._accelerations.Eval(context)[self._tool]
+        X_WTool = X.GetAsMatrix34()  # [R | p]
         output.SetFromVector(np.concatenate([
-            X.rotation().matrix().ravel(), X.translation(), V.rotational(), V.translational(),
-            A.rotational(), A.translational()]))
+            X_WTool[:, :3].ravel(), X_WTool[:, 3], V.get_coeffs(), A.get_coeffs()]))
