@@ -98,11 +98,10 @@ class ForceLimiter(LeafSystem):
         inputs = {self.xd_ticket(), self._f_cmd_in.ticket(), self._force.ticket()}
         self.DeclareVectorOutputPort(
             name="f_cmd", size=1, prerequisites_of_calc=inputs,
-            calc=lambda context, out: out.SetAtIndex(0, self._command(context, 0)))
+            calc=lambda context, out: out.SetAtIndex(0, self._command(context)[0]))
         self.DeclareVectorOutputPort(
             name="active", size=2, prerequisites_of_calc=inputs,
-            calc=lambda context, out: out.SetFromVector(
-                [self._command(context, 1), self._command(context, 2)]))
+            calc=lambda context, out: out.SetFromVector(self._command(context)[1:]))
 
     @property
     def f_trip(self):
@@ -113,11 +112,11 @@ class ForceLimiter(LeafSystem):
         _reflex(discrete_state.get_mutable_value(self._z), self._force.Eval(context)[0],
                 self._constants)
 
-    def _command(self, context, part):
-        """[f_cmd out (N), command limited (0/1), reflex engaged (0/1)][part]."""
+    def _command(self, context):
+        """(f_cmd out (N), command limited (0/1), reflex engaged (0/1))."""
         return _limited(context.get_discrete_state(self._z).get_value()[0],
                         self._f_cmd_in.Eval(context)[0], self._force.Eval(context)[0],
-                        self._constants)[part]
+                        self._constants)
 
 
 @kernel
