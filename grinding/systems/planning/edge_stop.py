@@ -7,6 +7,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem
 
 from grinding.compiled import kernel
+from grinding.model import arm_terms
 from grinding.model.arm_state import ArmState
 from grinding.systems.arguments import number, radar_mounts
 from grinding.systems.estimation.wall_estimator import MIN_RANGE
@@ -88,8 +89,8 @@ class EdgeStop(LeafSystem):
         self._h = number(control_period_s, "control_period_s", above=0.0, unit="s")
         self._min = number(min_range, "min_range", above=0.0, unit="m")
         self._max = number(max_range, "max_range", above=self._min, unit="m")
-        self._parameters = np.array(
-            [self._R, self._dark_s, self._w, self._h, self._min, self._max])
+        self._constants = np.r_[self._R, self._dark_s, self._w, self._h, self._min, self._max,
+                                self._o_T.ravel()]
         self._ranges = self.DeclareVectorInputPort("ranges", 4)
         self._arm = self.DeclareAbstractInputPort(
             "arm_state", AbstractValue.Make(ArmState(np.zeros(6), np.zeros(6))))
@@ -133,9 +134,8 @@ class EdgeStop(LeafSystem):
         _update(discrete_state.get_mutable_value(self._radars),
                 discrete_state.get_mutable_value(self._edge),
                 discrete_state.get_mutable_value(self._pull), self._ranges.Eval(context),
-                arm.finite, arm.R_WT, arm.p_WT, math.isfinite(self._t_impact.Eval(context)[0]),
-                self._ref[0].Eval(context), self._ref[1].Eval(context), self._o_T,
-                self._parameters)
+                arm.finite, arm.terms, self._t_impact.Eval(context)[0],
+                self._ref[0].Eval(context), self._ref[1].Eval(context), self._constants)
 
 
 @kernel
@@ -150,26 +150,28 @@ def _excess(e_u, r_d, dr_d, w, R):
 
 
 @kernel
-def _update(radars, e_u, pull, ranges, finite, R_WT, p_WT, in_contact, r_d, dr_d, o_T,
-            parameters):
+def _update(radars, e_u, pull, ranges, finite, a, t_impact, r_d, dr_d, constants):
     """One period, in place on the state (the class's docstring): ``radars`` [last return
     points (4x3, m in W), dark time (4, s)], the edge ``e_u`` (6), the pull-back ``pull``
-    (c, c') from the readings ``ranges`` (4, m), the tool frame's pose (R_WT, p_WT; used if
-    ``finite``), whether in contact, the reference r_d, dr_d (3 each, W). parameters:
-    [disc radius R, dark_s, bandwidth w, period h, min_range, max_range]."""
-    R, dark_s, w, h, low, high = parameters
+    (c, c') from the readings ``ranges`` (4, m), the ArmState's terms ``a`` (used if
+    ``finite``), ``t_impact`` (s), the reference r_d, dr_d (3 each, W). constants: [disc
+    radius R, dark_s, bandwidth w, period h, min_range, max_range, the radars' origins o_T
+    (4x3, m, row-major)]."""
+    R, dark_s, w, h, low, high = constants[:6]
+    o_T = constants[6:18].reshape(4, 3)
     returns = np.empty(4, np.bool_)
     for i in range(4):
         returns[i] = ranges[i] >= low and ranges[i] <= high  # NaN: not
         radars[12 + i] = 0.0 if returns[i] else radars[12 + i] + h
     if finite:
+        R_WT, p_WT = arm_terms.R_WT(a), arm_terms.p_WT(a)
         for i in range(4):
             if returns[i]:
                 hit = (o_T[i, 0] + ranges[i], o_T[i, 1], o_T[i, 2])
                 for j in range(3):
                     radars[3 * i + j] = p_WT[j] + (R_WT[j, 0] * hit[0] + R_WT[j, 1] * hit[1]
                                                    + R_WT[j, 2] * hit[2])
-        _found_edge(radars, returns, in_contact, R_WT, dr_d, o_T, dark_s, h, e_u)
+        _found_edge(radars, returns, np.isfinite(t_impact), R_WT, dr_d, o_T, dark_s, h, e_u)
     excess = _excess(e_u, r_d, dr_d, w, R) if np.isfinite(e_u[0]) else 0.0
     c, dc = pull[0], pull[1]
     if excess > 0.0 or c != 0.0 or dc != 0.0:
