@@ -5,9 +5,9 @@ Run: .venv/bin/python benchmarks/block_costs.py [--seconds 1] [--scenario FILE]
 
 Python blocks: every callback a Python LeafSystem declares (output ports, cache entries,
 discrete, unrestricted and publish events) is wrapped, before the diagram is built, in a
-timer that charges the block its *exclusive* time: what runs inside the callback, pydrake
-calls included (CalcMassMatrix, Jacobians, port evaluations of C++ systems), less the
-time of other blocks' callbacks it triggers through ``Eval``. The wrapping happens in a
+timer that charges the block its *exclusive* CPU time (``CLOCK``): what runs inside the
+callback, pydrake calls included (CalcMassMatrix, Jacobians, port evaluations of C++
+systems), less the time of other blocks' callbacks it triggers through ``Eval``. The wrapping happens in a
 child process, so the timings of ``realtime.py`` are of the unwrapped code; it adds
 about a microsecond per call, which the table subtracts (measured below).
 
@@ -27,6 +27,9 @@ import time
 import weakref
 
 START_S = 2.0
+CLOCK = time.thread_time
+"""Every figure is CPU time of the simulating thread: on a shared machine the time other
+processes take the core from it does not count (their cache traffic still does)."""
 _DECLARATIONS = (
     "DeclareVectorOutputPort", "DeclareAbstractOutputPort", "DeclareStateOutputPort",
     "DeclarePeriodicDiscreteUpdateEvent", "DeclareInitializationDiscreteUpdateEvent",
@@ -45,7 +48,7 @@ class _Timers:
         self.on = False
 
     def wrap(self, function, owner):
-        timers, clock = self, time.perf_counter
+        timers, clock = self, CLOCK
 
         def timed(*args, **kwargs):
             if not timers.on:
@@ -109,15 +112,15 @@ def overhead_per_call(timers):
     f = timers.wrap(lambda: None, lambda: owner)
     n = 20000
     timers.on = True
-    start = time.perf_counter()
+    start = CLOCK()
     for _ in range(n):
         f()
-    wrapped = time.perf_counter() - start
+    wrapped = CLOCK() - start
     timers.on = False
-    start = time.perf_counter()
+    start = CLOCK()
     for _ in range(n):
         f()
-    bare = time.perf_counter() - start
+    bare = CLOCK() - start
     del timers.seconds[owner], timers.calls[owner]
     return (wrapped - bare) / n
 
@@ -151,9 +154,9 @@ def _measure(seconds, scenario_path=None):
     simulator.Initialize()
     simulator.AdvanceTo(START_S)
     timers.on = True
-    start = time.perf_counter()
+    start = CLOCK()
     simulator.AdvanceTo(START_S + seconds)
-    total = time.perf_counter() - start
+    total = CLOCK() - start
     timers.on = False
     steps = seconds / scenario.controller.control_period
 
@@ -182,10 +185,10 @@ def _measure(seconds, scenario_path=None):
         leaf_context = leaf.GetMyContextFromRoot(context)
         output = leaf.AllocateOutput()
         n = 2000
-        start = time.perf_counter()
+        start = CLOCK()
         for _ in range(n):
             leaf.CalcOutput(leaf_context, output)
-        cpp[name] = 1e3 * (time.perf_counter() - start) / n
+        cpp[name] = 1e3 * (CLOCK() - start) / n
     return dict(total_ms=1e3 * total / steps, python=python, cpp=cpp,
                 overhead_us=1e6 * overhead,
                 wrapped_calls=sum(timers.calls.values()) / steps)
@@ -204,7 +207,7 @@ def print_block_costs(scenario=None, seconds=1.0):
     """Prints the per-block table; ``scenario``: a scenario file (default: the paper's)."""
     figures = block_costs(seconds, scenario)
     python, cpp = figures["python"], figures["cpp"]
-    print(f"\nper block, {seconds:g} s in contact, instrumented (ms per 1 ms step; "
+    print(f"\nper block, {seconds:g} s in contact, instrumented (CPU ms per 1 ms step; "
           f"{figures['overhead_us']:.2f} us of instrumentation per call subtracted):")
     print(f"  {'Python block':46s} {'ms/step':>8s} {'calls/step':>10s}")
     for name, f in sorted(python.items(), key=lambda kv: -kv[1]["ms"]):

@@ -223,7 +223,7 @@ def block_breakdown(streams_path, scenario_path, start, periods):
 def _child_blocks(streams_path, scenario_path, start, periods):
     sys.path.insert(0, str(pathlib.Path(__file__).parent))
     import pydrake.all  # noqa: F401  (pydrake's bindings first, then the wrappers)
-    from block_costs import instrument, overhead_per_call
+    from block_costs import CLOCK, instrument, overhead_per_call
     timers = instrument()
     overhead = overhead_per_call(timers)
     from grinding.model.operating_point import operating_point
@@ -234,9 +234,9 @@ def _child_blocks(streams_path, scenario_path, start, periods):
     replay = Replay(op, streams, streams["initial"])
     replay.run(start)
     timers.on = True
-    begin = time.perf_counter()
+    begin = CLOCK()
     replay.run(periods, start)
-    total = time.perf_counter() - begin
+    total = CLOCK() - begin
     timers.on = False
     blocks = {system.get_name(): [1e3 * (t - overhead * timers.calls[system]) / periods,
                                   timers.calls[system] / periods]

@@ -158,3 +158,63 @@ def test_bad_arguments_are_refused_by_name(argument, value):
     kwargs[argument] = value
     with pytest.raises(ValueError, match=argument):
         EdgeStop(SETBACK, YZ, **kwargs)
+
+
+def _update_by_numpy(x, ranges, R_WT, p_WT, in_contact, r_d, dr_d):
+    """The class docstring's period, written with numpy: the state [points (12), dark (4),
+    e (3), u (3), c, c'] after one update."""
+    o_T = np.c_[np.full(4, -SETBACK), YZ]
+    points, dark, e_u, (c, dc) = x[:12].reshape(4, 3).copy(), x[12:16], x[16:22].copy(), x[22:]
+    returns = (ranges >= 0.02) & (ranges <= 1.0)
+    dark = np.where(returns, 0.0, dark + H)
+    hits = o_T + np.outer(np.where(returns, ranges, 0.0), [1.0, 0.0, 0.0])
+    points = np.where(returns[:, None], p_WT + hits @ R_WT.T, points)
+    x_T = R_WT[:, 0]
+    v = dr_d - (dr_d @ x_T) * x_T
+    if in_contact and returns.sum() >= 2 and np.linalg.norm(v) > 0:
+        found = np.flatnonzero(((o_T @ R_WT.T) @ v > 0) & (dark >= DARK_S - 1e-9)
+                               & (dark - H < DARK_S - 1e-9) & np.isfinite(points[:, 0]))
+        if found.size:
+            u = v / np.linalg.norm(v)
+            e_u = np.r_[points[found[np.argmin(points[found] @ u)]], u]
+    excess = max(0.0, e_u[3:] @ (r_d + 2 / W * dr_d - e_u[:3]) + R) \
+        if np.isfinite(e_u[0]) else 0.0
+    if excess > 0 or c != 0 or dc != 0:
+        dc += H * (W * W * (excess - c) - 2 * W * dc)
+        c += H * dc
+    return np.r_[points.ravel(), dark, e_u, c, dc]
+
+
+def test_the_update_is_the_docstrings_equations_at_random_states():
+    rng = np.random.default_rng(7)
+    block = EdgeStop(SETBACK, YZ, R, dark_s=DARK_S, bandwidth=W, control_period_s=H,
+                     min_range=0.02)
+    context = block.CreateDefaultContext()
+    found = 0
+    for k in range(200):
+        q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+        R_WT = q * np.sign(np.linalg.det(q))
+        p_WT = rng.normal(size=3)
+        ranges = rng.choice([0.05, 0.3, 0.01, 2.0, math.nan], 4)
+        # dark times at, below and just before the threshold dark_s (found at this update)
+        x = np.r_[rng.normal(size=12), rng.choice([0.0, DARK_S - H, DARK_S, 0.01], 4),
+                  [math.nan] * 3 + [0.0] * 3 if k % 3 else np.r_[rng.normal(size=3), 1, 0, 0],
+                  rng.normal(size=2) * (k % 2)]
+        r_d, dr_d = rng.normal(size=3), rng.normal(size=3) * 0.1
+        in_contact = k % 4 != 0
+        for name, value in dict(ranges=ranges, t_impact=[1.0 if in_contact else math.nan],
+                                r_d=r_d, dr_d=dr_d, ddr_d=np.zeros(3)).items():
+            block.GetInputPort(name).FixValue(context, np.asarray(value))
+        arm = ArmState(np.zeros(6), np.zeros(6), H=np.eye(6), Cv=np.zeros(6),
+                       tau_g=np.zeros(6), R_WT=R_WT, p_WT=p_WT, v_WT=np.zeros(3),
+                       J_WT=np.zeros((3, 6)), Jdot_v_WT=np.zeros(3), R_WS=np.eye(3),
+                       J_WS=np.zeros((6, 6)), R_WP=np.eye(3))
+        block.GetInputPort("arm_state").FixValue(context, arm)
+        for group, (a, b) in enumerate(((0, 16), (16, 22), (22, 24))):
+            context.SetDiscreteState(group, x[a:b])
+        updated = block.EvalUniquePeriodicDiscreteUpdate(context)
+        got = np.concatenate([updated.get_value(g) for g in range(3)])
+        expected = _update_by_numpy(x, ranges, R_WT, p_WT, in_contact, r_d, dr_d)
+        np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-12)
+        found += np.isfinite(expected[16]) and not np.isfinite(x[16])
+    assert found >= 5, found  # edges were found, not only kept
