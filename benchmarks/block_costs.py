@@ -73,7 +73,7 @@ def instrument():
     import pydrake.systems.framework as framework
 
     timers = _Timers()
-    producers = {}  # id(ValueProducer) -> the holder its calc charges
+    producers = {}  # id(ValueProducer) -> (the holder its calc charges, the producer)
     real_producer = framework.ValueProducer
 
     def value_producer(*args, allocate=None, calc=None):
@@ -82,7 +82,7 @@ def instrument():
         holder = [None]
         producer = real_producer(allocate=allocate,
                                  calc=timers.wrap(calc, lambda: holder[0]()))
-        producers[id(producer)] = holder
+        producers[id(producer)] = holder, producer  # kept alive: its id is not reused
         return producer
 
     framework.ValueProducer = value_producer
@@ -97,7 +97,7 @@ def instrument():
                       else v for k, v in kwargs.items()}
             for value in list(args) + list(kwargs.values()):
                 if id(value) in producers:
-                    producers[id(value)][0] = owner
+                    producers[id(value)][0][0] = owner
             return __real(self, *args, **kwargs)
 
         setattr(framework.LeafSystem, name, declare)
@@ -189,9 +189,10 @@ def _measure(seconds, scenario_path=None):
         for _ in range(n):
             leaf.CalcOutput(leaf_context, output)
         cpp[name] = 1e3 * (CLOCK() - start) / n
-    return dict(total_ms=1e3 * total / steps, python=python, cpp=cpp,
+    calls = sum(timers.calls.values())  # the instrumentation's own time taken off the total
+    return dict(total_ms=1e3 * (total - overhead * calls) / steps, python=python, cpp=cpp,
                 overhead_us=1e6 * overhead,
-                wrapped_calls=sum(timers.calls.values()) / steps)
+                wrapped_calls=calls / steps)
 
 
 def block_costs(seconds=1.0, scenario_path=None):
