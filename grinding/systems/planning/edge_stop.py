@@ -130,6 +130,7 @@ class EdgeStop(LeafSystem):
         out.SetFromVector(np.r_[u, u @ e_u[:3] - self._R if math.isfinite(e_u[0]) else math.nan])
 
     def _update(self, context, discrete_state):
+        # discrete_state enters holding the current state (Drake's); the kernel updates it.
         arm = self._arm.Eval(context)
         _update(discrete_state.get_mutable_value(self._radars),
                 discrete_state.get_mutable_value(self._edge),
