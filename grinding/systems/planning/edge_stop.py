@@ -118,10 +118,9 @@ class EdgeStop(LeafSystem):
                 return reference
             return reference - pull * context.get_discrete_state(self._edge).get_value()[3:]
         e_u = context.get_discrete_state(self._edge).get_value()
-        w = self._w
-        excess = _excess(e_u, self._ref[0].Eval(context), self._ref[1].Eval(context), w,
-                         self._R) if math.isfinite(e_u[0]) else 0.0
-        pull = w * w * (excess - c) - 2.0 * w * dc
+        # (a kernel called every period, so no first compilation waits for the first edge)
+        pull = _pull_acceleration(e_u, self._ref[0].Eval(context), self._ref[1].Eval(context),
+                                  c, dc, self._w, self._R)
         return reference - pull * e_u[3:] if pull else reference
 
     def _edge_output(self, context, out):
@@ -148,6 +147,13 @@ def _excess(e_u, r_d, dr_d, w, R):
     for j in range(3):
         along += e_u[3 + j] * (r_d[j] + lead * dr_d[j] - e_u[j])
     return max(0.0, along + R)
+
+
+@kernel
+def _pull_acceleration(e_u, r_d, dr_d, c, dc, w, R):
+    """m/s^2: c'' = w^2 (c* - c) - 2 w c', c* of the edge ``e_u`` (0 before any edge)."""
+    excess = _excess(e_u, r_d, dr_d, w, R) if np.isfinite(e_u[0]) else 0.0
+    return w * w * (excess - c) - 2.0 * w * dc
 
 
 @kernel
