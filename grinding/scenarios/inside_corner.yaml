@@ -14,3 +14,7 @@ task:
   force_ramp_s: 1.0  # eq. (14)'s w: at 90 N/s the force's ~16 ms lag is 1.5 N, in its 2 N band
 controller:
   ramp_lead: 1.5  # N: eq. (14)'s ramp waits while the force lags more: a disc landing on its rim
+  # N: F_0 given, not derived: for the 1 s ramp the arm model gives 0.96 N, closing at
+  # 0.45 mm/s, and on the dome the first pass then slides before the force is up
+  # (`grinding run dome`: coverage 0.79 against 0.94 at 1.5 N).
+  seek_force: 1.5
