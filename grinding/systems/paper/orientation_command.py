@@ -213,10 +213,11 @@ class OrientationCommand(LeafSystem):
         arm = self._state_port.Eval(context)
         if arm.finite:  # else hold everything
             theta, valid = self._theta_port.Eval(context), self._valid_port.Eval(context)
-            estimated = valid[0] > 0.5 and math.isfinite(theta[0] + theta[1])
+            estimated = valid[0] > 0.5 and math.isfinite(theta[0]) and math.isfinite(theta[1])
             n_ref = self._normal_ref_port.Eval(context)
             # The plan's normal where it gives one, the estimator's near a feature.
-            length = n_ref[0] ** 2 + n_ref[1] ** 2 + n_ref[2] ** 2
+            x, y, z = float(n_ref[0]), float(n_ref[1]), float(n_ref[2])
+            length = x * x + y * y + z * z  # Python floats: an overflow is inf, no warning
             use_plan = math.isfinite(length) and length > 1e-12 and not (
                 estimated and np.any(self._feature_port.Eval(context) != 0.0))
             state = discrete_state.get_mutable_value  # (the state as it is, written in place)
