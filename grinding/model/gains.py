@@ -159,6 +159,8 @@ def admittance_frequency(c: Controller, start: ArmState, shares, *,
         lo, hi = 1e-3 * inertia.max(), 1e3 * inertia.max()  # gain(lo) > 1 > gain(hi)
         for _ in range(100):  # bisection in log M_i: the gain falls as M_i grows
             mid = math.sqrt(lo * hi)
+            if mid in (lo, hi):  # neighbouring floats: no step can move hi again
+                break
             lo, hi = (mid, hi) if gain(mid) > w.feedthrough_gain else (lo, mid)
         return float(math.sqrt(w.K_i / hi))
     M_i = w.K_i / w.omega_i**2
