@@ -211,6 +211,39 @@ def test_integral_in_simulator_runs_at_the_control_period():
     assert _out(system, context, "f_cmd") == pytest.approx(0.24)
 
 
+def test_the_ramp_waits_while_the_disc_bears_on_its_rim():
+    # F_0 = 10 N, r_f = 160 N/s (0.16 N a period), rim_cop = 53 mm; contact latched at
+    # 1.0 s by 6 N on the rim (centre of pressure 80 mm off centre): F_d holds at F_0.
+    system = ForceLoop(f_final=90.0, ramp_duration_s=0.5, K_PF=0.5, f_0=10.0,
+                       rim_cop=0.053)
+    context = system.CreateDefaultContext()
+    _update_at(system, context, 0.999, force=0.0, s_f=1.0)  # seeking at F_0
+    for k in range(100):
+        _update_at(system, context, 1.0 + k * H, force=6.0, s_f=1.0, cop_offset=0.080)
+    assert _out(system, context, "t_impact") == 1.0
+    assert _out(system, context, "f_d") == pytest.approx(10.0)
+    # 40 mm off centre from 1.1 s (most of the face bearing): the ramp runs on from 10 N,
+    # 0.16 N a period; an unknown centre of pressure (NaN) does not hold it either.
+    for k in range(50):
+        _update_at(system, context, 1.1 + k * H, force=6.0, s_f=1.0, cop_offset=0.040)
+    assert _out(system, context, "f_d") == pytest.approx(10.0 + 0.16 * 50)
+    _update_at(system, context, 1.15, force=6.0, s_f=1.0, cop_offset=math.nan)
+    assert _out(system, context, "f_d") == pytest.approx(10.0 + 0.16 * 51)
+
+
+def test_the_ramp_waits_on_the_rim_at_most_its_duration():
+    # Always on its rim: the ramp's clock is held for w = 0.5 s in all, then runs on (a
+    # disc that cannot seat, on a crest or a fillet, still gets its force).
+    system = ForceLoop(f_final=90.0, ramp_duration_s=0.5, K_PF=0.5, f_0=10.0,
+                       rim_cop=0.053)
+    context = system.CreateDefaultContext()
+    _update_at(system, context, 0.999, force=0.0, s_f=1.0)
+    for k in range(700):  # 1.0 ... 1.699 s
+        _update_at(system, context, 1.0 + k * H, force=6.0, s_f=1.0, cop_offset=0.080)
+    # held to ~1.5 s, then 0.2 s of ramp: 10 + 160 x 0.2 = 42 N (within one period)
+    assert _out(system, context, "f_d") == pytest.approx(42.0, abs=0.17)
+
+
 def test_integral_holds_while_the_disc_is_off_its_seat():
     # integral_cop_max = 10 mm: with the centre of pressure 20 mm off the disc centre the
     # integral holds (the disc rocking), at 10 mm (not beyond) and unknown (NaN) it runs.
@@ -305,6 +338,7 @@ def test_ports_and_feedthrough():
         (dict(K_PF="high"), "K_PF"),
         (dict(integral_cop_max=0.0), "integral_cop_max"),
         (dict(integral_cop_max=math.nan), "integral_cop_max"),
+        (dict(rim_cop=0.0), "rim_cop"),
     ],
 )
 def test_bad_arguments_raise(kwargs, name):

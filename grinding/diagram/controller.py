@@ -139,6 +139,12 @@ RANGE_READERS = ("edge_stop",)
 OUTPUTS = {"actuation": "joint_limit_guard.tau", "joint_guard_active": "joint_limit_guard.active",
            "drive_stop": "supervisor.drive_stop"}
 
+RIM_COP = 3 * math.pi / 16
+"""The centre of pressure, in disc radii, beyond which the disc bears on its rim (the force
+ramp then waits, ForceLoop): a flat disc pressed tilted on a flat wall, its pressure growing
+linearly from a chord to the rim, has its centre of pressure at 3 pi R / 16 when the chord
+is the diameter; further out, less than half the face bears."""
+
 
 def mapped(op: OperatingPoint) -> bool:
     """Whether the task's area is planned on the surface map (scan, then plan)."""
@@ -318,7 +324,8 @@ def add_force_axis(builder: DiagramBuilder, op: OperatingPoint, add) -> None:
         f_final=task.force, ramp_duration_s=task.force_ramp_s, K_PF=c.K_PF, f_0=c.seek_force,
         K_IF=c.K_IF, integral_limit=0.5 * task.force / max(c.K_IF, 1e-9),
         force_threshold=c.contact_force_threshold, control_period_s=period,
-        ramp_lead=c.ramp_lead or np.inf, integral_cop_max=c.integral_cop_max or np.inf))
+        ramp_lead=c.ramp_lead or np.inf, integral_cop_max=c.integral_cop_max or np.inf,
+        rim_cop=RIM_COP * op.disc_radius))
     add("hybrid_force_position_law", HybridForcePositionLaw(
         op.model, K_Dn=op.K_Dn, control_period_s=period))
 

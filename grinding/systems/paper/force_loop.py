@@ -82,6 +82,15 @@ class ForceLoop(LeafSystem):
     holds there (the band then is the integral's to keep). With ``ramp_lead`` = inf, eq.
     (14) as printed; a missing measurement leaves the clock running.
 
+    **The ramp waits while the disc bears on its rim** (our addition): while the contact's
+    centre of pressure is more than ``rim_cop`` off the disc centre, F_d holds where it is
+    (the ramp's clock stops, as above), for at most w of held clock in all. A disc that
+    lands on its rim (a residual tilt of a tenth of a degree is a rim landing on a stiff
+    wall) is laid flat by the wrist's admittance under the rim's moment; when the face
+    seats, the contact stiffens tenfold within a few ms and the force jumps by what the
+    ramp asked meanwhile: held at the few N of the first touch, the jump stays small. A
+    disc that cannot seat (bridging a crest) still gets its ramp after w.
+
     **Force law** (eq. 7, plus integral action)::
 
         F_cmd = F_d + K_PF (F_d - F_res) + K_IF * I,    I = integral of (F_d - F_res) dt
@@ -145,7 +154,8 @@ class ForceLoop(LeafSystem):
     for no clamp), ``s_f_contact`` in (0, 1], ``force_threshold`` > 0 (N),
     ``control_period_s`` > 0 (s), ``contact_loss_s`` > 0 (s), ``ramp_lead`` > 0 (N, may be
     inf: eq. 14's ramp by the clock alone), ``integral_cop_max`` > 0 (m, may be inf: the
-    integral runs wherever the disc bears).
+    integral runs wherever the disc bears), ``rim_cop`` > 0 (m, may be inf: the ramp runs
+    wherever the disc bears).
     """
 
     def __init__(
@@ -162,6 +172,7 @@ class ForceLoop(LeafSystem):
         contact_loss_s=0.02,
         ramp_lead=math.inf,
         integral_cop_max=math.inf,
+        rim_cop=math.inf,
     ):
         super().__init__()
         self._f_final = number(f_final, "f_final", minimum=0.0, unit="N")
@@ -179,6 +190,7 @@ class ForceLoop(LeafSystem):
         self._lead = number(ramp_lead, "ramp_lead", above=0.0, allow_inf=True, unit="N")
         self._cop_max = number(integral_cop_max, "integral_cop_max", above=0.0,
                                allow_inf=True, unit="m")
+        self._rim_cop = number(rim_cop, "rim_cop", above=0.0, allow_inf=True, unit="m")
         self._r_f = (self._f_final - self._f_0) / self._w  # corrected rate of eq. (14)
         self._constants = np.array([
             self._f_0, self._f_final, self._w, self._r_f, self._integral_limit,
@@ -226,9 +238,13 @@ class ForceLoop(LeafSystem):
         touching = math.isfinite(force) and force >= self._force_threshold
         wall_seen = 1.0 if touching else self._wall_seen_port.Eval(context)[0]
         s_f = self._s_f_port.Eval(context)[0] if math.isnan(memo[0]) else math.nan
-        # Seated unless the centre of pressure is known to be off centre (read in contact).
-        seated = not (touching and self._cop_port.Eval(context)[0] > self._cop_max)
-        _step(context.get_time(), force, wall_seen, s_f, seated, state(self._t_impact_index),
+        # The centre of pressure, read in contact (NaN: not known): seated unless known to
+        # be off centre, on the rim only when known to be beyond rim_cop.
+        cop = self._cop_port.Eval(context)[0] if touching else math.nan
+        seated = not cop > self._cop_max
+        on_rim = cop > self._rim_cop
+        _step(context.get_time(), force, wall_seen, s_f, seated, on_rim,
+              state(self._t_impact_index),
               state(self._integral_index), memo, state(self._f_d_index), state(self._lag_index),
               self._constants)
 
@@ -255,10 +271,11 @@ def _force_reference(t, t_impact, constants):
 
 
 @kernel
-def _step(t, force, wall_seen, s_f, seated, t_impact, integral, memo, f_d, lag, constants):
+def _step(t, force, wall_seen, s_f, seated, on_rim, t_impact, integral, memo, f_d, lag,
+          constants):
     """The update at t (the class's docstring), in place: t_impact, the integral (held
-    unless ``seated``), memo [t_seek, t_lost, gone], F_d at the next sample and the ramp's
-    lag. constants: [F_0, F_final, w, r_f, integral limit, s_f in contact, force threshold,
+    unless ``seated``), memo [t_seek, t_lost, gone], F_d at the next sample (held while
+    ``on_rim``) and the ramp's lag. constants: [F_0, F_final, w, r_f, integral limit, s_f in contact, force threshold,
     h, contact loss time, ramp lead]."""
     f_0, f_final, w = constants[0], constants[1], constants[2]
     limit, s_f_contact, threshold = constants[4], constants[5], constants[6]
@@ -299,21 +316,26 @@ def _step(t, force, wall_seen, s_f, seated, t_impact, integral, memo, f_d, lag, 
     elif np.isnan(t_0):
         f_d[0] = f_0  # seeking the wall
     else:
-        f_d[0] = _paced_reference(t_next, t_0, force, f_d[0], lag, constants)
+        f_d[0] = _paced_reference(t_next, t_0, force, f_d[0], on_rim, lag, constants)
 
 
 @kernel
-def _paced_reference(t_next, t_0, force, f_d_now, lag, constants):
+def _paced_reference(t_next, t_0, force, f_d_now, on_rim, lag, constants):
     """F_d at the next sample t_next: eq. (14) with its clock held by ``lag`` (s, in place),
-    at most ``force`` + the ramp's lead while the ramp runs, never below ``f_d_now``."""
+    at most ``force`` + the ramp's lead while the ramp runs, never below ``f_d_now``, and
+    held at ``f_d_now`` while the disc bears ``on_rim`` (for at most w of lag in all)."""
     f_0, w, r_f, lead = constants[0], constants[2], constants[3], constants[9]
     f_next = _force_reference(t_next - lag[0], t_0, constants)
-    if t_next - t_0 - lag[0] <= w and r_f > 0.0 and np.isfinite(force) \
-            and f_next > force + lead:
+    ramping = t_next - t_0 - lag[0] <= w and r_f > 0.0
+    if ramping and on_rim and lag[0] < w:
+        f_held = f_d_now
+    elif ramping and np.isfinite(force) and f_next > force + lead:
         f_held = max(f_d_now, force + lead)
-        if f_held < f_next:
-            lag[0] = t_next - t_0 - (f_held - f_0) / r_f  # the ramp's time at f_held
-            f_next = f_held
+    else:
+        f_held = f_next
+    if f_held < f_next:
+        lag[0] = t_next - t_0 - (f_held - f_0) / r_f  # the ramp's time at f_held
+        f_next = f_held
     return f_next
 
 
