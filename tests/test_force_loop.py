@@ -231,6 +231,22 @@ def test_the_ramp_waits_while_the_disc_bears_on_its_rim():
     assert _out(system, context, "f_d") == pytest.approx(10.0 + 0.16 * 51)
 
 
+def test_a_rim_touched_before_the_seek_holds_the_ramp_at_f_0():
+    # The rim meets a fillet before the radars put the wall at the disc (S_f = 0, F_d = 0
+    # until then): the touch latches the contact and the ramp holds at its start, F_0,
+    # never at the 0 it had before (F_cmd = F_0 + K_PF (F_0 - F) = 10 + 0.5 x 4 = 12 N).
+    system = ForceLoop(f_final=90.0, ramp_duration_s=0.5, K_PF=0.5, f_0=10.0,
+                       rim_cop=0.053)
+    context = system.CreateDefaultContext()
+    _update_at(system, context, 0.999, force=0.0, s_f=0.0)
+    assert _out(system, context, "f_d") == 0.0
+    for k in range(10):
+        _update_at(system, context, 1.0 + k * H, force=6.0, s_f=0.0, cop_offset=0.080)
+    assert _out(system, context, "t_impact") == 1.0
+    assert _out(system, context, "f_d") == pytest.approx(10.0)
+    assert _out(system, context, "f_cmd") == pytest.approx(12.0)
+
+
 def test_the_ramp_waits_on_the_rim_at_most_its_duration():
     # Always on its rim: the ramp's clock is held for w = 0.5 s in all, then runs on (a
     # disc that cannot seat, on a crest or a fillet, still gets its force).

@@ -328,7 +328,7 @@ def _paced_reference(t_next, t_0, force, f_d_now, on_rim, lag, constants):
     f_next = _force_reference(t_next - lag[0], t_0, constants)
     ramping = t_next - t_0 - lag[0] <= w and r_f > 0.0
     if ramping and on_rim and lag[0] < w:
-        f_held = f_d_now
+        f_held = max(f_d_now, f_0)  # the ramp's start, at the latch (F_d was 0 or F_0)
     elif ramping and np.isfinite(force) and f_next > force + lead:
         f_held = max(f_d_now, force + lead)
     else:
