@@ -17,11 +17,12 @@ class Rig:
     def __init__(self):
         self.block = PlanClock(90.0, 2.0, 0.05, 2.0, control_period_s=H)
         self.context = self.block.CreateDefaultContext()
-        self.set(normal_force=0.0, f_d=0.0, t_impact=math.nan, blind=0.0, stage=2.0)
+        self.set(normal_force=0.0, f_d=0.0, t_impact=math.nan, blind=0.0, stage=2.0,
+                 dr_d=[0.0, 0.0, 0.0], x_tool=[1.0, 0.0, 0.0])
 
     def set(self, **inputs):
         for name, value in inputs.items():
-            self.block.GetInputPort(name).FixValue(self.context, [value])
+            self.block.GetInputPort(name).FixValue(self.context, np.atleast_1d(value))
 
     def step(self, t, **inputs):
         self.set(**inputs)
@@ -56,6 +57,46 @@ def test_the_first_contact_holds_the_departure_until_the_force_settles_in_its_ba
         assert rig.out("hold") == (1.0 if t < 1.65 - H / 2 else 0.0), t
 
 
+def test_the_first_contact_on_a_pass_under_way_pauses_it_until_the_force_settles():
+    # As above, but the disc lands while the trajectory slides at 0.1 m/s along y, across the
+    # disc's axis x: the plan stops where it is (pause) until settled at 1.65 s, though the
+    # paused trajectory's velocity is zero from the next sample on; it never holds.
+    rig = Rig()
+    rig.step(0.999, dr_d=[0.0, 0.1, 0.0])
+    assert rig.out("pause") == 0.0
+    for k in range(700):
+        t = 1.0 + k * H
+        f_d = min(90.0, 180.0 * (t - 1.0))
+        force = f_d - (3.0 if t < 1.6 else 1.0)
+        rig.step(t, t_impact=1.0, f_d=f_d, normal_force=force,
+                 dr_d=[0.0, 0.1 if k == 0 else 0.0, 0.0])
+        assert rig.out("hold") == 0.0
+        assert rig.out("pause") == (1.0 if t < 1.65 - H / 2 else 0.0), t
+
+
+@pytest.mark.parametrize("degrees, pauses", [(0.0, False), (30.0, False), (44.0, False),
+                                             (46.0, True), (60.0, True), (90.0, True)])
+def test_a_motion_more_across_the_disc_axis_than_along_it_is_a_pass(degrees, pauses):
+    # dr_d at `degrees` from x in the x-y plane, the disc's axis 1 deg off x in the x-z
+    # plane: the angle between them has cos = cos(degrees) cos(1 deg); at 46 deg along is
+    # 0.1 x 0.69455, across 0.1 x sqrt(1 - 0.69455^2) = 0.1 x 0.71944: a pass; at 44 deg
+    # along 0.1 x 0.71923, across 0.1 x 0.69477: the approach.
+    tilt, a = math.radians(1.0), math.radians(degrees)
+    rig = Rig()
+    rig.set(x_tool=[math.cos(tilt), 0.0, math.sin(tilt)])
+    rig.step(1.0, t_impact=1.0, f_d=1.5, normal_force=2.0,
+             dr_d=[0.1 * math.cos(a), 0.1 * math.sin(a), 0.0])
+    assert (rig.out("pause"), rig.out("hold")) == ((1.0, 0.0) if pauses else (0.0, 1.0))
+
+
+def test_the_first_contact_at_rest_or_with_no_axis_holds():
+    for inputs in ({"dr_d": [0.0, 0.0, 0.0]},
+                   {"dr_d": [0.0, 0.1, 0.0], "x_tool": [math.nan] * 3}):
+        rig = Rig()
+        rig.step(1.0, t_impact=1.0, f_d=1.5, normal_force=2.0, **inputs)
+        assert (rig.out("pause"), rig.out("hold")) == (0.0, 1.0), inputs
+
+
 def test_a_recontact_pauses_until_settled_and_a_lost_contact_waits_for_nothing():
     rig = Rig()
     rig.step(1.0, t_impact=1.0, f_d=90.0, normal_force=90.0)
@@ -83,6 +124,7 @@ def test_ports_and_arguments():
     block = PlanClock(90.0, 2.0, 0.05, 2.0)
     for name in ("normal_force", "f_d", "t_impact", "blind", "stage"):
         assert block.GetInputPort(name).size() == 1
+    assert block.GetInputPort("dr_d").size() == block.GetInputPort("x_tool").size() == 3
     blind, hold = block.GetInputPort("blind").get_index(), block.GetOutputPort("hold").get_index()
     assert block.HasDirectFeedthrough(blind, block.GetOutputPort("pause").get_index())
     assert not block.HasDirectFeedthrough(blind, hold)

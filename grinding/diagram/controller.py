@@ -79,6 +79,8 @@ LOOPS = (
     ("radar_orientation.valid", "selection_blender.radars_valid"),
     ("selection_blender.pause", "plan_clock.blind"),
     ("trajectory_generator.stage", "plan_clock.stage"),
+    ("trajectory_generator.dr_d", "plan_clock.dr_d"),
+    ("direct_kinematics.x_tool", "plan_clock.x_tool"),
     ("normal_force_estimator.f_normal", "plan_clock.normal_force"),
     ("force_control_loop.f_d", "plan_clock.f_d"),
     ("force_control_loop.t_impact", "plan_clock.t_impact"),

@@ -57,7 +57,8 @@ class Estimation:
 @dc.dataclass
 class PlanClock:
     """When the plan moves on (``grinding.systems.planning.plan_clock``): after each contact
-    it holds the next departure until the force is in its band."""
+    it holds the next departure, or pauses a pass under way, until the force is in its
+    band."""
 
     band: float = 2.0
     """N: the force error the task allows (the paper's Fig. 12b: "an error less than

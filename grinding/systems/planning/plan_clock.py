@@ -25,6 +25,8 @@ class PlanClock(LeafSystem):
         - t_impact
         - blind
         - stage
+        - dr_d
+        - x_tool
         output_ports:
         - hold
         - pause
@@ -34,9 +36,11 @@ class PlanClock(LeafSystem):
     the force loop's reference (eq. 14). ``t_impact`` (1, s): the force loop's contact time,
     NaN out of contact (a contact lost resets it). ``blind`` (1): the selection blender's
     ``pause``, 1 while blind before the first contact. ``stage`` (1): TrajectorySource's
-    (0 the scan, 1 waiting for the plan, 2 the plan). ``hold`` (1): 1 holds the trajectory's
-    next departure (TrajectorySource's ``hold``); state. ``pause`` (1): 1 stops the
-    trajectory's clock where it is: ``blind_hold``, or a re-contact not yet settled.
+    (0 the scan, 1 waiting for the plan, 2 the plan). ``dr_d`` (3, m/s, W): the trajectory's
+    velocity (TrajectorySource's). ``x_tool`` (3, W): the disc's unit axis from the encoders
+    (ToolKinematics'). ``hold`` (1): 1 holds the trajectory's next departure
+    (TrajectorySource's ``hold``); state. ``pause`` (1): 1 stops the trajectory's clock where
+    it is: ``blind_hold``, or a contact that pauses (below) not yet settled.
     ``blind_hold`` (1): ``blind`` on the plan, 0 on the scan (at stand-off, parallel to the
     wall, a radar past an edge is no danger: the scan is how the edge is found); direct
     feedthrough, for the supervisor too.
@@ -45,14 +49,17 @@ class PlanClock(LeafSystem):
     band for ``settle_s``: the force ramp of eq. (14) over (F_d at ``f_final``) and |F - F_d|
     <= ``band``; at most ``max_wait_s`` from the contact: then the plan moves on, in band or
     not (the force loop goes on working, the metrics show the error). The first contact
-    holds the departure (the approach runs on into the wall: under force control that is
-    no motion, and a dwell at the approach that lasts long enough is not lengthened); a
-    re-contact, the disc back on the wall after losing it, pauses the plan where it is.
-    Out of contact, a contact lost included (a hole under the disc), nothing waits: the
-    plan goes on to find the wall again.
+    met on the approach or at rest holds the departure (the approach runs on into the wall:
+    under force control that is no motion, and a dwell at the approach that lasts long
+    enough is not lengthened). The first contact met while the trajectory slides, its
+    velocity more across the disc's axis than along it (|dr_d - (dr_d . x) x| > |dr_d . x|,
+    x = ``x_tool``: a pass under way), pauses the plan where it is, as a re-contact does
+    (the disc back on the wall after losing it): no cell is ground at a force still
+    ramping. Out of contact, a contact lost included (a hole under the disc), nothing
+    waits: the plan goes on to find the wall again.
 
     State: [t_in_band (s, NaN while out of band), settled (0/1), a contact has settled
-    (0/1)], ``hold`` and the re-contact's pause.
+    (0/1)], ``hold`` and the contact's pause.
 
     Arguments: ``f_final`` (N, > 0: the task's force), ``band`` (N, > 0), ``settle_s`` (s,
     >= 0), ``max_wait_s`` (s, > 0), ``control_period_s`` (s, > 0).
@@ -70,9 +77,11 @@ class PlanClock(LeafSystem):
         self._t_impact = self.DeclareVectorInputPort("t_impact", 1)
         self._blind = self.DeclareVectorInputPort("blind", 1)
         self._stage = self.DeclareVectorInputPort("stage", 1)
+        self._dr_d = self.DeclareVectorInputPort("dr_d", 3)
+        self._x_tool = self.DeclareVectorInputPort("x_tool", 3)
         self._memo = self.DeclareDiscreteState([math.nan, 0.0, 0.0])
         self._hold = self.DeclareDiscreteState(1)
-        self._waiting = self.DeclareDiscreteState(1)  # a re-contact settling
+        self._waiting = self.DeclareDiscreteState(1)  # a contact that pauses, settling
         self.DeclarePeriodicDiscreteUpdateEvent(h, 0.0, self._update)
         self.DeclareStateOutputPort("hold", self._hold)
         inputs = {self._blind.ticket(), self._stage.ticket()}
@@ -104,6 +113,17 @@ class PlanClock(LeafSystem):
             settled = float((in_band and t - t_in_band >= self._settle - _TICK)
                             or t - t_impact >= self._max_wait - _TICK)
         waiting = math.isfinite(t_impact) and not settled
-        discrete_state.set_value(self._hold, [float(waiting and not before)])
-        discrete_state.set_value(self._waiting, [float(waiting and bool(before))])
+        held = context.get_discrete_state(self._hold).GetAtIndex(0) > 0.5
+        paused = context.get_discrete_state(self._waiting).GetAtIndex(0) > 0.5
+        pause = waiting and (paused or bool(before) or (not held and self._sliding(context)))
+        discrete_state.set_value(self._hold, [float(waiting and not pause)])
+        discrete_state.set_value(self._waiting, [float(pause)])
         discrete_state.set_value(self._memo, [t_in_band, settled, float(before or settled)])
+
+    def _sliding(self, context) -> bool:
+        """Whether the trajectory moves more across the disc's axis than along it (False
+        at rest, and for a NaN axis)."""
+        v, x = self._dr_d.Eval(context), self._x_tool.Eval(context)
+        along = float(v @ x)
+        across = v - along * x
+        return math.sqrt(float(across @ across)) > abs(along)
