@@ -356,3 +356,42 @@ def test_a_plan_continues_the_scan_along_its_legs_on_the_surface():
     np.testing.assert_allclose(r[-1], points[-1], atol=1e-12)
     np.testing.assert_allclose(port["normal_ref"].Eval(context), normals[-1], atol=1e-12)
     assert port["path_end"].Eval(context)[0] == end
+
+
+def test_a_paused_plan_asks_for_the_normal_where_it_stands():
+    # The plan of the test above; paused 0.5 s into its leg: normal_ref, which runs
+    # normal_lead_s = 0.1 s ahead on the moving clock, is the normal at the held r_d
+    # (the normals turn linearly in s, the arc along the chord +y: angle 0.1 (1 - 2 s / L)
+    # about z); running again, it looks ahead once more.
+    q0, length = P1 + [0.0, 0.1, 0.0], 0.3
+    source = TrajectorySource([P0, P1], v_max=V, a_max=A, j_max=J, accepts_plan=True,
+                              normal_lead_s=0.1)
+    simulator = Simulator(source)
+    context = simulator.get_mutable_context()
+    pause = source.GetInputPort("pause")
+    pause.FixValue(context, [0.0])
+    source.GetInputPort("hold").FixValue(context, [0.0])
+    source.GetInputPort("plan").FixValue(context, wave_plan(q0, length, 0.0, 0.1))
+    r_d, normal = source.GetOutputPort("r_d"), source.GetOutputPort("normal_ref")
+
+    def normal_at(s):
+        angle = 0.1 * (1 - 2 * s / length)
+        return np.array([math.cos(angle), math.sin(angle), 0.0])
+
+    simulator.AdvanceTo(3.5)  # the scan over at 2.7 s, the plan taken in
+    assert source.GetOutputPort("stage").Eval(context)[0] == 2
+    start = context.get_time()
+    while context.get_time() < start + 0.5 - DT / 2:  # the connector, then into the leg
+        simulator.AdvanceTo(context.get_time() + DT)
+    s_now = (r_d.Eval(context) - q0)[1]
+    assert 0.0 < s_now < length
+    assert np.linalg.norm(normal.Eval(context) - normal_at(s_now)) > 1e-3  # ahead
+    pause.FixValue(context, [1.0])
+    simulator.AdvanceTo(context.get_time() + 0.1)
+    s_held = (r_d.Eval(context) - q0)[1]
+    # The leg interpolates the normals' components between targets 10 mm apart (6.7e-3
+    # rad): its angle departs from the linear one by at most 4.8e-9 rad.
+    np.testing.assert_allclose(normal.Eval(context), normal_at(s_held), rtol=0.0, atol=5e-9)
+    pause.FixValue(context, [0.0])
+    simulator.AdvanceTo(context.get_time() + 0.01)
+    assert np.linalg.norm(normal.Eval(context) - normal_at((r_d.Eval(context) - q0)[1])) > 1e-3

@@ -214,8 +214,9 @@ class TrajectorySource(LeafSystem):
     - ``dr_d``: desired velocity v_WT (m/s).
     - ``ddr_d``: desired acceleration a_WT (m/s^2).
     - ``normal_ref`` (3): the disc's unit normal the plan asks ``normal_lead_s`` ahead of
-      the clock (the orientation command's lag); NaN where the plan gives none (the
-      waypoints, the scan).
+      the clock (the orientation command's lag), at the clock itself while it is held or
+      paused (the disc stands still: the normal ahead is not the one under it); NaN where
+      the plan gives none (the waypoints, the scan).
     - ``path_end`` (1, s): the time the path ends as planned now (its duration plus the
       time held), +inf while held or waiting for a plan; once ended, when it did.
     - ``stage`` (1): 0 on the scan, 1 at its end waiting for the plan, 2 on the plan (a
@@ -404,8 +405,9 @@ class TrajectorySource(LeafSystem):
         for index, value in zip(self._output_indices, values):
             discrete_state.set_value(index, value)
         normal_index, end_index, stage_index = self._progress_indices
-        if timeline is not None:
-            discrete_state.set_value(normal_index, timeline.normal(tau + self._lead))
+        if timeline is not None:  # a clock that stands still asks for the normal it is at
+            ahead = 0.0 if held else self._lead
+            discrete_state.set_value(normal_index, timeline.normal(tau + ahead))
         total = (timeline.duration if timeline is not None
                  else self._duration if self._plan_index is None else math.inf)
         ended = context.get_discrete_state(end_index).GetAtIndex(0)
