@@ -84,7 +84,8 @@ class ForceLoop(LeafSystem):
 
     **The ramp waits while the disc bears on its rim** (our addition): while the contact's
     centre of pressure is more than ``rim_cop`` off the disc centre, F_d holds where it is
-    (the ramp's clock stops, as above), for at most w of held clock in all. A disc that
+    (at F_0 when the touch has just latched the contact; the ramp's clock stops, as above),
+    for at most w of held clock in all. A disc that
     lands on its rim (a residual tilt of a tenth of a degree is a rim landing on a stiff
     wall) is laid flat by the wrist's admittance under the rim's moment; when the face
     seats, the contact stiffens tenfold within a few ms and the force jumps by what the
@@ -275,8 +276,8 @@ def _step(t, force, wall_seen, s_f, seated, on_rim, t_impact, integral, memo, f_
           constants):
     """The update at t (the class's docstring), in place: t_impact, the integral (held
     unless ``seated``), memo [t_seek, t_lost, gone], F_d at the next sample (held while
-    ``on_rim``) and the ramp's lag. constants: [F_0, F_final, w, r_f, integral limit, s_f in contact, force threshold,
-    h, contact loss time, ramp lead]."""
+    ``on_rim``) and the ramp's lag. constants: [F_0, F_final, w, r_f, integral limit, s_f in
+    contact, force threshold, h, contact loss time, ramp lead]."""
     f_0, f_final, w = constants[0], constants[1], constants[2]
     limit, s_f_contact, threshold = constants[4], constants[5], constants[6]
     h, loss_s = constants[7], constants[8]
@@ -323,7 +324,8 @@ def _step(t, force, wall_seen, s_f, seated, on_rim, t_impact, integral, memo, f_
 def _paced_reference(t_next, t_0, force, f_d_now, on_rim, lag, constants):
     """F_d at the next sample t_next: eq. (14) with its clock held by ``lag`` (s, in place),
     at most ``force`` + the ramp's lead while the ramp runs, never below ``f_d_now``, and
-    held at ``f_d_now`` while the disc bears ``on_rim`` (for at most w of lag in all)."""
+    held at ``f_d_now`` (at least F_0) while the disc bears ``on_rim`` (for at most w of lag
+    in all)."""
     f_0, w, r_f, lead = constants[0], constants[2], constants[3], constants[9]
     f_next = _force_reference(t_next - lag[0], t_0, constants)
     ramping = t_next - t_0 - lag[0] <= w and r_f > 0.0
