@@ -98,10 +98,18 @@ def test_seek_at_f_0_then_ramp_from_measured_contact_by_hand():
     assert _out(system, context, "f_d") == pytest.approx(90.0)
 
 
-def _updates(system, context, start, count, force):
-    """``count`` updates from ``start`` (s), every H, with S_f = 1 and ``force``."""
+def _updates(system, context, start, count, force, s_f=1.0, cop_offset=0.0):
+    """``count`` updates from ``start`` (s), every H, with the given inputs."""
     for k in range(count):
-        _update_at(system, context, start + k * H, force=force, s_f=1.0)
+        _update_at(system, context, start + k * H, force=force, s_f=s_f,
+                   cop_offset=cop_offset)
+
+
+def _on_a_rim():
+    """F_0 = 10 N, r_f = 160 N/s (0.16 N a period), K_PF = 0.5, rim_cop = 53 mm."""
+    system = ForceLoop(f_final=90.0, ramp_duration_s=0.5, K_PF=0.5, f_0=10.0,
+                       rim_cop=0.053)
+    return system, system.CreateDefaultContext()
 
 
 def test_the_ramp_waits_while_the_force_lags_by_more_than_its_lead():
@@ -212,20 +220,16 @@ def test_integral_in_simulator_runs_at_the_control_period():
 
 
 def test_the_ramp_waits_while_the_disc_bears_on_its_rim():
-    # F_0 = 10 N, r_f = 160 N/s (0.16 N a period), rim_cop = 53 mm; contact latched at
-    # 1.0 s by 6 N on the rim (centre of pressure 80 mm off centre): F_d holds at F_0.
-    system = ForceLoop(f_final=90.0, ramp_duration_s=0.5, K_PF=0.5, f_0=10.0,
-                       rim_cop=0.053)
-    context = system.CreateDefaultContext()
+    # Contact latched at 1.0 s by 6 N on the rim (centre of pressure 80 mm off centre):
+    # F_d holds at F_0.
+    system, context = _on_a_rim()
     _update_at(system, context, 0.999, force=0.0, s_f=1.0)  # seeking at F_0
-    for k in range(100):
-        _update_at(system, context, 1.0 + k * H, force=6.0, s_f=1.0, cop_offset=0.080)
+    _updates(system, context, 1.0, 100, force=6.0, cop_offset=0.080)
     assert _out(system, context, "t_impact") == 1.0
     assert _out(system, context, "f_d") == pytest.approx(10.0)
     # 40 mm off centre from 1.1 s (most of the face bearing): the ramp runs on from 10 N,
     # 0.16 N a period; an unknown centre of pressure (NaN) does not hold it either.
-    for k in range(50):
-        _update_at(system, context, 1.1 + k * H, force=6.0, s_f=1.0, cop_offset=0.040)
+    _updates(system, context, 1.1, 50, force=6.0, cop_offset=0.040)
     assert _out(system, context, "f_d") == pytest.approx(10.0 + 0.16 * 50)
     _update_at(system, context, 1.15, force=6.0, s_f=1.0, cop_offset=math.nan)
     assert _out(system, context, "f_d") == pytest.approx(10.0 + 0.16 * 51)
@@ -235,13 +239,10 @@ def test_a_rim_touched_before_the_seek_holds_the_ramp_at_f_0():
     # The rim meets a fillet before the radars put the wall at the disc (S_f = 0, F_d = 0
     # until then): the touch latches the contact and the ramp holds at its start, F_0,
     # never at the 0 it had before (F_cmd = F_0 + K_PF (F_0 - F) = 10 + 0.5 x 4 = 12 N).
-    system = ForceLoop(f_final=90.0, ramp_duration_s=0.5, K_PF=0.5, f_0=10.0,
-                       rim_cop=0.053)
-    context = system.CreateDefaultContext()
+    system, context = _on_a_rim()
     _update_at(system, context, 0.999, force=0.0, s_f=0.0)
     assert _out(system, context, "f_d") == 0.0
-    for k in range(10):
-        _update_at(system, context, 1.0 + k * H, force=6.0, s_f=0.0, cop_offset=0.080)
+    _updates(system, context, 1.0, 10, force=6.0, s_f=0.0, cop_offset=0.080)
     assert _out(system, context, "t_impact") == 1.0
     assert _out(system, context, "f_d") == pytest.approx(10.0)
     assert _out(system, context, "f_cmd") == pytest.approx(12.0)
@@ -250,12 +251,9 @@ def test_a_rim_touched_before_the_seek_holds_the_ramp_at_f_0():
 def test_the_ramp_waits_on_the_rim_at_most_its_duration():
     # Always on its rim: the ramp's clock is held for w = 0.5 s in all, then runs on (a
     # disc that cannot seat, on a crest or a fillet, still gets its force).
-    system = ForceLoop(f_final=90.0, ramp_duration_s=0.5, K_PF=0.5, f_0=10.0,
-                       rim_cop=0.053)
-    context = system.CreateDefaultContext()
+    system, context = _on_a_rim()
     _update_at(system, context, 0.999, force=0.0, s_f=1.0)
-    for k in range(700):  # 1.0 ... 1.699 s
-        _update_at(system, context, 1.0 + k * H, force=6.0, s_f=1.0, cop_offset=0.080)
+    _updates(system, context, 1.0, 700, force=6.0, cop_offset=0.080)  # 1.0 ... 1.699 s
     # held to ~1.5 s, then 0.2 s of ramp: 10 + 160 x 0.2 = 42 N (within one period)
     assert _out(system, context, "f_d") == pytest.approx(42.0, abs=0.17)
 
