@@ -3,7 +3,7 @@ and its outputs.
 
 Each wall of the range is the scenario with ``contact.pressure_stiffness`` times a factor
 (and, with a curvature range, a vertical column of radius 1 / curvature, the controller told
-the range's largest curvature). A task (``linearize_task``, on a worker of
+that curvature as the most convex wall to expect, as the robustness sweep tells each case). A task (``linearize_task``, on a worker of
 ``grinding.analysis.sweep_run.executor``) settles the wall's contact once per worker process
 (``grinding.analysis.margins.settle``), puts a candidate's gains on it and linearizes it with
 one extra F/T sample. Every linearization is kept in ``DIR/linearizations`` as it arrives:
@@ -70,16 +70,19 @@ def with_gains(scenario: Scenario, gains: dict) -> Scenario:
     return dc.replace(scenario, controller=dc.replace(c, wrist=wrist, **fields))
 
 
-def wall(scenario: Scenario, stiffness: float, curvature, curvature_max) -> Scenario:
+def wall(scenario: Scenario, stiffness: float, curvature) -> Scenario:
     """The wall of the range at ``stiffness`` (factor) and ``curvature`` (1/m; None: the
-    scenario's wall)."""
+    scenario's wall), ``controller.wall_curvature_max`` that curvature. (The range's largest
+    curvature told on every wall would end the transition c^2 kappa / 2 short of a flatter
+    wall, OperatingPoint.d_final, and the seek would close the rest at the ramp's slow
+    speed: no settled contact.)"""
     s = dc.replace(scenario, contact=dc.replace(
         scenario.contact, pressure_stiffness=scenario.contact.pressure_stiffness * stiffness))
     if curvature is None:
         return s
     shape = dict(shape="cylinder", radius=1.0 / curvature) if curvature > 0 else dict(shape="flat")
     return dc.replace(s, wall=dc.replace(s.wall, **shape), controller=dc.replace(
-        s.controller, wall_curvature_max=curvature_max))
+        s.controller, wall_curvature_max=curvature))
 
 
 def linearize_task(wall_yaml: str, gains: dict, extra_delay: int = 1):
@@ -221,9 +224,8 @@ def tune(scenario: Scenario, out, stiffness=(0.1, 100.0), curvature=None, worker
     start = gains_of(base)
     factors = T.stiffness_points(*stiffness)
     curvatures = [None] if curvature is None else sorted(set(curvature))
-    c_max = None if curvature is None else max(curvature)
     walls = [(s, c) for s in factors for c in curvatures]
-    yamls = [yaml_dump_typed(wall(base, s, c, c_max)) for s, c in walls]
+    yamls = [yaml_dump_typed(wall(base, s, c)) for s, c in walls]
     with executor(workers, scheduler) as (pool, description):
         say(f"{len(walls)} walls, on {description}")
         lins = Linearizations(pool, out / "linearizations", say)
@@ -247,7 +249,7 @@ def tune(scenario: Scenario, out, stiffness=(0.1, 100.0), curvature=None, worker
                 r["period_s"] = period
         tuned = with_gains(scenario, tuned_gains)
         checked(tuned)  # the loader's checks: tuned.yaml loads
-        corners = [(s, c, wall(tuned, s, c, c_max)) for s in (factors[0], factors[-1])
+        corners = [(s, c, wall(tuned, s, c)) for s in (factors[0], factors[-1])
                    for c in (curvatures[0], curvatures[-1])]
         corners = list({(s, c): (s, c, w) for s, c, w in corners}.values())
         validation = validate(pool, out, tuned, corners, end_time)
