@@ -2,9 +2,9 @@
 
 An analytic shape is a function ``wall -> [Piece]`` of compliant geometries; Drake's
 pressure field inside a compliant shape rises as ``E * depth / depth_scale`` (half the
-box's smallest side, the cylinder's radius: measured, see tests), so
+box's smallest side; the smaller of the cylinder's radius and half its length), so
 ``E = pressure_stiffness * stiffness_factor * depth_scale`` gives every piece the same
-pressure per metre of penetration. Adding a shape is one function in ``SHAPES``. The flat
+pressure per metre of penetration (measured: tests/test_wall.py). Adding a shape is one function in ``SHAPES``. The flat
 wall can carry one feature at ``feature_y`` along its surface (a hole, a step, its edge, or
 a change of stiffness), built from several boxes.
 
@@ -40,6 +40,20 @@ def inward_normal_W(wall: Wall) -> np.ndarray:
     return X_W_surface(wall).rotation().matrix()[:, 0]
 
 
+FACET_SAG = 2e-5
+"""m: how far a curved piece's volume mesh may lie inside its true surface, at the middle of
+each facet (a chord c sags c^2 / (8 r) on a radius r). The disc sinks 0.44 mm into the
+default wall at 90 N, 44 um into a ten times stiffer one; facets that sag as much as that
+rock the flat disc from facet to facet, a force ripple at their pitch (50 mm facets on a
+0.66 m column sag 0.48 mm: on a 7.7 times stiffer wall the force was 4.7 N off at each
+edge, the centre of pressure 9.5 mm)."""
+
+
+def chord(radius: float, sag: float = FACET_SAG) -> float:
+    """m: the longest chord of a circle of ``radius`` (m) that sags at most ``sag`` (m)."""
+    return float(np.sqrt(8.0 * radius * sag))
+
+
 @dc.dataclass
 class Piece:
     """One compliant geometry of the wall, posed in W."""
@@ -49,6 +63,14 @@ class Piece:
     depth_scale: float
     """m: the depth at which the pressure reaches E (see the module docstring)."""
     stiffness_factor: float = 1.0
+    resolution_hint: float | None = None
+    """m: Drake's edge length for the piece's volume mesh (None: 50 mm or less, as deep as
+    the pressure field, for a flat piece)."""
+
+    def hint(self) -> float:
+        """m: the resolution hint the piece is registered with."""
+        return min(0.05, self.depth_scale) if self.resolution_hint is None \
+            else self.resolution_hint
 
 
 def _box(wall: Wall, y0, y1, z0, z1, x0=0.0, stiffness_factor=1.0) -> Piece:
@@ -77,9 +99,12 @@ def _flat(wall: Wall) -> list[Piece]:
 
 
 def _cylinder(wall: Wall) -> list[Piece]:
-    """A vertical cylinder whose surface passes through surface_point, convex to the arm."""
+    """A vertical cylinder whose surface passes through surface_point, convex to the arm,
+    meshed so that its facets sag at most ``FACET_SAG``."""
     X_SG = RigidTransform([wall.radius, 0.0, 0.0])
-    return [Piece(Cylinder(wall.radius, wall.height), X_W_surface(wall) @ X_SG, wall.radius)]
+    return [Piece(Cylinder(wall.radius, wall.height), X_W_surface(wall) @ X_SG,
+                  min(wall.radius, wall.height / 2),
+                  resolution_hint=min(0.05, chord(wall.radius)))]
 
 
 SHAPES = {"flat": _flat, "cylinder": _cylinder}
@@ -107,7 +132,7 @@ def add_wall(plant: MultibodyPlant, wall: Wall, contact: Contact) -> list[Geomet
     for i, piece in enumerate(SHAPES[wall.shape](wall)):
         props = ProximityProperties()
         AddCompliantHydroelasticProperties(
-            resolution_hint=min(0.05, piece.depth_scale),
+            resolution_hint=piece.hint(),
             hydroelastic_modulus=contact.pressure_stiffness * piece.stiffness_factor
             * piece.depth_scale, properties=props)
         AddContactMaterial(friction=friction, properties=props)
