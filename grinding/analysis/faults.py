@@ -153,20 +153,20 @@ FAULTS = [
                   "2.5-3.5 s, sliding", _DEAD_ALL, SLIDING, _TILTED,
                   snapshot_error_N=0.7, snapshot_recovery_s=0.0),
     # The approach after the blind spell is the fault-free one: the disc touches the column
-    # at 2.27 s along its centre line, a contact ~20 times softer than the face; the seek's
-    # push raises the 1 N that starts the ramp by 2.424 s and the force lags the ramp by
-    # up to 9.1 N, back within 5 N at 2.626 s (deadline 2.70 s).
+    # at 2.29 s along its centre line, a contact ~20 times softer than the face; the seek's
+    # push raises the 1 N that starts the ramp by 2.342 s and the force lags the ramp by
+    # up to 6.7 N, back within 5 N at 2.496 s (deadline 2.70 s).
     _sensor_fault("curved_approach_radars_all_dead", "1 m column: all four radars dark "
                   "0.7-1.7 s, approaching", _DEAD_ALL, APPROACH, _CURVED,
-                  snapshot_error_N=11.8, snapshot_recovery_s=2.5),
+                  snapshot_error_N=8.7, snapshot_recovery_s=2.33),
     # Blind, the disc's face no longer turns with the column: the centre of pressure drifts
-    # 23 mm off centre (the integral holds) and the force sags to 87.6 N; when the radars
-    # return the disc turns back and the force dips to 82.9 N (3.54 s), back within 5 N at
-    # 3.59 s; 91.2 N at the most after.
+    # 22.5 mm off centre (the integral holds) and the force sags to 88.2 N; when the radars
+    # return the disc turns back and the force dips to 83.9 N (3.54 s), back within 5 N at
+    # 3.57 s; 90.9 N at the most after.
     _sensor_fault("curved_sliding_radars_all_dead", "1 m column: all four radars dark "
                   "2.5-3.5 s, sliding: the orientation holds while the wall's normal turns "
                   "by 0.1 rad", _DEAD_ALL, SLIDING, _CURVED,
-                  snapshot_error_N=9.3, snapshot_recovery_s=1.42),
+                  snapshot_error_N=8.0, snapshot_recovery_s=1.40),
     _sensor_fault("curved_sliding_radar_spikes", "1 m column: radar samples +50 mm with "
                   "probability 0.1, 2.5-3.5 s, sliding", _SPIKES, SLIDING, _CURVED,
                   snapshot_error_N=3.6, snapshot_recovery_s=0.0),
