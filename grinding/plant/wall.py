@@ -45,8 +45,8 @@ FACET_SAG = 2e-5
 each facet (a chord c sags c^2 / (8 r) on a radius r). The disc sinks 0.44 mm into the
 default wall at 90 N, 44 um into a ten times stiffer one; facets that sag as much as that
 rock the flat disc from facet to facet, a force ripple at their pitch (50 mm facets on a
-0.66 m column sag 0.48 mm: on a 7.7 times stiffer wall the force was 4.7 N off at each
-edge, the centre of pressure 9.5 mm)."""
+0.66 m column sag 0.48 mm: on a 7.7 times stiffer wall, a force error of 4.7 N, against
+0.9 N with this sag; docs/design-notes.md, Walls)."""
 
 
 def chord(radius: float, sag: float = FACET_SAG) -> float:
