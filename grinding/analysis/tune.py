@@ -24,11 +24,9 @@ K_Pr = omega^2, K_Dr = 2 omega (eq. 8; omega = ``controller.position_bandwidth``
 multiplies one term that the controller computes within a tick (``Family``), so a family of
 linearizations per wall gives every candidate's model exactly. The wrist admittance enters
 through the zero-order hold of eq. 18, not affinely: its inner PD's bandwidth omega_pd
-(eq. 19) is chosen first, each candidate linearized (``wrist_score``). Neither the
-admittance's stiffness K_i nor its inertia (``feedthrough_gain``) moves the wrist loops'
-margins much on the realistic-sensor contact with the extra sample (smallest scaled margin
--0.1528 for K_i = 20 ... 73 N m/rad; -0.153 / -0.144 at feedthrough 0.78 / 0.95, -0.975 at
-0.1), so they are kept.
+(eq. 19) is chosen first, each candidate linearized (``wrist_score``). The admittance's
+stiffness K_i, inertia (``feedthrough_gain``) and damping zeta_i are kept: they set how far
+and how fast the disc complies to a torque, which the margins do not measure.
 """
 
 from __future__ import annotations
