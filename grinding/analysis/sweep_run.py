@@ -88,7 +88,8 @@ def executor(workers: int | None = None, scheduler: str | None = None):
         raise SweepError(f"--scheduler {scheduler!r}: cannot connect ({message})") from None
     try:
         n = len(client.scheduler_info(n_workers=-1)["workers"])
-        yield client.get_executor(pure=False), f"Dask cluster {scheduler}, {n} workers"
+        yield (client.get_executor(pure=False),
+               f"Dask cluster {scheduler}, {n} worker{'s' * (n != 1)}")
     finally:
         client.close()
 

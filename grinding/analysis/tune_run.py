@@ -227,7 +227,7 @@ def tune(scenario: Scenario, out, stiffness=(0.1, 100.0), curvature=None, worker
     walls = [(s, c) for s in factors for c in curvatures]
     yamls = [yaml_dump_typed(wall(base, s, c)) for s, c in walls]
     with executor(workers, scheduler) as (pool, description):
-        say(f"{len(walls)} walls, on {description}")
+        say(f"{len(walls)} wall{'s' * (len(walls) != 1)}, on {description}")
         lins = Linearizations(pool, out / "linearizations", say)
         gain, wrist_scores = choose_wrist(lins, yamls, start, period)
         say(f"wrist omega_pd {gain:.4g} rad/s (the scenario's {start['omega_pd']:.4g})")
