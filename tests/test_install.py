@@ -134,11 +134,15 @@ def test_shipped_scenarios_by_name_from_the_installed_package(installed):
 
 def test_every_package_is_in_the_package_list():
     # pyproject.toml lists the packages (a find would miss the mapped grinding.urdf):
-    # each folder of grinding/ with an __init__.py, and urdf/ as grinding.urdf.
+    # each folder of grinding/ with an __init__.py, the scenarios' data folders, and urdf/
+    # as grinding.urdf.
     config = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
     folders = {".".join(path.parent.relative_to(ROOT).parts)
                for path in (ROOT / "grinding").rglob("__init__.py")}
-    assert set(config["packages"]) == folders | {"grinding.urdf"}
+    scenarios = ROOT / "grinding" / "scenarios"
+    data = {".".join(path.relative_to(ROOT).parts)
+            for path in [scenarios, *scenarios.rglob("*")] if path.is_dir()}
+    assert set(config["packages"]) == folders | data | {"grinding.urdf"}
     assert config["package-dir"] == {"grinding.urdf": "urdf"}
     assert (ROOT / "urdf" / "package.xml").is_file()
 
