@@ -11,11 +11,14 @@ from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
 from pydrake.multibody.tree import SpatialInertia
 from pydrake.systems.framework import DiagramBuilder
 
+from grinding.model.robot import disc_radius
 from grinding.plant.wall import X_W_surface, add_wall, chord
 from grinding.scenario import Scenario
 
-DISC_RADIUS, DISC_LENGTH = 0.09, 0.02
-"""m: a flat disc of the tool's size (its 5 mm tessellation is not what is tested)."""
+DISC_RADIUS = disc_radius()
+"""m: a rigid flat disc of the tool's radius (from its model) presses the wall."""
+DISC_LENGTH = 0.02
+"""m: the test disc's thickness (any: only its face touches)."""
 
 
 def _wall_and_disc(wall, contact):

@@ -3,12 +3,13 @@ and its outputs.
 
 Each wall of the range is the scenario with ``contact.pressure_stiffness`` times a factor
 (and, with a curvature range, a vertical column of radius 1 / curvature, the controller told
-that curvature as the most convex wall to expect, as the robustness sweep tells each case). A task (``linearize_task``, on a worker of
-``grinding.analysis.sweep_run.executor``) settles the wall's contact once per worker process
-(``grinding.analysis.margins.settle``), puts a candidate's gains on it and linearizes it with
-one extra F/T sample. Every linearization is kept in ``DIR/linearizations`` as it arrives:
-run again on the same folder, the tune reuses them (the search itself, from them, takes
-seconds) and the validation runs already in ``DIR/validation.csv``.
+that curvature as the most convex wall to expect, as the robustness sweep tells each case).
+A task (``linearize_task``, on a worker of ``grinding.analysis.sweep_run.executor``) settles
+the wall's contact once per worker process (``grinding.analysis.margins.settle``), puts a
+candidate's gains on it and linearizes it with one extra F/T sample. Every linearization is
+kept in ``DIR/linearizations`` as it arrives: run again on the same folder, the tune reuses
+them (the search itself, from them, takes seconds) and the validation runs already in
+``DIR/validation.csv``.
 
 Stages: the wrist's inner PD (``choose_wrist``: scipy's bounded scalar search for the
 largest ``tune.wrist_score``), one linearization per wall per candidate; then, at that

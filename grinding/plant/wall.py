@@ -4,9 +4,9 @@ An analytic shape is a function ``wall -> [Piece]`` of compliant geometries; Dra
 pressure field inside a compliant shape rises as ``E * depth / depth_scale`` (half the
 box's smallest side; the smaller of the cylinder's radius and half its length), so
 ``E = pressure_stiffness * stiffness_factor * depth_scale`` gives every piece the same
-pressure per metre of penetration (measured: tests/test_wall.py). Adding a shape is one function in ``SHAPES``. The flat
-wall can carry one feature at ``feature_y`` along its surface (a hole, a step, its edge, or
-a change of stiffness), built from several boxes.
+pressure per metre of penetration (measured: tests/test_wall.py). Adding a shape is one
+function in ``SHAPES``. The flat wall can carry one feature at ``feature_y`` along its
+surface (a hole, a step, its edge, or a change of stiffness), built from several boxes.
 
 A ``mesh`` wall is a rigid hydroelastic surface mesh (any OBJ, open or closed) and the
 compliance moves into the disc's backing pad (``grinding.plant.world``): no volume mesh to
