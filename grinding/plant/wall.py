@@ -62,15 +62,9 @@ class Piece:
     X_WG: RigidTransform
     depth_scale: float
     """m: the depth at which the pressure reaches E (see the module docstring)."""
+    resolution_hint: float
+    """m: Drake's edge length for the piece's volume mesh."""
     stiffness_factor: float = 1.0
-    resolution_hint: float | None = None
-    """m: Drake's edge length for the piece's volume mesh (None: 50 mm or less, as deep as
-    the pressure field, for a flat piece)."""
-
-    def hint(self) -> float:
-        """m: the resolution hint the piece is registered with."""
-        return min(0.05, self.depth_scale) if self.resolution_hint is None \
-            else self.resolution_hint
 
 
 def _box(wall: Wall, y0, y1, z0, z1, x0=0.0, stiffness_factor=1.0) -> Piece:
@@ -78,7 +72,9 @@ def _box(wall: Wall, y0, y1, z0, z1, x0=0.0, stiffness_factor=1.0) -> Piece:
     t = wall.thickness
     size = (t, y1 - y0, z1 - z0)
     X_SG = RigidTransform([x0 + t / 2, (y0 + y1) / 2, (z0 + z1) / 2])
-    return Piece(Box(*size), X_W_surface(wall) @ X_SG, min(size) / 2, stiffness_factor)
+    depth = min(size) / 2
+    # A flat piece: 50 mm or less, as deep as its pressure field.
+    return Piece(Box(*size), X_W_surface(wall) @ X_SG, depth, min(0.05, depth), stiffness_factor)
 
 
 def _flat(wall: Wall) -> list[Piece]:
@@ -103,8 +99,7 @@ def _cylinder(wall: Wall) -> list[Piece]:
     meshed so that its facets sag at most ``FACET_SAG``."""
     X_SG = RigidTransform([wall.radius, 0.0, 0.0])
     return [Piece(Cylinder(wall.radius, wall.height), X_W_surface(wall) @ X_SG,
-                  min(wall.radius, wall.height / 2),
-                  resolution_hint=min(0.05, chord(wall.radius)))]
+                  min(wall.radius, wall.height / 2), min(0.05, chord(wall.radius)))]
 
 
 SHAPES = {"flat": _flat, "cylinder": _cylinder}
@@ -132,7 +127,7 @@ def add_wall(plant: MultibodyPlant, wall: Wall, contact: Contact) -> list[Geomet
     for i, piece in enumerate(SHAPES[wall.shape](wall)):
         props = ProximityProperties()
         AddCompliantHydroelasticProperties(
-            resolution_hint=piece.hint(),
+            resolution_hint=piece.resolution_hint,
             hydroelastic_modulus=contact.pressure_stiffness * piece.stiffness_factor
             * piece.depth_scale, properties=props)
         AddContactMaterial(friction=friction, properties=props)
