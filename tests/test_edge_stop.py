@@ -30,8 +30,9 @@ def tool(y):
 class Rig:
     """The block sliding along +y at 0.1 m/s in contact, the reference at y = 0.019 m."""
 
-    def __init__(self):
-        self.block = EdgeStop(SETBACK, YZ, R, dark_s=DARK_S, bandwidth=W, control_period_s=H)
+    def __init__(self, overhang=0.0):
+        self.block = EdgeStop(SETBACK, YZ, R, dark_s=DARK_S, bandwidth=W, control_period_s=H,
+                              overhang=overhang)
         self.context = self.block.CreateDefaultContext()
         self.t = 0.0
         self.set(ranges=WALL, arm_state=tool(0.014), t_impact=[1.0], r_d=[0.0, 0.019, 0.0],
@@ -118,6 +119,23 @@ def test_on_a_known_edge_a_steady_reference_stops_on_it():
     assert ys[-1] == pytest.approx(0.009, abs=2e-4)
 
 
+def test_an_overhang_lets_the_disc_that_far_over_the_edge():
+    # The edge at y = 0.099 m, the disc allowed 16 mm over it: the tcp at most 0.099 - 0.09
+    # + 0.016 = 0.025 m along +y; the plan stopped at 0.019 m ends where it is (c* = 0 once
+    # the look ahead of its 0.1 m/s at the edge's finding has gone).
+    rig = Rig(overhang=0.016)
+    rig.edge_after_the_leading_radars_go_dark()
+    np.testing.assert_allclose(rig.out("edge"), [0.0, 1.0, 0.0, 0.025], atol=1e-15)
+    rig.step(3000, ranges=WALL, arm_state=tool(0.019), dr_d=[0.0, 0.0, 0.0])
+    np.testing.assert_allclose(rig.out("r_d"), [0.0, 0.019, 0.0], atol=1e-6)
+    # Asked on to 0.2 m at 0.1 m/s, the reference stops on the limit (as without one).
+    ys = []
+    for k in range(3000):
+        rig.step(r_d=[0.0, -0.1 + 0.1 * k * H, 0.0], dr_d=[0.0, 0.1, 0.0])
+        ys.append(rig.out("r_d")[1])
+    assert max(ys) <= 0.025 + 2e-4 and ys[-1] == pytest.approx(0.025, abs=2e-4)
+
+
 def test_back_on_the_wall_the_reference_is_its_own_again():
     # The plan turns back (-y): once the reference is 0.2 m inside, c* = 0 and c decays to 0.
     rig = Rig()
@@ -152,7 +170,8 @@ def test_no_edge_from_what_is_not_one(case):
 
 @pytest.mark.parametrize("argument, value", [("disc_radius", 0.0), ("dark_s", -1.0),
                                              ("bandwidth", math.nan),
-                                             ("control_period_s", 0.0)])
+                                             ("control_period_s", 0.0), ("overhang", -0.001),
+                                             ("overhang", R)])
 def test_bad_arguments_are_refused_by_name(argument, value):
     kwargs = dict(disc_radius=R, dark_s=DARK_S, bandwidth=W, control_period_s=H)
     kwargs[argument] = value

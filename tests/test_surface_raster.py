@@ -6,7 +6,8 @@ import pytest
 
 from grinding.planning.height_map import Grid, HeightMap
 from grinding.scenario import Area, Task
-from grinding.planning.surface_raster import across, patch, plan, spacing
+from grinding.planning.surface_raster import (across, edge_depth, edge_overhang, patch, plan,
+                                              spacing)
 
 R, F, K = 0.09, 90.0, 8e6  # the disc's radius (m), the force (N), the pad (Pa/m)
 
@@ -30,6 +31,34 @@ def test_one_pass_removes_3d_over_pi_under_its_centre():
     yb, depth = across(x, y, p, omega=omega, feed=v, preston_k=k_p)
     assert np.interp(0.0, yb, depth) == pytest.approx(3 * d / np.pi, rel=0.02)
     assert np.sum(depth) * 0.002 == pytest.approx(2 * R * d, rel=0.02)
+
+
+def test_the_edge_line_gets_what_the_supported_chord_removes():
+    # The disc hanging o over an edge at y = R - o from its centre, the force spread evenly
+    # over the part on the wall (counted on a 0.1 mm grid): the depth on the edge's line is
+    # k_p p omega / v times the sum of sqrt(x^2 + y^2) dx along the chord there. With the
+    # rim on the edge the chord is a point: nothing.
+    omega, v, k_p = 600.0, 0.1, 1e-12
+    process = dict(force=F, radius=R, omega=omega, feed=v, preston_k=k_p)
+    s = np.arange(-R + 5e-5, R, 1e-4)
+    X, Y = np.meshgrid(s, s, indexing="ij")
+    for o in (0.005, 0.016, 0.03):
+        supported = np.sum((X**2 + Y**2 <= R**2) & (Y <= R - o)) * 1e-8
+        c = np.sqrt(R**2 - (R - o) ** 2)
+        x = np.arange(-c + 5e-6, c, 1e-5)
+        expected = k_p * F / supported * omega / v * np.sum(np.hypot(x, R - o)) * 1e-5
+        assert edge_depth(o, **process) == pytest.approx(expected, rel=2e-3)
+    assert edge_depth(0.0, **process) == 0.0
+    # The least overhang for 1 mm at the paper's process (d = 1 mm of eq. 24, a pass's
+    # centre line gets 3 d / pi): within 0.1 mm, and none for what any pass removes.
+    d, omega = 1e-3, 558.0
+    x, y, p = patch((0.0, 0.0, 0.0), F, K, R)
+    process.update(omega=omega, preston_k=3 * v * d / (np.pi * omega * R**2) / p[0])
+    o = edge_overhang(1e-3, **process)
+    assert edge_depth(o, **process) >= 1e-3 > edge_depth(o - 1e-4, **process)
+    assert 0.01 < o < 0.02
+    assert edge_overhang(1e-6, **process) < 1e-3
+    assert edge_overhang(1.0, **process) == R / 2  # out of reach: half the radius at most
 
 
 def test_spacing_is_the_widest_at_which_neighbours_reach_the_target():

@@ -28,6 +28,7 @@ from grinding.model.gains import gains_from_bandwidth
 from grinding.model.operating_point import OperatingPoint, as_operating_point
 from grinding.planning import raster, scan
 from grinding.planning.height_map import Grid
+from grinding.planning.surface_raster import edge_overhang
 from grinding.plant.removal_map import preston_coefficient
 from grinding.systems.estimation.centre_of_pressure import CentreOfPressure
 from grinding.systems.estimation.joint_state_observer import JointStateObserver
@@ -281,29 +282,30 @@ def add_estimators(builder: DiagramBuilder, op: OperatingPoint, add) -> None:
 def add_motion(builder: DiagramBuilder, op: OperatingPoint, add) -> None:
     """The path (the trajectory generator; with an area planned on the map, the planner),
     the plan's clock, the edge stop (the reference kept on the wall the radars have seen,
-    pulled back at the task's a_max / v_max), the tcp's direct kinematics and the position
+    pulled back at the task's a_max / v_max, the disc hanging over an edge as far as a pass
+    along it needs to grind the edge's line to the task's target depth), the tcp's direct kinematics and the position
     loop (eq. 8, critically damped at ``controller.position_bandwidth``)."""
     s = op.scenario
     c, task, period = s.controller, s.task, s.controller.control_period
     add("trajectory_generator", make_trajectory(op))
     add("plan_clock", PlanClock(task.force, c.plan_clock.band, c.plan_clock.settle_s,
                                 c.plan_clock.max_wait_s, control_period_s=period))
+    R, d = op.disc_radius, s.disturbance
+    preston_k = preston_coefficient(task.force, task.v_max, d.omega_0, R, d.depth_of_cut)
     if mapped(op):
-        R = op.disc_radius
-        d = s.disturbance
         add("surface_planner", SurfacePlanner(
             task, map_grid(op), radius=R, stiffness=op.nominal_stiffness / (np.pi * R**2),
-            omega=d.omega_0, preston_k=preston_coefficient(task.force, task.v_max, d.omega_0,
-                                                           R, d.depth_of_cut),
-            radar_uv=radar_uv(op), stand_off=float(raster.normal(task.area, op.p_start)
-                                                   @ (np.asarray(task.area.origin)
-                                                      - op.p_start)),
+            omega=d.omega_0, preston_k=preston_k, radar_uv=radar_uv(op),
+            stand_off=float(raster.normal(task.area, op.p_start)
+                            @ (np.asarray(task.area.origin) - op.p_start)),
             control_period_s=period))
     add("edge_stop", EdgeStop(
-        op.radar_setback, op.radar_yz, op.disc_radius,
+        op.radar_setback, op.radar_yz, R,
         dark_s=c.edge_stop.dark_samples * s.sensors.radars.sample_period,
         bandwidth=task.a_max / task.v_max, control_period_s=period,
-        max_range=s.sensors.radars.max_range))
+        max_range=s.sensors.radars.max_range,
+        overhang=edge_overhang(task.target_depth, force=task.force, radius=R,
+                               omega=d.omega_0, feed=task.v_max, preston_k=preston_k)))
     add("direct_kinematics", ToolKinematics())
     K_Pr, K_Dr = gains_from_bandwidth(op.scenario.controller.position_bandwidth)
     add("position_control_loop", PositionLoop(K_Pr, K_Dr))

@@ -78,6 +78,37 @@ def spacing(y, depth, target: float, coverage: float = 1.0, cell: float = 0.002)
     return best
 
 
+def edge_depth(overhang: float, *, force: float, radius: float, omega: float, feed: float,
+               preston_k: float) -> float:
+    """m: Preston's depth (as ``across``) on the line of a straight outside edge that a pass
+    along it leaves when the flat disc hangs ``overhang`` (m, in [0, radius)) over it, the
+    force spread evenly over the part still on the wall (a flat pad on a flat face). With
+    a = R - overhang the disc's centre behind the edge and c = sqrt(R^2 - a^2) the half
+    chord on it: d = k_p p omega / v * (c R + a^2 ln((c + R) / a)) (the integral of
+    sqrt(x^2 + a^2) over the chord), p = F / (pi R^2 - R^2 acos(a / R) + a c)."""
+    a = radius - overhang
+    c = np.sqrt(radius**2 - a * a)
+    supported = np.pi * radius**2 - radius**2 * np.arccos(a / radius) + a * c
+    chord = c * radius + a * a * np.log((c + radius) / a)
+    return preston_k * force / supported * omega / feed * chord
+
+
+def edge_overhang(target: float, **process) -> float:
+    """m: the least overhang past a straight outside edge at which a pass along it removes
+    ``target`` (m) on the edge's line (``edge_depth``, ``process`` its keywords), within
+    0.1 mm; at most half the disc's radius (the force's centre then 15 mm behind the
+    disc's, the wrist still holding it flat). With the disc's rim on the edge that line
+    gets nothing; on the flat wall the 1 mm target asks 16 mm."""
+    radius = process["radius"]
+    lo, hi = 0.0, radius / 2
+    if edge_depth(hi, **process) <= target:
+        return hi
+    while hi - lo > 1e-4:  # the depth grows with the overhang: bisect
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if edge_depth(mid, **process) < target else (lo, mid)
+    return hi
+
+
 @dc.dataclass(frozen=True)
 class SurfacePlan:
     """The plan made on the map, as the trajectory runs it: ``legs``, each a polyline of

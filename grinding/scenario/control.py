@@ -75,7 +75,10 @@ class PlanClock:
 class EdgeStop:
     """How the slide stops at the wall's edge (``grinding.systems.planning.edge_stop``): a
     leading radar dark in contact, two others seeing the wall, is the edge; the reference is
-    pulled back so the disc stays on the wall the radars have seen."""
+    pulled back so the disc stays on the wall the radars have seen, hanging over its edge as
+    far as a pass along it needs to grind the edge's line to ``task.target_depth`` at the
+    task's force and feed (``grinding.planning.surface_raster.edge_overhang``: 15.8 mm for
+    the default task's 1 mm)."""
 
     dark_samples: int = 3
     """Radar samples (``sensors.radars.sample_period``) a leading radar must stay dark: a

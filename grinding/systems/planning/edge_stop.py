@@ -45,8 +45,8 @@ class EdgeStop(LeafSystem):
     reference. Outputs: the reference pulled back by c along the edge's outward direction
     u, r_d - c u, dr_d - c' u, ddr_d - c'' u (the input itself, bit for bit, until an edge is
     seen); ``edge`` (4): the edge as a line in the wall, its outward direction u (3, unit, in
-    W; zeros before any edge) and the tcp's farthest allowed position along it, u . e - R (m;
-    NaN before any edge); state.
+    W; zeros before any edge) and the tcp's farthest allowed position along it, u . e - R + o
+    (m; NaN before any edge); state.
 
     **The edge.** The disc slides in contact (``t_impact`` finite) along the reference's
     velocity in the disc's plane, v = (I - x_T x_T^T) dr_d. A radar leads when its origin
@@ -57,9 +57,11 @@ class EdgeStop(LeafSystem):
     p_WT + R_WT (o_i + r_i x), normal to u = v / |v| in the wall. The wall does not move: the
     edge is kept (the latest one seen replaces it).
 
-    **The pull-back.** The disc (radius ``disc_radius`` R) stays on the wall seen when its
-    centre is no farther than u . e - R along u. The reference's excess, taken 2 / w ahead
-    on it, c* = max(0, u . (r_d + (2 / w) dr_d) - (u . e - R)), is taken off through a
+    **The pull-back.** The disc (radius ``disc_radius`` R) stays on the wall seen, hanging at
+    most ``overhang`` o over its edge, when its centre is no farther than u . e - R + o along
+    u (o > 0 grinds right up to the edge: with the rim on it, the edge's line gets nothing,
+    ``grinding.planning.surface_raster.edge_overhang``). The reference's excess, taken 2 / w
+    ahead on it, c* = max(0, u . (r_d + (2 / w) dr_d) - (u . e - R + o)), is taken off through a
     critically damped second order at ``bandwidth`` w (c'' = w^2 (c* - c) - 2 w c';
     semi-implicit Euler at the control period), so the reference stays smooth when the edge
     is found with the disc already past it (found ``dark_s`` late, while moving). The look
@@ -73,24 +75,27 @@ class EdgeStop(LeafSystem):
     the edge (e, u); the pull-back (c, c').
 
     Arguments: ``setback`` (m, >= 0) and ``radar_yz`` (4x2, m): the radars' origins in T
-    (``grinding.model.robot.radar_geometry``); ``disc_radius`` (m, > 0); ``dark_s`` (s, > 0);
+    (``grinding.model.robot.radar_geometry``); ``disc_radius`` (m, > 0); ``overhang`` (m, in
+    [0, disc_radius)); ``dark_s`` (s, > 0);
     ``bandwidth`` (rad/s, > 0); ``control_period_s`` (s, > 0); ``min_range``, ``max_range``
     (m, 0 < min_range < max_range): the readings a radar can give.
     """
 
     def __init__(self, setback, radar_yz, disc_radius, dark_s, bandwidth,
-                 control_period_s=1e-3, min_range=MIN_RANGE, max_range=1.0):
+                 control_period_s=1e-3, min_range=MIN_RANGE, max_range=1.0, overhang=0.0):
         super().__init__()
         setback, yz = radar_mounts(setback, radar_yz)
         self._o_T = np.c_[np.full(4, -setback), yz]
-        self._R = number(disc_radius, "disc_radius", above=0.0, unit="m")
+        R = number(disc_radius, "disc_radius", above=0.0, unit="m")
+        # m: how far behind the edge the disc's centre stops, R - o
+        self._behind = R - number(overhang, "overhang", minimum=0.0, below=R, unit="m")
         self._dark_s = number(dark_s, "dark_s", above=0.0, unit="s")
         self._w = number(bandwidth, "bandwidth", above=0.0, unit="rad/s")
         self._h = number(control_period_s, "control_period_s", above=0.0, unit="s")
         self._min = number(min_range, "min_range", above=0.0, unit="m")
         self._max = number(max_range, "max_range", above=self._min, unit="m")
-        self._constants = np.r_[self._R, self._dark_s, self._w, self._h, self._min, self._max,
-                                self._o_T.ravel()]
+        self._constants = np.r_[self._behind, self._dark_s, self._w, self._h, self._min,
+                                self._max, self._o_T.ravel()]
         self._ranges = self.DeclareVectorInputPort("ranges", 4)
         self._arm = self.DeclareAbstractInputPort(
             "arm_state", AbstractValue.Make(ArmState(np.zeros(6), np.zeros(6))))
@@ -120,13 +125,14 @@ class EdgeStop(LeafSystem):
         e_u = context.get_discrete_state(self._edge).get_value()
         # (a kernel called every period, so no first compilation waits for the first edge)
         pull = _pull_acceleration(e_u, self._ref[0].Eval(context), self._ref[1].Eval(context),
-                                  c, dc, self._w, self._R)
+                                  c, dc, self._w, self._behind)
         return reference - pull * e_u[3:] if pull else reference
 
     def _edge_output(self, context, out):
         e_u = context.get_discrete_state(self._edge).get_value()
         u = e_u[3:]
-        out.SetFromVector(np.r_[u, u @ e_u[:3] - self._R if math.isfinite(e_u[0]) else math.nan])
+        out.SetFromVector(np.r_[u, u @ e_u[:3] - self._behind if math.isfinite(e_u[0])
+                                else math.nan])
 
     def _update(self, context, discrete_state):
         # discrete_state enters holding the current state (Drake's); the kernel updates it.
@@ -141,7 +147,8 @@ class EdgeStop(LeafSystem):
 @kernel
 def _excess(e_u, r_d, dr_d, w, R):
     """m: c*, how far the disc centre ``2 / w`` ahead on the reference, r_d + (2 / w) dr_d,
-    lies past u . e - R along the edge ``e_u`` = (e, u) (finite) (0 if not)."""
+    lies past u . e - R along the edge ``e_u`` = (e, u) (finite) (0 if not); R here is the
+    disc's radius less its overhang."""
     lead = 2.0 / w
     along = 0.0
     for j in range(3):
@@ -161,9 +168,9 @@ def _update(radars, e_u, pull, ranges, finite, a, t_impact, r_d, dr_d, constants
     """One period, in place on the state (the class's docstring): ``radars`` [last return
     points (4x3, m in W), dark time (4, s)], the edge ``e_u`` (6), the pull-back ``pull``
     (c, c') from the readings ``ranges`` (4, m), the ArmState's terms ``a`` (used if
-    ``finite``), ``t_impact`` (s), the reference r_d, dr_d (3 each, W). constants: [disc
-    radius R, dark_s, bandwidth w, period h, min_range, max_range, the radars' origins o_T
-    (4x3, m, row-major)]."""
+    ``finite``), ``t_impact`` (s), the reference r_d, dr_d (3 each, W). constants: [the
+    disc's radius less the overhang R - o, dark_s, bandwidth w, period h, min_range,
+    max_range, the radars' origins o_T (4x3, m, row-major)]."""
     R, dark_s, w, h, low, high = constants[:6]
     o_T = constants[6:18].reshape(4, 3)
     returns = np.empty(4, np.bool_)
