@@ -160,6 +160,25 @@ def test_by_an_edge_the_approach_is_where_three_radars_see_the_wall():
     assert firsts[0] - firsts[-1] == pytest.approx(0.18)  # the far edge first
 
 
+def test_over_an_edges_round_the_disc_keeps_the_face_s_normal():
+    # The wall turns away round a 10 mm arris at b = 0: h = r - sqrt(r^2 - (r - b)^2) for
+    # 0 <= b < r, nothing past it. The footprint of the pass on the edge, half the disc
+    # over it, fits the round's slope at its centre (22.5 deg); the disc stands on the
+    # face: every pass keeps the face's normal.
+    r = 0.01
+    round_ = lambda a, b: np.where(b >= r, 0.0, r - np.sqrt(np.clip(
+        r * r - (r - b) ** 2, 0.0, None))) + np.where(b >= 0.0, 0.0, np.nan)
+    m = scanned(round_, lines=np.arange(-0.09, 0.2701, 0.015))
+    g = m.grid
+    o = np.asarray(AREA.origin) - g.corner_W
+    edge = m.footprint(o @ g.u_W + 0.15, o @ g.v_W, R)
+    assert edge[3] < 1 and np.degrees(np.arccos(edge[1][0])) > 20.0
+    passes = passes_of(planned(m)[1])
+    assert min(abs((points[0] - np.asarray(AREA.origin)) @ DOWN) for points, _ in passes) < 1e-9
+    for _, normals in passes:
+        np.testing.assert_allclose(normals, [[1.0, 0, 0]] * len(normals), atol=1e-6)
+
+
 def test_a_frame_behind_an_opening_is_not_the_surface_under_the_disc():
     # Past b = 0 the radars see a window's frame 150 mm behind the wall: the footprints on
     # the edge fit the wall alone (height, normal), and the approach avoids the edge.

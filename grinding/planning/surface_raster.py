@@ -145,11 +145,11 @@ def plan(height_map: HeightMap, task, *, radius: float, stiffness: float, omega:
     """The passes over ``task.area`` on the map, as a ``SurfacePlan``: every ``step`` along
     u from ``task.overlap`` before the area to as far past it, the tcp on the surface under
     the disc (the footprint's height) pushed ``task.approach_depth`` into it along the map's
-    normal, the disc's normal from the footprint; passes spread evenly from edge to edge
-    (``pass_offsets_on_map``: the spacing the predicted patch asks for
-    ``task.coverage_target`` of the area at ``task.target_depth``, ``spacing``, where the
-    map saw the disc's whole footprint, ``HeightMap.footprint``'s eight sectors), run as a boustrophedon with the step-overs
-    on the surface between them; the approach from ``stand_off`` (m) along the first
+    normal, the disc's normal from the footprint where it spans the disc; passes spread
+    evenly from edge to edge (``pass_offsets_on_map``: the spacing the predicted patch asks
+    for ``task.coverage_target`` of the area at ``task.target_depth``, ``spacing``, where
+    the map saw the disc's whole footprint, ``HeightMap.footprint``'s eight sectors), run
+    as a boustrophedon with the step-overs on the surface between them; the approach from ``stand_off`` (m) along the first
     point's normal, at the corner of the raster where at least three radars (``radar_uv``,
     k x 2, m along and across from the tcp) see the surface near the disc (``sees_wall``);
     at the first corner if none does. A point where the map saw too little keeps the
@@ -203,14 +203,16 @@ def plan(height_map: HeightMap, task, *, radius: float, stiffness: float, omega:
 def _on_surface(g, footprint, a0, b0, along, across_b):
     """(points (k, 3), normals (k, 3)): the footprints' heights and normals at every
     (a, b) of ``along`` x ``across_b`` (one of them a single value), in order; where the
-    map saw too little, the previous point's (the first: on the plane, the map's normal)."""
+    map saw too little, the previous point's (the first: on the plane, the map's normal).
+    The normal only from a footprint that spans the disc: a disc over an edge stands on the
+    face behind it, and the fit's slope at its centre is the edge's round."""
     h, n = 0.0, g.n_W
     points, normals = [], []
     for a in along:
         for b in across_b:
             seen = footprint(a, b)
             if seen is not None:
-                h, n = seen[0], seen[1]
+                h, n = seen[0], seen[1] if seen[3] == 1.0 else n
             points.append(g.point(a0 + a, b0 + b, h))
             normals.append(n)
     return np.array(points), np.array(normals)
