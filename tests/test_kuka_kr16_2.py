@@ -37,8 +37,9 @@ def _run(wall):
     return _RUNS[wall]
 
 
-@pytest.mark.parametrize("wall", WALLS)
-def test_the_papers_bounds_on_the_kuka(wall):
+@pytest.mark.parametrize("wall", [
+    pytest.param(w, marks=pytest.mark.xdist_group(f"kuka {w}")) for w in WALLS])
+def test_the_papers_bounds_on_the_kuka(wall):  # each wall its own group: its own run
     run, m = _run(wall)
     assert run.failure is None
     assert m["steady_window_s"] >= 1.0

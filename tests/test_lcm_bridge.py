@@ -164,6 +164,7 @@ def _gravity(q):
     return model.CalcInverseDynamics(context, np.zeros(6), forces)
 
 
+@pytest.mark.xdist_group("lcm robot killed")  # processes of its own
 def test_c_robot_killed_mid_contact_the_controller_holds_within_10_ms(tmp_path):
     end = 1.6  # progress every 0.16 s: the robot dies at 1.44 s, in contact since ~1.35 s
     with processes(tmp_path, end, PEER) as (robot, control):
@@ -186,6 +187,7 @@ def test_c_robot_killed_mid_contact_the_controller_holds_within_10_ms(tmp_path):
                                                                  (len(t) - i, 1)), atol=1e-9)
 
 
+@pytest.mark.xdist_group("lcm controller killed")  # processes of its own
 def test_d_controller_killed_mid_contact_the_arm_goes_limp(tmp_path):
     end = 1.9  # progress every 0.19 s: the controller dies at 1.52 s, the ramp at ~45 N
     with processes(tmp_path, end, PEER) as (robot, control):
@@ -211,6 +213,7 @@ it, against the few milliseconds of a core each side needs: a machine that other
 share (and whose scheduler leaves a process waiting tens of ms) still keeps it."""
 
 
+@pytest.mark.xdist_group("lcm live")  # processes of its own
 def test_e_live_at_a_slow_shared_clock_no_trip_and_no_late_command(tmp_path):
     scenario = tmp_path / "slow_clock.yaml"
     scenario.write_text(f"bridge:\n  real_time_rate: {SLOW_CLOCK}\n")

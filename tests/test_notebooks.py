@@ -124,7 +124,9 @@ def _outputs(nb):
     return [out for cell in nb.cells if cell.cell_type == "code" for out in cell.outputs]
 
 
-@pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
+@pytest.mark.parametrize("path", [
+    pytest.param(p, id=p.stem, marks=pytest.mark.xdist_group(f"notebook {p.stem}"))
+    for p in NOTEBOOKS])  # each its own group: the workers share them out
 def test_notebook_runs(path, kernel_name):
     assert path.name in CHECKS, f"add a check for {path.name} to CHECKS"
     nb = _shortened(path)

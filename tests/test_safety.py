@@ -27,6 +27,7 @@ def _run(text, end_time):
     return run, compute_metrics(run)
 
 
+@pytest.mark.xdist_group("safety ceiling")  # a run of its own
 def test_ceiling_holds_the_limit_when_the_sensor_under_reads():
     # F_x of the sensor + 60 N: the measured normal force reads 60 N low from 2.5 s on,
     # and the force loop pushes harder; F_cmd <= 135 - 9 N keeps the true force down.
@@ -40,6 +41,7 @@ def test_ceiling_holds_the_limit_when_the_sensor_under_reads():
     assert limits["safety_actions"]["torque_clipped"]["duration_s"] == 0.0
 
 
+@pytest.mark.xdist_group("safety reflex")  # a run of its own
 def test_reflex_holds_a_limit_at_the_task_force():
     # limit = 1.0 x 90 N, trip level 81 N: the force loop asks for 90 N, the limiter
     # holds the true force at the trip level and below the limit after the impact window.
@@ -52,6 +54,7 @@ def test_reflex_holds_a_limit_at_the_task_force():
     assert np.mean(f_normal[last]) == pytest.approx(81.0, abs=2.0)
 
 
+@pytest.mark.xdist_group("safety joint guard")  # a run of its own
 def test_joint_guard_holds_a_narrowed_joint_limit():
     # The path sweeps 0.15 m along the wall, which takes joint 1 to ~0.1 rad; its range
     # is narrowed to +-0.05 rad with a 0.02 rad margin.
