@@ -40,16 +40,15 @@ def patch(kappa, force: float, stiffness: float, radius: float, cell: float = 0.
     x, y = X[on], Y[on]
     k_uu, k_uv, k_vv = kappa
     q = 0.5 * (k_uu * x * x + 2 * k_uv * x * y + k_vv * y * y)
-    area = cell * cell
-
-    def load(delta):
-        return stiffness * np.sum(np.maximum(0.0, delta - q)) * area
-
-    lo, hi = q.min(), q.min() + 1.0  # a metre of sink carries far more than any force
-    for _ in range(100):  # the load grows with the sink: bisect
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if load(mid) < force else (lo, mid)
-    return x, y, stiffness * np.maximum(0.0, 0.5 * (lo + hi) - q)
+    # The load k cell^2 sum max(0, delta - q_i) is piecewise linear in the sink delta: with
+    # the m nearest cells in contact (q sorted) delta = (F / (k cell^2) + sum_{i<m} q_i) / m,
+    # the smallest m for which that delta does not reach the next cell's q_m.
+    ordered = np.sort(q)
+    m = np.arange(1, len(q) + 1)
+    sinks = (force / (stiffness * cell * cell) + np.cumsum(ordered)) / m
+    fits = sinks <= np.r_[ordered[1:], np.inf]
+    delta = sinks[np.argmax(fits)]
+    return x, y, stiffness * np.maximum(0.0, delta - q)
 
 
 def across(x, y, p, *, omega: float, feed: float, preston_k: float, cell: float = 0.002):
