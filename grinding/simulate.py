@@ -9,7 +9,7 @@ import numpy as np
 from pydrake.systems.analysis import Simulator
 
 from grinding.diagram import build_diagram, make_trajectory, read_log
-from grinding.diagram.controller import mapped
+from grinding.diagram.controller import map_grid, mapped
 from grinding.planning import raster
 from grinding.model.operating_point import OperatingPoint, as_operating_point
 from grinding.model.robot import set_arm_positions
@@ -143,6 +143,13 @@ def collect(op: OperatingPoint, built, context, wall_time_s: float, failure=None
     if built.world.HasSubsystemNamed("removal_map"):
         system = built.world.GetSubsystemByName("removal_map")
         removal = system.removal(system.GetMyContextFromRoot(context))
+        if built.controller.HasSubsystemNamed("removal_estimate"):
+            estimate = built.controller.GetSubsystemByName("removal_estimate")
+            grid = map_grid(op)
+            removal.update(
+                estimate_depth=estimate.GetOutputPort("depth").Eval(
+                    estimate.GetMyContextFromRoot(context)).reshape(grid.shape).copy(),
+                estimate_corner_W=grid.corner_W, estimate_cell=grid.cell)
     return Run(op, t, logs, wall_time_s, failure, removal)
 
 

@@ -23,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+from grinding.analysis.removal_check import estimate_metrics
 from grinding.model.robot import joint_names
 from grinding.plant.contact_monitor import SIGNALS
 from grinding.simulate import Run
@@ -341,6 +342,7 @@ def removal_metrics(run: Run, t_contact: float) -> dict:
         "removed_volume_cm3": 1e6 * float(np.sum(depth)) * m["cell"] ** 2,
         "target_depth_mm": 1e3 * m["target_depth"],
         "preston_k_per_Pa": m["preston_k"],
+        **(estimate_metrics(m, run.scenario.task.area) if "estimate_depth" in m else {}),
     }
 
 

@@ -47,6 +47,7 @@ from grinding.systems.paper.trajectory_source import TrajectorySource
 from grinding.systems.paper.wrist_admittance import WristAdmittance
 from grinding.systems.planning.edge_stop import EdgeStop
 from grinding.systems.planning.plan_clock import PlanClock
+from grinding.systems.planning.removal_estimate import RemovalEstimate
 from grinding.systems.planning.surface_planner import SurfacePlanner
 from grinding.systems.safety.force_limiter import ForceLimiter
 from grinding.systems.safety.ft_tare import FtTare
@@ -122,9 +123,13 @@ MAP_LOOPS = (
     ("surface_map.height_map", "surface_planner.height_map"),
     ("trajectory_generator.stage", "surface_planner.stage"),
     ("surface_planner.plan", "trajectory_generator.plan"),
+    ("normal_force_estimator.f_normal", "removal_estimate.normal_force"),
+    ("arm_model.arm_state", "removal_estimate.arm_state"),
+    ("surface_map.height_map", "removal_estimate.height_map"),
 )
 """With an area planned on the map (``task.planner``: map): the surface map from the radars
-and the contact, the planner on it once the scan is over, its plan to the trajectory."""
+and the contact, the planner on it once the scan is over, its plan to the trajectory; the
+removal estimate from the force, the encoders and the map."""
 MAP_CELL = 0.01
 """m: the height map's cells: the disc's footprint (r 90 mm) spans 18 of them, a 0.3 m
 wave 30."""
@@ -293,12 +298,15 @@ def add_motion(builder: DiagramBuilder, op: OperatingPoint, add) -> None:
     R, d = op.disc_radius, s.disturbance
     preston_k = preston_coefficient(task.force, task.v_max, d.omega_0, R, d.depth_of_cut)
     if mapped(op):
+        process = dict(radius=R, stiffness=op.nominal_stiffness / (np.pi * R**2),
+                       omega=d.omega_0, preston_k=preston_k)
         add("surface_planner", SurfacePlanner(
-            task, map_grid(op), radius=R, stiffness=op.nominal_stiffness / (np.pi * R**2),
-            omega=d.omega_0, preston_k=preston_k, radar_uv=radar_uv(op),
+            task, map_grid(op), **process, radar_uv=radar_uv(op),
             stand_off=float(raster.normal(task.area, op.p_start)
                             @ (np.asarray(task.area.origin) - op.p_start)),
             control_period_s=period))
+        add("removal_estimate", RemovalEstimate(
+            map_grid(op), **process, contact_force=c.contact_force_threshold))
     add("edge_stop", EdgeStop(
         op.radar_setback, op.radar_yz, R,
         dark_s=c.edge_stop.dark_samples * s.sensors.radars.sample_period,
