@@ -85,6 +85,7 @@ def test_exponent_without_sign_is_a_float():
     ("task: {overlap: -0.1}", ["task.overlap", "non-negative"]),
     ("task: {pass_spacing: 0.0}", ["task.pass_spacing", "positive"]),
     ("task: {coverage_target: 0.0}", ["task.coverage_target", "(0, 1]"]),
+    ("task: {repass_budget_s: -1.0}", ["task.repass_budget_s", "non-negative"]),
     ("task: {planner: mesh}", ["task.planner", "'map' or 'plane'"]),
     ("task: {scan_speed: 5.0}", ["task.scan_speed", "[0.001, 2] m/s"]),
     ("controller: {plan_clock: {band: -1.0}}", ["controller.plan_clock.band", "positive"]),

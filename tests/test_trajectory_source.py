@@ -10,6 +10,7 @@ phase switches at 0, .2, .5, .7, 2.0, 2.2, 2.5, 2.7 s. With start delay 0.5 s an
 departures 0.5, 3.5, 6.2 s; arrivals 0, 3.2, 6.2, 8.9 s; duration 9.1 s.
 """
 
+import dataclasses as dc
 import math
 
 import numpy as np
@@ -395,3 +396,39 @@ def test_a_paused_plan_asks_for_the_normal_where_it_stands():
     pause.FixValue(context, [0.0])
     simulator.AdvanceTo(context.get_time() + 0.01)
     assert np.linalg.norm(normal.Eval(context) - normal_at((r_d.Eval(context) - q0)[1])) > 1e-3
+
+
+def test_a_plan_that_is_not_final_waits_at_each_round_s_end_for_the_next():
+    # The scan P0 -> P1 (2.7 s), the plan's round 0: the 0.3 m leg from Q0 (a connector
+    # first), not final; at its end the clock waits (stage 3, path_end inf) where the
+    # leg ended; round 1, a straight 0.1 m leg from there along -y, runs next; round 2,
+    # final and empty, ends the path where round 1 left it.
+    q0, length = P1 + [0.0, 0.1, 0.0], 0.3
+    source = TrajectorySource([P0, P1], v_max=V, a_max=A, j_max=J, accepts_plan=True)
+    simulator = Simulator(source)
+    context = simulator.get_mutable_context()
+    for name in ("pause", "hold"):
+        source.GetInputPort(name).FixValue(context, [0.0])
+    plan_port = source.GetInputPort("plan")
+    raster = dc.replace(wave_plan(q0, length, 0.0, 0.0), final=False)
+    plan_port.FixValue(context, raster)
+    r_d, stage, end = (source.GetOutputPort(name) for name in ("r_d", "stage", "path_end"))
+    simulator.AdvanceTo(3.0)
+    assert stage.Eval(context)[0] == 2 and end.Eval(context)[0] == math.inf
+    simulator.AdvanceTo(12.0)  # the connector and the leg: some 6 s
+    q1 = q0 + [0.0, length, 0.0]
+    assert stage.Eval(context)[0] == 3 and end.Eval(context)[0] == math.inf
+    np.testing.assert_allclose(r_d.Eval(context), q1, atol=1e-12)
+    points = q1 + np.outer(np.linspace(0.0, -0.1, 11), [0.0, 1.0, 0.0])
+    plan_port.FixValue(context, SurfacePlan(((points, np.tile([1.0, 0.0, 0.0], (11, 1))),),
+                                            raster.offset_W, round=1, final=False))
+    simulator.AdvanceTo(12.01)
+    assert stage.Eval(context)[0] == 2
+    simulator.AdvanceTo(14.5)  # 0.1 m rest to rest at V, A, J: 1.4 s
+    assert stage.Eval(context)[0] == 3
+    np.testing.assert_allclose(r_d.Eval(context), points[-1], atol=1e-12)
+    plan_port.FixValue(context, SurfacePlan((), raster.offset_W, round=2, final=True))
+    simulator.AdvanceTo(14.6)
+    assert stage.Eval(context)[0] == 2
+    assert 14.5 <= end.Eval(context)[0] <= 14.51  # ended when the final round came
+    np.testing.assert_allclose(r_d.Eval(context), points[-1], atol=1e-12)

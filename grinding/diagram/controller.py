@@ -126,10 +126,11 @@ MAP_LOOPS = (
     ("normal_force_estimator.f_normal", "removal_estimate.normal_force"),
     ("arm_model.arm_state", "removal_estimate.arm_state"),
     ("surface_map.height_map", "removal_estimate.height_map"),
+    ("removal_estimate.depth", "surface_planner.depth"),
 )
 """With an area planned on the map (``task.planner``: map): the surface map from the radars
 and the contact, the planner on it once the scan is over, its plan to the trajectory; the
-removal estimate from the force, the encoders and the map."""
+removal estimate from the force, the encoders and the map, the re-passes planned on it."""
 MAP_CELL = 0.01
 """m: the height map's cells: the disc's footprint (r 90 mm) spans 18 of them, a 0.3 m
 wave 30."""

@@ -115,10 +115,15 @@ class SurfacePlan:
     after the other, each from rest to rest along its polyline (the trajectory source
     interpolates the targets' offsets from the leg's chord along ``offset_W``, the map's
     normal); the first is the approach from stand-off, then the passes and the
-    step-overs between them. No legs: not made yet."""
+    step-overs between them. No legs: not made yet. ``round``: 0 the raster, k the k-th
+    round of re-passes (``grinding.planning.repass``), run after the rounds before it;
+    ``final``: no round follows (False: the trajectory waits at the legs' end for the
+    next)."""
 
     legs: tuple = ()
     offset_W: np.ndarray = dc.field(default_factory=lambda: np.array([1.0, 0.0, 0.0]))
+    round: int = 0
+    final: bool = True
 
     def __deepcopy__(self, memo):
         return self  # not changed once made: a context's copy may share it
@@ -158,13 +163,7 @@ def plan(height_map: HeightMap, task, *, radius: float, stiffness: float, omega:
     a0, b0 = o @ g.u_W, o @ g.v_W
     length, width = np.linalg.norm(task.area.along), np.linalg.norm(task.area.across)
     along = np.arange(-task.overlap, length + task.overlap + step / 2, step)
-    cache = {}
-
-    def footprint(a, b):
-        key = (round(a, 9), round(b, 9))
-        if key not in cache:
-            cache[key] = height_map.footprint(a0 + a, b0 + b, radius)
-        return cache[key]
+    footprint = footprints(height_map, a0, b0, radius)
 
     def asked(b):
         out = []
@@ -182,7 +181,8 @@ def plan(height_map: HeightMap, task, *, radius: float, stiffness: float, omega:
                               radius)
     bs = offsets if corner[1] == 0 else offsets[::-1]
     ends = along if corner[0] == 0 else along[::-1]
-    lines = [_on_surface(g, footprint, a0, b0, ends if k % 2 == 0 else ends[::-1], [b])
+    lines = [on_surface(g, footprint, a0, b0,
+                        [(a, b) for a in (ends if k % 2 == 0 else ends[::-1])])
              for k, b in enumerate(bs)]
     push = task.approach_depth * g.n_W
     legs = []
@@ -193,27 +193,41 @@ def plan(height_map: HeightMap, task, *, radius: float, stiffness: float, omega:
         if k > 0:
             a_turn = ends[-1] if k % 2 == 1 else ends[0]
             across_b = np.arange(bs[k - 1], bs[k], np.sign(bs[k] - bs[k - 1]) * step)
-            turn = _on_surface(g, footprint, a0, b0, [a_turn], np.r_[across_b, bs[k]])
+            turn = on_surface(g, footprint, a0, b0,
+                              [(a_turn, b) for b in np.r_[across_b, bs[k]]])
             legs.append((turn[0] + push, turn[1]))
         legs.append((points + push, normals))
     return SurfacePlan(tuple(legs), g.n_W.copy())
 
 
-def _on_surface(g, footprint, a0, b0, along, across_b):
-    """(points (k, 3), normals (k, 3)): the footprints' heights and normals at every
-    (a, b) of ``along`` x ``across_b`` (one of them a single value), in order; where the
-    map saw too little, the previous point's (the first: on the plane, the map's normal).
-    The normal only from a footprint that spans the disc: a disc over an edge stands on the
-    face behind it, and the fit's slope at its centre is the edge's round."""
+def footprints(height_map: HeightMap, a0: float, b0: float, radius: float):
+    """``footprint(a, b)``: ``HeightMap.footprint`` of a disc of ``radius`` at (a, b) m
+    from the area's origin (at (``a0``, ``b0``) on the grid), each fitted once."""
+    cache = {}
+
+    def footprint(a, b):
+        key = (round(a, 9), round(b, 9))
+        if key not in cache:
+            cache[key] = height_map.footprint(a0 + a, b0 + b, radius)
+        return cache[key]
+
+    return footprint
+
+
+def on_surface(g, footprint, a0, b0, ab):
+    """(points (k, 3), normals (k, 3)): the footprints' heights and normals at the points
+    ``ab`` ((a, b) pairs, m from the area's origin), in order; where the map saw too
+    little, the previous point's (the first: on the plane, the map's normal). The normal
+    only from a footprint that spans the disc: a disc over an edge stands on the face
+    behind it, and the fit's slope at its centre is the edge's round."""
     h, n = 0.0, g.n_W
     points, normals = [], []
-    for a in along:
-        for b in across_b:
-            seen = footprint(a, b)
-            if seen is not None:
-                h, n = seen[0], seen[1] if seen[3] == 1.0 else n
-            points.append(g.point(a0 + a, b0 + b, h))
-            normals.append(n)
+    for a, b in ab:
+        seen = footprint(a, b)
+        if seen is not None:
+            h, n = seen[0], seen[1] if seen[3] == 1.0 else n
+        points.append(g.point(a0 + a, b0 + b, h))
+        normals.append(n)
     return np.array(points), np.array(normals)
 
 

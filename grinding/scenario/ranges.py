@@ -276,6 +276,10 @@ def check_area(t: Task) -> None:
     require(t.planner in ("map", "plane"), "task.planner", t.planner, "'map' or 'plane'")
     require(finite(t.coverage_target) and 0 < t.coverage_target <= 1, "task.coverage_target",
             t.coverage_target, "in (0, 1]")
+    require(t.repass_budget_s is None or (finite(t.repass_budget_s)
+                                          and t.repass_budget_s >= 0),
+            "task.repass_budget_s", t.repass_budget_s,
+            "null (half the raster's time) or a non-negative time, s")
     require(finite(t.scan_speed) and 1e-3 <= t.scan_speed <= 2.0, "task.scan_speed",
             t.scan_speed, "in [0.001, 2] m/s")
     if t.area is None:

@@ -265,6 +265,11 @@ class Task:
     """The share of the area's cells to grind at least ``target_depth`` deep: the planner
     on the map spaces its passes for it (a line under each pass's centre, where the disc
     barely moves against the wall, may stay a little short)."""
+    repass_budget_s: typing.Optional[float] = None
+    """s (``planner: map``): how long the re-passes may take after the raster: rounds of
+    passes over the cells the controller's removal estimate finds short of
+    ``target_depth``, until none is or this runs out; 0: none; null: half the raster's
+    planned time."""
     planner: str = "map"
     """With an area: ``map``, scan the area with the radars at stand-off, then plan the
     passes on the surface seen (``grinding.planning.scan``, ``grinding.planning.

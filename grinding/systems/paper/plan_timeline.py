@@ -77,13 +77,14 @@ class PlanTimeline:
     """A plan's legs on the trajectory's clock, from ``t0`` (s): each leg departs when the one
     before arrives (no dwell: the plan clock holds a departure when the force asks).
     ``evaluate``, ``normal`` and ``next_departure`` take the clock's time tau (s);
-    ``duration`` is the clock's time at the last arrival."""
+    ``duration`` is the clock's time at the last arrival; ``round`` and ``final`` the last
+    plan's taken in (``SurfacePlan``: a round may follow unless final)."""
 
-    def __init__(self, legs, t0):
-        self.legs = legs
+    def __init__(self, legs, t0, round=0, final=True):
+        self.legs, self.round, self.final = legs, round, final
         self.t_depart = np.cumsum([t0] + [leg.duration for leg in legs[:-1]]).tolist()
         self.duration = t0 + sum(leg.duration for leg in legs)
-        self._end = legs[-1].at(legs[-1].duration) if legs else None
+        self.end_W = legs[-1].at(legs[-1].duration)[0] if legs else None
 
     def __deepcopy__(self, memo):
         return self  # immutable: a context's copy may share it
@@ -102,7 +103,13 @@ class PlanTimeline:
                                       plan_segment))
             legs.append(_curved(len(legs), points, normals, n_W, limits, plan_segment))
             here = points[-1]
-        return cls(legs, t0)
+        return cls(legs, t0, plan.round, plan.final)
+
+    def then(self, plan, limits, plan_segment) -> "PlanTimeline":
+        """This timeline with ``plan``'s legs (the next round) after its end, from where
+        it ends; the legs before keep their times."""
+        more = PlanTimeline.of(plan, self.end_W, self.duration, limits, plan_segment)
+        return PlanTimeline(self.legs + more.legs, self.t_depart[0], plan.round, plan.final)
 
     def _index(self, tau):
         return bisect.bisect_right(self.t_depart, tau) - 1

@@ -187,7 +187,10 @@ class TrajectorySource(LeafSystem):
     SurfacePlan``, from the SurfacePlanner), then runs its legs from there
     (``grinding.systems.paper.plan_timeline``: each rest to rest along a polyline on the
     surface), kept in the context's abstract state, taken in by a periodic unrestricted
-    update (before the outputs' update of the same time reads it).
+    update (before the outputs' update of the same time reads it). A plan that is not
+    ``final`` is continued: at its legs' end the clock waits again, for the next round
+    (a plan of a higher ``round``, its legs run from there; a final one with no legs ends
+    the path).
 
     .. pydrake_system::
 
@@ -218,9 +221,11 @@ class TrajectorySource(LeafSystem):
       paused (the disc stands still: the normal ahead is not the one under it); NaN where
       the plan gives none (the waypoints, the scan).
     - ``path_end`` (1, s): the time the path ends as planned now (its duration plus the
-      time held), +inf while held or waiting for a plan; once ended, when it did.
-    - ``stage`` (1): 0 on the scan, 1 at its end waiting for the plan, 2 on the plan (a
-      trajectory of waypoints alone: 2 throughout).
+      time held), +inf while held or waiting for a plan or its next round; once ended,
+      when it did.
+    - ``stage`` (1): 0 on the scan, 1 at its end waiting for the plan, 2 on the plan, 3
+      at the end of a round of it that is not final, waiting for the next (a trajectory
+      of waypoints alone: 2 throughout).
 
     Args:
         waypoints: N >= 2 points p_WT (m), shape (N, 3); consecutive points must differ.
@@ -379,8 +384,9 @@ class TrajectorySource(LeafSystem):
         departure when held, the scan's end while no plan came."""
         if self._pause_port.Eval(context)[0] >= 0.5:  # False for NaN: runs
             return tau
-        stop = self._duration if self._plan_index is not None and timeline is None \
-            else math.inf
+        stop = (self._duration if self._plan_index is not None and timeline is None
+                else timeline.duration if timeline is not None and not timeline.final
+                else math.inf)
         if self._hold_port.Eval(context)[0] >= 0.5:
             if timeline is not None and tau >= self._duration:
                 stop = min(stop, timeline.next_departure(tau))
@@ -408,13 +414,15 @@ class TrajectorySource(LeafSystem):
         if timeline is not None:  # a clock that stands still asks for the normal it is at
             ahead = 0.0 if held else self._lead
             discrete_state.set_value(normal_index, timeline.normal(tau + ahead))
-        total = (timeline.duration if timeline is not None
+        total = (math.inf if timeline is not None and not timeline.final
+                 else timeline.duration if timeline is not None
                  else self._duration if self._plan_index is None else math.inf)
         ended = context.get_discrete_state(end_index).GetAtIndex(0)
         if not (ended <= t and tau >= total):
             discrete_state.set_value(end_index, [math.inf if held else total + lag])
-        stage = (2.0 if self._plan_index is None or on_plan
-                 else 0.0 if tau < self._duration else 1.0)
+        stage = (2.0 if self._plan_index is None
+                 else 0.0 if tau < self._duration else 1.0 if not on_plan
+                 else 3.0 if not timeline.final and tau >= timeline.duration else 2.0)
         discrete_state.set_value(stage_index, [stage])
 
     def _timeline(self, context):
@@ -424,12 +432,16 @@ class TrajectorySource(LeafSystem):
         return context.get_abstract_state(self._plan_index).get_value()[0]
 
     def _take_plan(self, context, state):
-        if self._timeline(context) is not None:
-            return
+        timeline = self._timeline(context)
         plan = self._plan_port.Eval(context)
-        if plan.legs:
-            state.get_mutable_abstract_state(self._plan_index).set_value([PlanTimeline.of(
-                plan, self._waypoints[-1], self._duration, self._limits, self._plan_segment)])
+        if timeline is None and plan.legs:
+            timeline = PlanTimeline.of(plan, self._waypoints[-1], self._duration,
+                                       self._limits, self._plan_segment)
+        elif timeline is not None and not timeline.final and plan.round > timeline.round:
+            timeline = timeline.then(plan, self._limits, self._plan_segment)
+        else:
+            return
+        state.get_mutable_abstract_state(self._plan_index).set_value([timeline])
 
     def duration(self):
         """Total time (s) from t = 0 to rest on the last waypoint, delays and dwells included

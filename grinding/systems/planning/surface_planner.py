@@ -1,19 +1,27 @@
 """The planner on the surface as seen: once the scan has ended, the raster planned on the
-height map (``grinding.planning.surface_raster.plan``), for the trajectory to run."""
+height map (``grinding.planning.surface_raster.plan``), for the trajectory to run; at its
+end and after each round, re-passes over the cells the removal estimate finds short
+(``grinding.planning.repass``)."""
+
+import dataclasses as dc
+import math
 
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem
 
 from grinding.planning.height_map import Grid, HeightMap
+from grinding.planning.repass import legs_time, plan_round
 from grinding.planning.surface_raster import SurfacePlan, plan
 from grinding.systems.arguments import number
 
 AT_SCAN_END = 1.0
 """TrajectorySource's ``stage`` at the scan's end, waiting for the plan."""
+AT_ROUND_END = 3.0
+"""TrajectorySource's ``stage`` at the end of a round of the plan, waiting for the next."""
 
 
 class SurfacePlanner(LeafSystem):
-    r"""The plan made once, on the map the scan built.
+    r"""The plan made on the map the scan built, and its rounds of re-passes.
 
     .. pydrake_system::
 
@@ -21,19 +29,29 @@ class SurfacePlanner(LeafSystem):
         input_ports:
         - height_map
         - stage
+        - depth
         output_ports:
         - plan
 
     **Ports.** ``height_map`` (abstract ``HeightMap``): the SurfaceMap's. ``stage`` (1):
     TrajectorySource's; at 1 (the scan over, the trajectory waiting) the plan is made; any
-    other value, a non-finite one too, waits.
-    ``plan`` (abstract ``SurfacePlan``): empty until made; abstract state.
+    other value, a non-finite one too, waits; at 3 (a round run, the trajectory waiting)
+    the next round is planned. ``depth`` (cells of ``grid``, row-major, m): the
+    RemovalEstimate's, read only at 3. ``plan`` (abstract ``SurfacePlan``): empty until
+    made, then the latest round's; abstract state.
 
     **Update**, a periodic unrestricted one: at the first period with ``stage`` = 1, the map
     as it is then is planned on (``surface_raster.plan``: the passes' spacing from the
     contact patch it predicts, the tcp on the surface, the disc's normal from it, the
     approach where three radars see the wall), once (about a second of computing for a
-    0.3 x 0.18 m area: the simulation waits for it, a robot's cell would too).
+    0.3 x 0.18 m area: the simulation waits for it, a robot's cell would too). The
+    raster is round 0. At each period with ``stage`` = 3 that follows one with another
+    stage, the next round (``repass.plan_round``): passes over the cells whose estimated
+    depth is short of ``task.target_depth``, from where the last round ended, as many as
+    fit in the budget left: ``task.repass_budget_s`` (null: half the raster's legs' time,
+    ``repass.legs_time``) less the time since the raster's end. A round with no legs
+    (none short, or no time left) is final: the path ends. State: the plan; [the raster's
+    end (s, NaN before), the budget (s), whether the stage was 3 at the last period].
 
     Arguments: ``task`` (``grinding.scenario.Task``, with an area), ``grid`` (the map's),
     ``radius`` (m, the disc's), ``stiffness`` (Pa/m: the pad's pressure per metre of sink,
@@ -56,15 +74,40 @@ class SurfacePlanner(LeafSystem):
         self._map = self.DeclareAbstractInputPort(
             "height_map", AbstractValue.Make(HeightMap.empty(grid)))
         self._stage = self.DeclareVectorInputPort("stage", 1)
+        self._depth = self.DeclareVectorInputPort("depth", grid.shape[0] * grid.shape[1])
+        self._grid = grid
         self._plan = self.DeclareAbstractState(AbstractValue.Make(SurfacePlan()))
+        self._memo = self.DeclareDiscreteState([math.nan, 0.0, 0.0])
         self.DeclarePeriodicUnrestrictedUpdateEvent(
             number(control_period_s, "control_period_s", above=0.0, unit="s"), 0.0,
             self._update)
         self.DeclareStateOutputPort("plan", self._plan)
 
     def _update(self, context, state):
-        if context.get_abstract_state(self._plan).get_value().legs:
+        made = context.get_abstract_state(self._plan).get_value()
+        stage = self._stage.Eval(context)[0]
+        t_end, budget, was_at_end = context.get_discrete_state(self._memo).get_value()
+        if not made.legs:
+            if stage == AT_SCAN_END:
+                raster = plan(self._map.Eval(context), self._task, **self._args)
+                budget = self._task.repass_budget_s
+                if budget is None:
+                    budget = 0.5 * legs_time(raster.legs, self._task.v_max)
+                state.get_mutable_abstract_state(self._plan).set_value(
+                    dc.replace(raster, final=budget == 0))
+                state.get_mutable_discrete_state(self._memo).set_value([t_end, budget, 0.0])
             return
-        if self._stage.Eval(context)[0] == AT_SCAN_END:
+        at_end = stage == AT_ROUND_END
+        if made.final or at_end == bool(was_at_end):
+            return
+        memo = [t_end, budget, float(at_end)]
+        if at_end:
+            t = context.get_time()
+            memo[0] = t_end = t if math.isnan(t_end) else t_end
+            legs = plan_round(
+                self._map.Eval(context), self._depth.Eval(context).reshape(self._grid.shape),
+                self._task, radius=self._args["radius"], start_W=made.legs[-1][0][-1],
+                time_left_s=budget - (t - t_end))
             state.get_mutable_abstract_state(self._plan).set_value(
-                plan(self._map.Eval(context), self._task, **self._args))
+                dc.replace(made, legs=legs, round=made.round + 1, final=not legs))
+        state.get_mutable_discrete_state(self._memo).set_value(memo)

@@ -1,0 +1,105 @@
+"""Re-passes: legs over the area's cells still short of the target depth, planned on the
+height map from the controller's own removal estimate (``grinding.planning.coverage``).
+
+The short cells (``coverage.below_target``) are gathered into bands across the area (along
+v), each at most ``band`` wide; each band gets one pass along u with the disc centred on
+it, from a disc's radius before its first short cell to a radius past its last (a point
+under the pass is worn by the whole disc's crossing), within the raster's ends (the
+area and ``task.overlap``). The bands run one after the other, from the one nearest the
+tcp, each from its end nearest to where the disc is; on-surface step-overs join them. The
+tcp is on the surface the map saw (``surface_raster.on_surface``: the footprint's height
+and normal) pushed ``task.approach_depth`` into it, as the raster's.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from grinding.planning.coverage import below_target
+from grinding.planning.height_map import HeightMap
+from grinding.planning.surface_raster import footprints, on_surface
+
+
+def area_cells(grid, area) -> np.ndarray:
+    """Mask of the grid's cells whose centre lies in ``area`` (``scenario.Area``)."""
+    A, B = grid.centres()
+    o = np.asarray(area.origin, float) - grid.corner_W
+    a, b = A - o @ grid.u_W, B - o @ grid.v_W
+    return ((a >= 0) & (a <= np.linalg.norm(area.along))
+            & (b >= 0) & (b <= np.linalg.norm(area.across)))
+
+
+def legs_time(legs, v_max: float) -> float:
+    """s: the legs' polylines' length at ``v_max`` (m/s): the time they take, less the
+    starts and stops."""
+    return sum(float(np.sum(np.linalg.norm(np.diff(points, axis=0), axis=1)))
+               for points, _ in legs) / v_max
+
+
+def bands(short: np.ndarray, centres_b: np.ndarray, width: float) -> list[np.ndarray]:
+    """The short cells (mask) split into bands across: from the lowest b up, each band the
+    short cells within ``width`` (m) of its first one's b; masks in order of b."""
+    out, rest = [], short.copy()
+    while rest.any():
+        b_first = centres_b[rest].min()
+        band = rest & (centres_b <= b_first + width + 1e-9)
+        out.append(band)
+        rest &= ~band
+    return out
+
+
+def plan_round(height_map: HeightMap, depth: np.ndarray, task, *, radius: float,
+               start_W, time_left_s: float, step: float = 0.02) -> tuple:
+    """The legs (as ``SurfacePlan.legs``) of one round of re-passes over the cells of
+    ``task.area`` whose estimated ``depth`` (the map's grid, m) is short of
+    ``task.target_depth``, from the tcp at ``start_W`` (m, W): bands of a disc's
+    ``radius`` across (one pass removes near its full depth within half a radius either
+    side of its centre line: 0.955 to 1.14 of it on the flat wall,
+    ``surface_raster``), as many of them as their legs' time at ``task.v_max``
+    (``legs_time``) fits into ``time_left_s`` (s). Points every ``step`` m. Empty: none
+    is short, or no band fits."""
+    g = height_map.grid
+    short = below_target(depth, task.target_depth, area_cells(g, task.area))
+    if not short.any():
+        return ()
+    o = np.asarray(task.area.origin, float) - g.corner_W
+    a0, b0 = o @ g.u_W, o @ g.v_W
+    length = np.linalg.norm(task.area.along)
+    footprint = footprints(height_map, a0, b0, radius)
+    A, B = g.centres()
+    A, B = A - a0, B - b0
+    here = g.coordinates(start_W)
+    a, b = float(here[0][0]) - a0, float(here[1][0]) - b0
+    order = bands(short, B, radius)
+    if abs(B[order[-1]].mean() - b) < abs(B[order[0]].mean() - b):
+        order = order[::-1]
+    push = task.approach_depth * g.n_W
+    legs, used = [], 0.0
+    for band in order:
+        b_c = 0.5 * (B[band].min() + B[band].max())
+        ends = np.clip([A[band].min() - radius, A[band].max() + radius],
+                       -task.overlap, length + task.overlap)
+        if abs(ends[1] - a) < abs(ends[0] - a):
+            ends = ends[::-1]
+        new = [_line(g, footprint, a0, b0, (a, b), (ends[0], b_c), step, push),
+               _line(g, footprint, a0, b0, (ends[0], b_c), (ends[1], b_c), step, push)]
+        new = [leg for leg in new if leg is not None]
+        t = legs_time(new, task.v_max)
+        if used + t > time_left_s:
+            break
+        legs += new
+        used += t
+        a, b = ends[1], b_c
+    return tuple(legs)
+
+
+def _line(g, footprint, a0, b0, start, end, step, push):
+    """The leg on the surface from (a, b) ``start`` to ``end`` (m from the area's origin),
+    points every ``step`` at most; None where they are less than a millimetre apart."""
+    start, end = np.asarray(start, float), np.asarray(end, float)
+    distance = np.linalg.norm(end - start)
+    if distance < 1e-3:
+        return None
+    s = np.linspace(0.0, 1.0, int(np.ceil(distance / step)) + 1)
+    points, normals = on_surface(g, footprint, a0, b0, start + np.outer(s, end - start))
+    return points + push, normals

@@ -1,0 +1,101 @@
+"""Re-passes planned over the cells the removal estimate finds short."""
+
+import numpy as np
+import pytest
+
+from grinding.planning.repass import area_cells, legs_time, plan_round
+from grinding.scenario import Task
+from test_surface_raster import AREA, R, scanned
+
+TASK = Task(area=AREA, overlap=0.09, pass_spacing=0.09)
+ORIGIN = np.asarray(AREA.origin)
+U, V = np.array([0.0, 1.0, 0.0]), np.array([0.0, 0.0, -1.0])  # along, across the area
+PUSH = np.array([TASK.approach_depth, 0.0, 0.0])  # into the flat wall at x = 1.5 m
+
+
+def depth_short_where(grid, boxes):
+    """m: the target depth on every cell but those whose centre (a, b from the area's
+    origin, m) falls in one of ``boxes`` ((a_lo, a_hi, b_lo, b_hi)): none there."""
+    A, B = grid.centres()
+    A, B = A - 0.2, B - 0.2  # scanned's grid: a 0.2 m margin round the area
+    depth = np.full(grid.shape, TASK.target_depth)
+    for a_lo, a_hi, b_lo, b_hi in boxes:
+        depth[(A > a_lo) & (A < a_hi) & (B > b_lo) & (B < b_hi)] = 0.0
+    return depth
+
+
+def test_the_area_s_cells_on_the_map():
+    # 0.3 x 0.18 m in 10 mm cells whose centres lie 5 mm in from the area's edges.
+    assert area_cells(scanned(lambda a, b: 0.0 * a).grid, AREA).sum() == 30 * 18
+
+
+def test_one_band_one_pass_centred_on_it_a_radius_beyond_its_ends():
+    flat = scanned(lambda a, b: 0.0 * a)
+    # Short: the cells centred at a = 105..145 mm, b = 55..75 mm. The pass at b = 65 mm
+    # (the band's middle), from 105 - 90 = 15 mm to 145 + 90 = 235 mm; from the tcp at
+    # the area's origin the near end (15 mm) first: a step-over of
+    # sqrt(15^2 + 65^2) = 66.7 mm in 4 steps of at most 20 mm, then the 220 mm pass.
+    depth = depth_short_where(flat.grid, [(0.1, 0.15, 0.05, 0.08)])
+    legs = plan_round(flat, depth, TASK, radius=R, start_W=ORIGIN, time_left_s=10.0)
+    assert len(legs) == 2
+    (over, n_over), (line, n_line) = legs
+    np.testing.assert_allclose(over[[0, -1]], [ORIGIN + PUSH,
+                                               ORIGIN + 0.015 * U + 0.065 * V + PUSH],
+                               atol=1e-6)
+    assert len(over) == 5
+    np.testing.assert_allclose(line[[0, -1]], [ORIGIN + 0.015 * U + 0.065 * V + PUSH,
+                                               ORIGIN + 0.235 * U + 0.065 * V + PUSH],
+                               atol=1e-6)
+    np.testing.assert_allclose(np.diff(line, axis=0)[:, 1], 0.22 / (len(line) - 1))
+    assert np.diff(line, axis=0)[:, 1].max() <= 0.02 + 1e-12
+    np.testing.assert_allclose(np.r_[n_over, n_line], np.tile([1.0, 0.0, 0.0], (
+        len(over) + len(line), 1)), atol=1e-6)  # the flat wall's normal
+    # 66.7 + 220 mm at 0.1 m/s.
+    assert legs_time(legs, TASK.v_max) == pytest.approx((np.hypot(0.015, 0.065) + 0.22) / 0.1,
+                                                        rel=1e-6)
+
+
+def test_bands_from_the_nearest_as_many_as_the_time_left_allows():
+    flat = scanned(lambda a, b: 0.0 * a)
+    # Two short stripes the whole length, at b = 5..15 mm and 165..175 mm: 150 mm apart,
+    # more than a band's 90 mm, so two bands. From the tcp at (a, b) = (0, 180 mm) the
+    # near one first (b = 170 mm, its ends a radius beyond the first and last cells'
+    # centres at 5 and 295 mm: -85 and 385 mm; the near end -85 mm first). Its legs:
+    # sqrt(85^2 + 10^2) = 85.6 mm and 470 mm, 5.56 s at 0.1 m/s; the second band's (a
+    # 160 mm step-over and 470 mm, 6.3 s) does not fit in 10 s: one band.
+    depth = depth_short_where(flat.grid, [(0.0, 0.3, 0.0, 0.02), (0.0, 0.3, 0.16, 0.18)])
+    start = ORIGIN + 0.18 * V
+    legs = plan_round(flat, depth, TASK, radius=R, start_W=start, time_left_s=10.0)
+    assert len(legs) == 2
+    np.testing.assert_allclose(legs[1][0][[0, -1]], [ORIGIN - 0.085 * U + 0.17 * V + PUSH,
+                                                     ORIGIN + 0.385 * U + 0.17 * V + PUSH],
+                               atol=1e-6)
+    assert legs_time(legs, TASK.v_max) == pytest.approx((np.hypot(0.085, 0.01) + 0.47) / 0.1,
+                                                        rel=1e-6)
+    both = plan_round(flat, depth, TASK, radius=R, start_W=start, time_left_s=20.0)
+    assert len(both) == 4  # then the far band, from the end the first one left at (385 mm)
+    np.testing.assert_allclose(both[3][0][[0, -1]], [ORIGIN + 0.385 * U + 0.01 * V + PUSH,
+                                                     ORIGIN - 0.085 * U + 0.01 * V + PUSH],
+                               atol=1e-6)
+    assert plan_round(flat, depth, TASK, radius=R, start_W=start, time_left_s=5.0) == ()
+
+
+def test_nothing_short_no_legs():
+    flat = scanned(lambda a, b: 0.0 * a)
+    depth = depth_short_where(flat.grid, [(0.31, 0.4, 0.0, 0.18)])  # short only outside
+    assert plan_round(flat, depth, TASK, radius=R, start_W=ORIGIN, time_left_s=100.0) == ()
+
+
+def test_a_pass_stays_within_the_raster_s_ends():
+    # With no overlap the raster runs from a = 0 to 300 mm: a short stripe at the far end
+    # (cells at 255..295 mm, b = 85..95 mm) gets its pass from 255 - 90 = 165 mm to 300 mm
+    # (not 385), at b = 90 mm, its near end first from the tcp at (300 mm, 90 mm).
+    flat = scanned(lambda a, b: 0.0 * a)
+    depth = depth_short_where(flat.grid, [(0.25, 0.3, 0.08, 0.1)])
+    task = Task(area=AREA, overlap=0.0, pass_spacing=0.09)
+    start = ORIGIN + 0.3 * U + 0.09 * V
+    legs = plan_round(flat, depth, task, radius=R, start_W=start, time_left_s=10.0)
+    assert len(legs) == 1  # starts where the tcp is: no step-over
+    np.testing.assert_allclose(legs[0][0][[0, -1]], [start + PUSH,
+                                                     ORIGIN + 0.165 * U + 0.09 * V + PUSH],
+                               atol=1e-6)
