@@ -5,7 +5,7 @@ import pytest
 
 from grinding.diagram import make_trajectory
 from grinding.analysis.metrics import (CONTACT_WINDOWS, SETTLE_AFTER_RAMP_S, contact_metrics,
-                                       contact_windows, windows)
+                                       contact_windows, repass_rounds, windows)
 from grinding.plant.contact_monitor import SIGNALS
 from grinding.model.operating_point import operating_point
 from grinding.scenario import Scenario
@@ -134,3 +134,17 @@ def test_the_steady_window_starts_after_the_ramp_even_when_it_waited_for_the_for
     assert m["ramp"]["force_error_max_t_s"] == pytest.approx(3.5)
     assert m["steady"]["t_first_s"] == pytest.approx(3.8, abs=1.5 * H)
     assert m["steady"]["force_error_max_N"] == pytest.approx(0.0)
+
+
+def test_the_rounds_of_re_passes_are_the_waits_at_a_rounds_end_but_the_rasters():
+    # The scan (0), its end (1), the raster (2), its end (3), round 1 (2), its end (3),
+    # then the path ends (2): one round run; two rounds, two more waits after the first. No
+    # re-passes (the raster final): 0.
+    def run(stages):
+        stage = np.repeat(np.asarray(stages, float), 10)[:, None]
+        return Run(operating_point(Scenario()), H * np.arange(len(stage)),
+                   dict(stage=stage), wall_time_s=0.0)
+
+    assert repass_rounds(run([0, 1, 2, 3, 2, 3, 2])) == 1
+    assert repass_rounds(run([0, 1, 2, 3, 2, 3, 2, 3, 2])) == 2
+    assert repass_rounds(run([0, 1, 2])) == 0

@@ -322,7 +322,9 @@ def removal_metrics(run: Run, t_contact: float) -> dict:
     target inside the area; ``depth_max_outside_area_mm``, the deepest cut beside it (the
     lead-in, the turns, the disc's reach past the edges); ``time_to_cover_s``, from the
     first contact to the moment the last of the area's covered cells reached the target
-    depth (null if none did)."""
+    depth (null if none did); ``repass_rounds``, the rounds of re-passes run
+    (``repass_rounds``); with the controller's estimate, its error
+    against the truth (``removal_check.estimate_metrics``)."""
     m = run.removal
     depth, inside = m["depth"], in_area(run)
     d = depth[inside]
@@ -342,8 +344,16 @@ def removal_metrics(run: Run, t_contact: float) -> dict:
         "removed_volume_cm3": 1e6 * float(np.sum(depth)) * m["cell"] ** 2,
         "target_depth_mm": 1e3 * m["target_depth"],
         "preston_k_per_Pa": m["preston_k"],
+        "repass_rounds": repass_rounds(run),
         **(estimate_metrics(m, run.scenario.task.area) if "estimate_depth" in m else {}),
     }
+
+
+def repass_rounds(run: Run) -> int:
+    """The rounds of re-passes the run ran to their end: the waits at a round's end
+    (``stage`` 3) but the first, at the raster's."""
+    stage = run.logs["stage"][:, 0]
+    return max(int(np.count_nonzero((stage[1:] == 3) & (stage[:-1] != 3))) - 1, 0)
 
 
 def _finite_or_none(value):
