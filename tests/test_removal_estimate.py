@@ -133,23 +133,30 @@ def test_ports_and_arguments():
         RemovalEstimate(GRID, radius=R, stiffness=K, omega=OMEGA, preston_k=K_P, period_s=0.0)
 
 
-def test_over_an_edge_only_the_face_over_the_seen_surface_carries_the_force():
-    # The map saw the flat wall only on the cells centred at b <= 145 mm (j <= 14); past
-    # them nothing (an edge, the side face out of the radars' reach). The disc centred at
-    # b = 150 mm: its surface ends at the last seen cells' centres, so only the face's cells
-    # at b <= 145 mm, z_T >= 5 mm (b = 150 mm - z), carry the 90 N, uniformly. Preston's
-    # volume is k_p omega T sum p_i r_i cell^2 = k_p omega T F mean(r) over them; nothing is
-    # worn on the cells past the last seen ones.
-    edge = HeightMap.empty(GRID)
-    A, B = GRID.centres()
-    seen = B < 0.15
-    edge.add(GRID.point(A[seen], B[seen], 0.0 * A[seen]), 1e-4)
-    centre = GRID.point(0.2, 0.15, 0.0)
-    depth = run(*rig(F, centre, height_map=edge), 20)
-    s = np.arange(-R + 0.0025, R, 0.005)
-    Y, Z = np.meshgrid(s, s, indexing="ij")
-    on = (Y**2 + Z**2 <= R**2) & (Z >= 0.005)
-    T = 20 * PERIOD
-    volume = K_P * OMEGA * T * F * np.mean(np.hypot(Y[on], Z[on]))
-    assert np.sum(depth) * GRID.cell**2 == pytest.approx(volume, rel=1e-9)
-    assert not depth[~seen].any() and depth[seen].any()
+class CountingMap(HeightMap):
+    """A HeightMap that counts its footprints' fits."""
+
+    fits = 0
+
+    def footprint(self, *args, **kwargs):
+        CountingMap.fits += 1
+        return super().footprint(*args, **kwargs)
+
+
+def test_the_surface_under_the_disc_is_fitted_once_per_map_cell_it_enters():
+    # 60 updates 5 mm apart from a = 50 mm (a cell's edge) to 345 mm: the tcp is in 30
+    # cells of 10 mm, two updates in each, so 30 fits, not 60.
+    v, period = 0.1, 0.05
+    block = RemovalEstimate(GRID, radius=R, stiffness=K, omega=OMEGA, preston_k=K_P,
+                            period_s=period)
+    context = block.CreateDefaultContext()
+    block.GetInputPort("normal_force").FixValue(context, [F])
+    block.GetInputPort("height_map").FixValue(context, CountingMap(
+        GRID, *(np.zeros(GRID.shape) for _ in range(4))))
+    simulator = Simulator(block, context)
+    CountingMap.fits = 0
+    for k in range(60):
+        block.GetInputPort("arm_state").FixValue(context, AbstractValue.Make(arm_state(
+            np.eye(3), GRID.point(0.0501 + v * k * period, 0.195, 0.0), GRID.u_W * v)))
+        simulator.AdvanceTo((k + 0.5) * period)
+    assert CountingMap.fits == 30

@@ -40,23 +40,15 @@ def patch(kappa, force: float, stiffness: float, radius: float, cell: float = 0.
     x, y = X[on], Y[on]
     k_uu, k_uv, k_vv = kappa
     q = 0.5 * (k_uu * x * x + 2 * k_uv * x * y + k_vv * y * y)
-    return x, y, pressures(q, force, stiffness, cell)
-
-
-def pressures(gap, force: float, stiffness: float, cell: float) -> np.ndarray:
-    """Pa at each of a flat face's cells (``cell`` m square) whose gaps to the surface are
-    ``gap`` (m, up to a common offset; +inf: no surface there), the face pressed with
-    ``force`` (N) into a pad of ``stiffness`` (Pa/m): k max(0, delta - gap), the sink delta
-    such that the pressures carry the force. The load k cell^2 sum max(0, delta - gap_i)
-    is piecewise linear in delta: with the m nearest cells in contact (gaps sorted) delta =
-    (F / (k cell^2) + sum_{i<m} gap_i) / m, the smallest m for which that delta does not
-    reach the next cell's gap."""
-    ordered = np.sort(gap)
-    ordered = ordered[np.isfinite(ordered)]
-    m = np.arange(1, len(ordered) + 1)
+    # The load k cell^2 sum max(0, delta - q_i) is piecewise linear in the sink delta: with
+    # the m nearest cells in contact (q sorted) delta = (F / (k cell^2) + sum_{i<m} q_i) / m,
+    # the smallest m for which that delta does not reach the next cell's q_m.
+    ordered = np.sort(q)
+    m = np.arange(1, len(q) + 1)
     sinks = (force / (stiffness * cell * cell) + np.cumsum(ordered)) / m
-    delta = sinks[np.argmax(sinks <= np.r_[ordered[1:], np.inf])]
-    return stiffness * np.maximum(0.0, delta - gap)
+    fits = sinks <= np.r_[ordered[1:], np.inf]
+    delta = sinks[np.argmax(fits)]
+    return x, y, stiffness * np.maximum(0.0, delta - q)
 
 
 def across(x, y, p, *, omega: float, feed: float, preston_k: float, cell: float = 0.002):
