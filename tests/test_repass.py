@@ -36,8 +36,10 @@ def test_one_band_one_pass_centred_on_it_a_radius_beyond_its_ends():
     # the area's origin the near end (15 mm) first: a step-over of
     # sqrt(15^2 + 65^2) = 66.7 mm in 4 steps of at most 20 mm, then the 220 mm pass.
     depth = depth_short_where(flat.grid, [(0.1, 0.15, 0.05, 0.08)])
-    legs = plan_round(flat, depth, TASK, radius=R, start_W=ORIGIN, time_left_s=10.0)
+    legs, aimed = plan_round(flat, depth, TASK, radius=R, start_W=ORIGIN, time_left_s=10.0)
     assert len(legs) == 2
+    np.testing.assert_array_equal(aimed, depth == 0.0)  # the 5 x 3 cells
+    assert aimed.sum() == 15
     (over, n_over), (line, n_line) = legs
     np.testing.assert_allclose(over[[0, -1]], [ORIGIN + PUSH,
                                                ORIGIN + 0.015 * U + 0.065 * V + PUSH],
@@ -65,25 +67,35 @@ def test_bands_from_the_nearest_as_many_as_the_time_left_allows():
     # 160 mm step-over and 470 mm, 6.3 s) does not fit in 10 s: one band.
     depth = depth_short_where(flat.grid, [(0.0, 0.3, 0.0, 0.02), (0.0, 0.3, 0.16, 0.18)])
     start = ORIGIN + 0.18 * V
-    legs = plan_round(flat, depth, TASK, radius=R, start_W=start, time_left_s=10.0)
+    legs, aimed = plan_round(flat, depth, TASK, radius=R, start_W=start, time_left_s=10.0)
     assert len(legs) == 2
+    A, B = flat.grid.centres()
+    np.testing.assert_array_equal(aimed, (depth == 0.0) & (B - 0.2 > 0.16))  # 30 cells
     np.testing.assert_allclose(legs[1][0][[0, -1]], [ORIGIN - 0.085 * U + 0.17 * V + PUSH,
                                                      ORIGIN + 0.385 * U + 0.17 * V + PUSH],
                                atol=1e-6)
     assert legs_time(legs, TASK.v_max) == pytest.approx((np.hypot(0.085, 0.01) + 0.47) / 0.1,
                                                         rel=1e-6)
-    both = plan_round(flat, depth, TASK, radius=R, start_W=start, time_left_s=20.0)
+    both, _ = plan_round(flat, depth, TASK, radius=R, start_W=start, time_left_s=20.0)
     assert len(both) == 4  # then the far band, from the end the first one left at (385 mm)
     np.testing.assert_allclose(both[3][0][[0, -1]], [ORIGIN + 0.385 * U + 0.01 * V + PUSH,
                                                      ORIGIN - 0.085 * U + 0.01 * V + PUSH],
                                atol=1e-6)
-    assert plan_round(flat, depth, TASK, radius=R, start_W=start, time_left_s=5.0) == ()
+    assert plan_round(flat, depth, TASK, radius=R, start_W=start, time_left_s=5.0)[0] == ()
+    # The near stripe given up (a round's pass wore nothing there): the far one alone,
+    # from (0, 180 mm) to its near end (-85, 10 mm), then along it.
+    far, _ = plan_round(flat, depth, TASK, radius=R, start_W=start, time_left_s=20.0,
+                        skip=(B - 0.2 > 0.16))
+    assert len(far) == 2
+    np.testing.assert_allclose(far[1][0][[0, -1]], [ORIGIN - 0.085 * U + 0.01 * V + PUSH,
+                                                    ORIGIN + 0.385 * U + 0.01 * V + PUSH],
+                               atol=1e-6)
 
 
 def test_nothing_short_no_legs():
     flat = scanned(lambda a, b: 0.0 * a)
     depth = depth_short_where(flat.grid, [(0.31, 0.4, 0.0, 0.18)])  # short only outside
-    assert plan_round(flat, depth, TASK, radius=R, start_W=ORIGIN, time_left_s=100.0) == ()
+    assert plan_round(flat, depth, TASK, radius=R, start_W=ORIGIN, time_left_s=100.0)[0] == ()
 
 
 def test_a_pass_stays_within_the_raster_s_ends():
@@ -94,7 +106,7 @@ def test_a_pass_stays_within_the_raster_s_ends():
     depth = depth_short_where(flat.grid, [(0.25, 0.3, 0.08, 0.1)])
     task = Task(area=AREA, overlap=0.0, pass_spacing=0.09)
     start = ORIGIN + 0.3 * U + 0.09 * V
-    legs = plan_round(flat, depth, task, radius=R, start_W=start, time_left_s=10.0)
+    legs, aimed = plan_round(flat, depth, task, radius=R, start_W=start, time_left_s=10.0)
     assert len(legs) == 1  # starts where the tcp is: no step-over
     np.testing.assert_allclose(legs[0][0][[0, -1]], [start + PUSH,
                                                      ORIGIN + 0.165 * U + 0.09 * V + PUSH],

@@ -66,18 +66,27 @@ def test_rounds_of_re_passes_at_each_round_s_end_until_none_is_short():
     # Nothing removed: the first round over every cell, from the raster's last point,
     # in the budget's whole (half the raster's legs' time, none of it spent yet).
     budget = 0.5 * legs_time(raster.legs, TASK.v_max)
-    expected = plan_round(flat, nothing, TASK, radius=R, start_W=raster.legs[-1][0][-1],
-                          time_left_s=budget)
+    expected, aimed = plan_round(flat, nothing, TASK, radius=R,
+                                 start_W=raster.legs[-1][0][-1], time_left_s=budget)
     assert first.round == 1 and not first.final and len(first.legs) == len(expected) > 0
     for (points, normals), (p, n) in zip(first.legs, expected):
         np.testing.assert_array_equal(points, p)
         np.testing.assert_array_equal(normals, n)
     assert step(3.0, nothing) is first  # planned once per round's end
     assert step(2.0, nothing) is first
-    second = step(3.0, nothing)  # 3 ms after the raster's end: that much less time left
-    again = plan_round(flat, nothing, TASK, radius=R, start_W=first.legs[-1][0][-1],
-                       time_left_s=budget - (context.get_time() - 1e-3 - t_end))
-    assert second.round == 2 and len(second.legs) == len(again)
+    # Round 1 wore the target into the cells of the area's first 60 mm across and none
+    # elsewhere: the cells it aimed at beyond 60 mm are given up (worn less than a tenth of
+    # the target), round 2 passes over the short cells it did not aim at.
+    A, B = flat.grid.centres()
+    worn = np.where(B - 0.2 < 0.06, TASK.target_depth, 0.0)
+    second = step(3.0, worn)
+    assert (aimed & (B - 0.2 > 0.06)).any() and not aimed.all()
+    again, _ = plan_round(flat, worn, TASK, radius=R, start_W=first.legs[-1][0][-1],
+                          time_left_s=budget - (context.get_time() - 1e-3 - t_end),
+                          skip=aimed & (B - 0.2 > 0.06))
+    assert second.round == 2 and len(second.legs) == len(again) > 0
+    for (points, _), (p, _) in zip(second.legs, again):
+        np.testing.assert_array_equal(points, p)
     step(2.0, nothing)
     last = step(3.0, done)  # none short: the path ends
     assert last.round == 3 and last.final and last.legs == ()

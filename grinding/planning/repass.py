@@ -49,19 +49,22 @@ def bands(short: np.ndarray, centres_b: np.ndarray, width: float) -> list[np.nda
 
 
 def plan_round(height_map: HeightMap, depth: np.ndarray, task, *, radius: float,
-               start_W, time_left_s: float, step: float = 0.02) -> tuple:
-    """The legs (as ``SurfacePlan.legs``) of one round of re-passes over the cells of
-    ``task.area`` whose estimated ``depth`` (the map's grid, m) is short of
-    ``task.target_depth``, from the tcp at ``start_W`` (m, W): bands of a disc's
-    ``radius`` across (one pass removes near its full depth within half a radius either
-    side of its centre line: 0.955 to 1.14 of it on the flat wall,
-    ``surface_raster``), as many of them as their legs' time at ``task.v_max``
-    (``legs_time``) fits into ``time_left_s`` (s). Points every ``step`` m. Empty: none
-    is short, or no band fits."""
+               start_W, time_left_s: float, skip=None, step: float = 0.02) -> tuple:
+    """(legs, aimed): the legs (as ``SurfacePlan.legs``) of one round of re-passes over the
+    cells of ``task.area`` whose estimated ``depth`` (the map's grid, m) is short of
+    ``task.target_depth`` (but those of the mask ``skip``), from the tcp at ``start_W``
+    (m, W): bands of a disc's ``radius`` across (one pass removes near its full depth
+    within half a radius either side of its centre line: 0.955 to 1.14 of it on the flat
+    wall, ``surface_raster``), as many of them as their legs' time at ``task.v_max``
+    (``legs_time``) fits into ``time_left_s`` (s); and the mask of the short cells of the
+    bands planned. Points every ``step`` m. No legs: none is short, or no band fits."""
     g = height_map.grid
     short = below_target(depth, task.target_depth, area_cells(g, task.area))
+    if skip is not None:
+        short &= ~skip
+    aimed = np.zeros_like(short)
     if not short.any():
-        return ()
+        return (), aimed
     o = np.asarray(task.area.origin, float) - g.corner_W
     a0, b0 = o @ g.u_W, o @ g.v_W
     length = np.linalg.norm(task.area.along)
@@ -89,8 +92,9 @@ def plan_round(height_map: HeightMap, depth: np.ndarray, task, *, radius: float,
             break
         legs += new
         used += t
+        aimed |= band
         a, b = ends[1], b_c
-    return tuple(legs)
+    return tuple(legs), aimed
 
 
 def _line(g, footprint, a0, b0, start, end, step, push):

@@ -18,6 +18,9 @@ AT_SCAN_END = 1.0
 """TrajectorySource's ``stage`` at the scan's end, waiting for the plan."""
 AT_ROUND_END = 3.0
 """TrajectorySource's ``stage`` at the end of a round of the plan, waiting for the next."""
+GIVE_UP = 0.1
+"""A cell a round's pass aimed at that deepened by less than this share of the target
+depth is given up: the disc cannot reach it."""
 
 
 class SurfacePlanner(LeafSystem):
@@ -49,9 +52,13 @@ class SurfacePlanner(LeafSystem):
     stage, the next round (``repass.plan_round``): passes over the cells whose estimated
     depth is short of ``task.target_depth``, from where the last round ended, as many as
     fit in the budget left: ``task.repass_budget_s`` (null: half the raster's legs' time,
-    ``repass.legs_time``) less the time since the raster's end. A round with no legs
-    (none short, or no time left) is final: the path ends. State: the plan; [the raster's
-    end (s, NaN before), the budget (s), whether the stage was 3 at the last period].
+    ``repass.legs_time``) less the time since the raster's end, but the cells given up:
+    those a round aimed at (its bands' short cells) that its passes deepened by less than
+    ``GIVE_UP`` of the target (the disc cannot reach them: an arris it cannot follow, a
+    trough it bridges). A round with no legs (none short, or no time left) is final: the
+    path ends. State: the plan; [the raster's end (s, NaN before), the budget (s),
+    whether the stage was 3 at the last period]; per cell, the depth when the last round
+    was planned, the cells it aimed at, the cells given up.
 
     Arguments: ``task`` (``grinding.scenario.Task``, with an area), ``grid`` (the map's),
     ``radius`` (m, the disc's), ``stiffness`` (Pa/m: the pad's pressure per metre of sink,
@@ -78,6 +85,9 @@ class SurfacePlanner(LeafSystem):
         self._grid = grid
         self._plan = self.DeclareAbstractState(AbstractValue.Make(SurfacePlan()))
         self._memo = self.DeclareDiscreteState([math.nan, 0.0, 0.0])
+        cells = grid.shape[0] * grid.shape[1]
+        self._before, self._aimed, self._left = (self.DeclareDiscreteState(cells)
+                                                 for _ in range(3))
         self.DeclarePeriodicUnrestrictedUpdateEvent(
             number(control_period_s, "control_period_s", above=0.0, unit="s"), 0.0,
             self._update)
@@ -104,10 +114,19 @@ class SurfacePlanner(LeafSystem):
         if at_end:
             t = context.get_time()
             memo[0] = t_end = t if math.isnan(t_end) else t_end
-            legs = plan_round(
-                self._map.Eval(context), self._depth.Eval(context).reshape(self._grid.shape),
-                self._task, radius=self._args["radius"], start_W=made.legs[-1][0][-1],
-                time_left_s=budget - (t - t_end))
+            depth = self._depth.Eval(context)
+            left = context.get_discrete_state(self._left).get_value() > 0.5
+            if made.round > 0:
+                gained = depth - context.get_discrete_state(self._before).get_value()
+                left |= ((context.get_discrete_state(self._aimed).get_value() > 0.5)
+                         & (gained < GIVE_UP * self._task.target_depth))
+            legs, aimed = plan_round(
+                self._map.Eval(context), depth.reshape(self._grid.shape), self._task,
+                radius=self._args["radius"], start_W=made.legs[-1][0][-1],
+                time_left_s=budget - (t - t_end), skip=left.reshape(self._grid.shape))
             state.get_mutable_abstract_state(self._plan).set_value(
                 dc.replace(made, legs=legs, round=made.round + 1, final=not legs))
+            for index, value in ((self._before, depth), (self._aimed, aimed.ravel()),
+                                 (self._left, left)):
+                state.get_mutable_discrete_state(index).set_value(value.astype(float))
         state.get_mutable_discrete_state(self._memo).set_value(memo)
