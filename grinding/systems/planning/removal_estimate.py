@@ -48,8 +48,9 @@ class RemovalEstimate(LeafSystem):
     across the 180 mm disc, and a steady pass wears the planner's one-pass profile
     (``surface_raster.across``) within 1.5 % as at 10 ms; what the period costs is the
     force's change within one (the 90 N/s ramp: 4.5 N). An update in contact costs about
-    1.5 ms (the patch's sink over 1018 cells of 5 mm 0.2 ms, the deposit 1 ms), and 4 ms
-    more where the footprint is fitted again (every 100 ms at 0.1 m/s).
+    1 ms (the patch's sink over 1018 cells of 5 mm 0.2 ms, the deposit 0.8 ms), and 1 ms
+    more where the footprint is fitted again (every 100 ms at 0.1 m/s; measured on a
+    1.5 m dome's map with a simulation on the other core).
 
     Arguments: ``grid`` (the map's ``Grid``), ``radius`` (m), ``stiffness`` (Pa/m: the pad's
     pressure per metre of sink), ``omega`` (rad/s: the spindle speed commanded),
