@@ -19,7 +19,8 @@ from pydrake.systems.framework import Diagram, OutputPortIndex
 OUTER_LOOP = {
     "sensors: encoders, F/T, radars": ("inputs", "sensor_gate"),
     "estimation": ("arm_model", "joint_state_observer", "normal_force_estimator",
-                   "wrench_filter", "centre_of_pressure", "ft_tare", "surface_map"),
+                   "wrench_filter", "centre_of_pressure", "ft_tare", "surface_map",
+                   "removal_estimate"),
     "radar geometry (eqs. 9, 21)": ("radar_orientation",),
     "trajectory (jerk-limited)": ("trajectory_generator", "plan_clock", "edge_stop",
                                   "surface_planner"),

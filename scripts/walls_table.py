@@ -8,11 +8,14 @@ Each case is ``grinding run NAME --no-reference`` (the wall's file of grinding/s
 with ``realistic`` the sensors of grinding/scenarios/realistic_sensors.yaml in place of the
 ideal ones, at the seed given. A finished case is kept in ``--out``/cases/ and not run
 again (a killed table resumes); the table goes to ``--out``/walls.md and walls.json and to
-stdout, its short form (the README's columns) to walls_short.md. Targets (bold where met): coverage >= 0.98 at the task's target depth; force error
-<= 2 N, centre of pressure <= 10 mm and tilt <= 2 deg over the whole contact; no cell
-inside the area deeper than 3 x the target depth, none beside it deeper than 2 x. The
-ramp: from the first contact to F_d at the task's force. The time to cover per m^2 of the
-area, and against flat_area's with the same sensors and seed (when it is in the table).
+stdout, its short form (the README's columns) to walls_short.md. Targets (bold where
+met): coverage >= 0.98 at the task's target depth; force error <= 2 N, centre of pressure
+<= 10 mm and tilt <= 2 deg over the whole contact; no cell inside the area deeper than
+3 x the target depth, none beside it deeper than 2 x. The ramp: from the first contact to
+F_d at the task's force. The time to cover per m^2 of the area, and against flat_area's
+with the same sensors and seed (when it is in the table). The re-pass rounds the
+controller's removal estimate asked for, and that estimate against the ground truth per
+cell of its grid (``grinding.analysis.removal_check``).
 """
 
 import argparse
@@ -76,6 +79,10 @@ def case(job) -> dict:
         "depth_max_beside_mm": removal.get("depth_max_outside_area_mm"),
         "ramp_s": float(t[up[0]] - t[touched[0]]) if up.size else None,
         "time_to_cover_s": removal.get("time_to_cover_s"),
+        "repass_rounds": removal.get("repass_rounds"),
+        "estimate_error_mean_abs_mm": removal.get("estimate_error_mean_abs_mm"),
+        "estimate_error_max_abs_mm": removal.get("estimate_error_max_abs_mm"),
+        "estimate_misjudged_cells": removal.get("estimate_misjudged_cells"),
     }
 
 
@@ -109,6 +116,11 @@ COLUMNS = (
     ("time to cover (s; per m^2, against flat_area's)", lambda r: _f(r["time_to_cover_s"], 1)
      + (f" ({r['per_m2']:.0f} s/m^2" + (f", {r['against_flat']:.2f}x" if r["against_flat"]
                                         else "") + ")" if r["per_m2"] else "")),
+    ("re-pass rounds", lambda r: "-" if r["repass_rounds"] is None else str(r["repass_rounds"])),
+    ("estimate vs truth (mm): mean / max error, cells misjudged", lambda r: "-"
+     if r["estimate_error_mean_abs_mm"] is None else
+     f"{r['estimate_error_mean_abs_mm']:.2f} / {r['estimate_error_max_abs_mm']:.2f}, "
+     f"{100 * r['estimate_misjudged_cells']:.0f} %"),
     ("run", lambda r: "ok" if r["completed"] else (r["safe_stop"] or r["failure"] or "stopped")),
 )
 """The table's columns after the wall and the sensors: a name and the cell of a case."""
