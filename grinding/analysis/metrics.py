@@ -318,12 +318,12 @@ def in_area(run: Run) -> np.ndarray:
 def removal_metrics(run: Run, t_contact: float) -> dict:
     """The removal map against the task (units in the keys): ``coverage``, the share of
     the area's cells ground at least task.target_depth deep; ``depth_uniformity``, the
-    depth's std / mean inside the area; its mean, least and deepest; ``overgrind_max_mm``, the deepest cut beyond the
-    target inside the area; ``depth_max_outside_area_mm``, the deepest cut beside it (the
-    lead-in, the turns, the disc's reach past the edges); ``time_to_cover_s``, from the
-    first contact to the moment the last of the area's covered cells reached the target
-    depth (null if none did); ``repass_rounds``, the rounds of re-passes run
-    (``repass_rounds``); with the controller's estimate, its error
+    depth's std / mean inside the area; its mean, least and deepest; ``overgrind_max_mm``,
+    the deepest cut beyond the target inside the area; ``depth_max_outside_area_mm``, the
+    deepest cut beside it (the lead-in, the turns, the disc's reach past the edges);
+    ``time_to_cover_s``, from the first contact to the moment the last of the area's
+    covered cells reached the target depth (null if none did); ``repass_rounds``, the
+    rounds of re-passes run (``repass_rounds``); with the controller's estimate, its error
     against the truth (``removal_check.estimate_metrics``)."""
     m = run.removal
     depth, inside = m["depth"], in_area(run)
@@ -351,7 +351,10 @@ def removal_metrics(run: Run, t_contact: float) -> dict:
 
 def repass_rounds(run: Run) -> int:
     """The rounds of re-passes the run ran to their end: the waits at a round's end
-    (``stage`` 3) but the first, at the raster's."""
+    (``stage`` 3) but the first, at the raster's; none without a trajectory's ``stage``
+    in the logs (a removal map swept by hand)."""
+    if "stage" not in run.logs:
+        return 0
     stage = run.logs["stage"][:, 0]
     return max(int(np.count_nonzero((stage[1:] == 3) & (stage[:-1] != 3))) - 1, 0)
 
