@@ -126,26 +126,46 @@ COLUMNS = (
 """The table's columns after the wall and the sensors: a name and the cell of a case."""
 
 
-SHORT = ("coverage", "force error max (N): contact (ramp, steady)",
-         "centre of pressure max (mm): ramp / steady", "tilt max (deg)",
-         "time to cover (s; per m^2, against flat_area's)")
-"""The README's columns."""
+SHORT = (
+    ("coverage", lambda r: _met(_f(r["coverage"], 3), (r["coverage"] or 0) >= 0.98)),
+    ("force error max (N)", lambda r: _met(_f(r["force_error_contact_max_N"]),
+                                           _le(r["force_error_contact_max_N"], 2.0))),
+    ("centre of pressure max, steady (mm)", lambda r: _met(_f(r["cop_steady_max_mm"], 1),
+                                                            _le(r["cop_steady_max_mm"], 10.0))),
+    ("tilt max (deg)", lambda r: _met(_f(r["tilt_contact_max_deg"]),
+                                      _le(r["tilt_contact_max_deg"], 2.0))),
+    ("time to cover, against flat_area's", lambda r: "-" if not r["against_flat"]
+     else f"{r['against_flat']:.2f}x"),
+)
+"""The README's columns, each cell ideal / realistic sensors."""
 
 
-def table(rows: list, columns=None) -> str:
-    """The markdown table of ``rows`` (``case``'s), one line each, of the ``columns`` named
-    (default all); bold where met."""
-    chosen = [c for c in COLUMNS if columns is None or c[0] in columns]
+def short_table(rows: list) -> str:
+    """The README's table: one line per wall of ``rows`` (``table``'s, seed 0), each cell
+    the ideal and the realistic sensors' figure."""
+    by = {(r["wall"], r["sensors"]): r for r in rows if r["seed"] == rows[0]["seed"]}
+    walls = list(dict.fromkeys(r["wall"] for r in rows))
+    lines = ["| wall (ideal / realistic sensors) | " + " | ".join(n for n, _ in SHORT) + " |",
+             "|---|" + "---|" * len(SHORT)]
+    for wall in walls:
+        cells = [" / ".join(cell(by[wall, s]) if (wall, s) in by else "-" for s in SENSORS)
+                 for _, cell in SHORT]
+        lines.append(f"| {wall} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def table(rows: list) -> str:
+    """The markdown table of ``rows`` (``case``'s), one line each; bold where met."""
     for r in rows:
         r["per_m2"] = r["time_to_cover_s"] / r["area_m2"] if r["time_to_cover_s"] else None
     flat = {(r["sensors"], r["seed"]): r["per_m2"] for r in rows if r["wall"] == "flat_area"}
     for r in rows:
         reference = flat.get((r["sensors"], r["seed"]))
         r["against_flat"] = r["per_m2"] / reference if r["per_m2"] and reference else None
-    lines = ["| wall | sensors | seed | " + " | ".join(name for name, _ in chosen) + " |",
-             "|---|---|---|" + "---|" * len(chosen)]
+    lines = ["| wall | sensors | seed | " + " | ".join(name for name, _ in COLUMNS) + " |",
+             "|---|---|---|" + "---|" * len(COLUMNS)]
     lines += [f"| {r['wall']} | {r['sensors']} | {r['seed']} | "
-              + " | ".join(cell(r) for _, cell in chosen) + " |" for r in rows]
+              + " | ".join(cell(r) for _, cell in COLUMNS) + " |" for r in rows]
     return "\n".join(lines)
 
 
@@ -175,7 +195,7 @@ def main():
     text = table(rows)
     print(text)
     (Path(args.out) / "walls.md").write_text(text + "\n")
-    (Path(args.out) / "walls_short.md").write_text(table(rows, SHORT) + "\n")
+    (Path(args.out) / "walls_short.md").write_text(short_table(rows) + "\n")
     (Path(args.out) / "walls.json").write_text(json.dumps(rows, indent=1))
 
 
