@@ -289,8 +289,9 @@ def add_motion(builder: DiagramBuilder, op: OperatingPoint, add) -> None:
     """The path (the trajectory generator; with an area planned on the map, the planner),
     the plan's clock, the edge stop (the reference kept on the wall the radars have seen,
     pulled back at the task's a_max / v_max, the disc hanging over an edge as far as a pass
-    along it needs to grind the edge's line to the task's target depth), the tcp's direct kinematics and the position
-    loop (eq. 8, critically damped at ``controller.position_bandwidth``)."""
+    along it needs to grind the edge's line to the task's target depth), the tcp's direct
+    kinematics and the position loop (eq. 8, critically damped at
+    ``controller.position_bandwidth``)."""
     s = op.scenario
     c, task, period = s.controller, s.task, s.controller.control_period
     add("trajectory_generator", make_trajectory(op))
