@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from grinding.planning.coverage import below_target, deposit
+from grinding.planning.coverage import area_coordinates, below_target, cells_in_area, deposit
 from grinding.planning.height_map import Grid
 from grinding.scenario import Area
 from grinding.planning.surface_raster import patch
@@ -44,3 +44,16 @@ def test_cells_below_target_are_those_of_the_area_short_of_it():
     area = np.array([[True, True], [False, True]])
     np.testing.assert_array_equal(below_target(depth, 1e-3, area),
                                   [[True, False], [False, False]])
+
+
+def test_the_area_s_cells_on_a_grid_round_it():
+    # 0.3 x 0.18 m in 10 mm cells, a 0.2 m margin round the area: the centres 5 mm in from
+    # the area's edges, 30 x 18 of them; the first inside at a = b = 5 mm.
+    g = Grid.around(AREA, [1.0, 0.0, 0.0], 0.01, margin=0.2)
+    args = (g.corner_W, g.u_W, g.v_W, g.cell, g.shape, AREA)
+    assert cells_in_area(*args).sum() == 30 * 18
+    a, b = area_coordinates(*args)
+    assert a[20, 20] == pytest.approx(0.005) and b[20, 20] == pytest.approx(0.005)
+    # A grid turned in the area's plane (u along the area's across): the same cells.
+    turned = (g.corner_W, g.v_W, g.u_W, g.cell, g.shape[::-1], AREA)
+    assert cells_in_area(*turned).sum() == 30 * 18

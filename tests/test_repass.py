@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from grinding.planning.repass import area_cells, legs_time, plan_round
+from grinding.planning.repass import legs_time, plan_round
 from grinding.scenario import Task
 from test_surface_raster import AREA, R, scanned
 
@@ -22,11 +22,6 @@ def depth_short_where(grid, boxes):
     for a_lo, a_hi, b_lo, b_hi in boxes:
         depth[(A > a_lo) & (A < a_hi) & (B > b_lo) & (B < b_hi)] = 0.0
     return depth
-
-
-def test_the_area_s_cells_on_the_map():
-    # 0.3 x 0.18 m in 10 mm cells whose centres lie 5 mm in from the area's edges.
-    assert area_cells(scanned(lambda a, b: 0.0 * a).grid, AREA).sum() == 30 * 18
 
 
 def test_one_band_one_pass_centred_on_it_a_radius_beyond_its_ends():

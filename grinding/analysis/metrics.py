@@ -25,8 +25,10 @@ import numpy as np
 
 from grinding.analysis.removal_check import estimate_metrics
 from grinding.model.robot import joint_names
+from grinding.planning import coverage
 from grinding.plant.contact_monitor import SIGNALS
 from grinding.simulate import Run
+from grinding.systems.planning.surface_planner import AT_ROUND_END
 from grinding.systems.safety.supervisor import CAUSES
 from grinding.versions import versions
 
@@ -297,22 +299,17 @@ def compute_metrics(run: Run) -> dict:
 
 def area_coordinates(run: Run) -> tuple[np.ndarray, np.ndarray]:
     """(a, b), m: each map cell's centre along and across the task's area from its origin
-    (n_u x n_v each); the area is 0 <= a <= |along|, 0 <= b <= |across|."""
-    m, area = run.removal, run.scenario.task.area
-    n_u, n_v = m["depth"].shape
-    i, j = np.meshgrid(np.arange(n_u) + 0.5, np.arange(n_v) + 0.5, indexing="ij")
-    c = (m["corner_W"] - np.asarray(area.origin))[None, None, :] \
-        + m["cell"] * (i[..., None] * m["u_W"] + j[..., None] * m["v_W"])
-    return (c @ (np.asarray(area.along) / np.linalg.norm(area.along)),
-            c @ (np.asarray(area.across) / np.linalg.norm(area.across)))
+    (n_u x n_v each; ``coverage.area_coordinates``)."""
+    m = run.removal
+    return coverage.area_coordinates(m["corner_W"], m["u_W"], m["v_W"], m["cell"],
+                                     m["depth"].shape, run.scenario.task.area)
 
 
 def in_area(run: Run) -> np.ndarray:
     """Mask of the map cells whose centre lies in the task's area."""
-    a, b = area_coordinates(run)
-    area = run.scenario.task.area
-    return ((a >= 0) & (a <= np.linalg.norm(area.along))
-            & (b >= 0) & (b <= np.linalg.norm(area.across)))
+    m = run.removal
+    return coverage.cells_in_area(m["corner_W"], m["u_W"], m["v_W"], m["cell"],
+                                  m["depth"].shape, run.scenario.task.area)
 
 
 def removal_metrics(run: Run, t_contact: float) -> dict:
@@ -351,12 +348,13 @@ def removal_metrics(run: Run, t_contact: float) -> dict:
 
 def repass_rounds(run: Run) -> int:
     """The rounds of re-passes the run ran to their end: the waits at a round's end
-    (``stage`` 3) but the first, at the raster's; none without a trajectory's ``stage``
-    in the logs (a removal map swept by hand)."""
+    (``stage`` ``AT_ROUND_END``) but the first, at the raster's; none without a
+    trajectory's ``stage`` in the logs (a removal map swept by hand)."""
     if "stage" not in run.logs:
         return 0
     stage = run.logs["stage"][:, 0]
-    return max(int(np.count_nonzero((stage[1:] == 3) & (stage[:-1] != 3))) - 1, 0)
+    at_end = stage == AT_ROUND_END
+    return max(int(np.count_nonzero(at_end[1:] & ~at_end[:-1])) - 1, 0)
 
 
 def _finite_or_none(value):

@@ -3,6 +3,8 @@ against the ground truth (``grinding.plant.removal_map``), cell by cell."""
 
 import numpy as np
 
+from grinding.planning.coverage import cells_in_area
+
 
 def truth_on_estimate_cells(removal: dict) -> np.ndarray:
     """m: the true depth averaged over each cell of the estimate's grid, from the truth's
@@ -25,24 +27,15 @@ def truth_on_estimate_cells(removal: dict) -> np.ndarray:
         return np.where(counts > 0, sums / counts, np.nan)
 
 
-def estimate_cells_in_area(removal: dict, area) -> np.ndarray:
-    """Mask of the estimate's cells whose centre lies in ``area`` (``scenario.Area``)."""
-    shape, size = removal["estimate_depth"].shape, removal["estimate_cell"]
-    i, j = np.meshgrid(np.arange(shape[0]) + 0.5, np.arange(shape[1]) + 0.5, indexing="ij")
-    c = (removal["estimate_corner_W"] - np.asarray(area.origin))[None, None, :] \
-        + size * (i[..., None] * removal["u_W"] + j[..., None] * removal["v_W"])
-    along, across = (np.asarray(e, float) for e in (area.along, area.across))
-    a, b = c @ (along / np.linalg.norm(along)), c @ (across / np.linalg.norm(across))
-    return (a >= 0) & (a <= np.linalg.norm(along)) & (b >= 0) & (b <= np.linalg.norm(across))
-
-
 def estimate_metrics(removal: dict, area) -> dict:
     """The estimate's error e = estimate - truth (mm) over the area's cells of the
     estimate's grid: mean |e|, max |e|, its mean (the bias), and the share of cells the
     estimate judges otherwise than the truth (at the target depth or not): the cells a
     re-pass would miss or visit for nothing."""
     truth = truth_on_estimate_cells(removal)
-    cells = estimate_cells_in_area(removal, area) & np.isfinite(truth)
+    cells = cells_in_area(removal["estimate_corner_W"], removal["u_W"], removal["v_W"],
+                          removal["estimate_cell"], removal["estimate_depth"].shape,
+                          area) & np.isfinite(truth)
     estimate, truth = removal["estimate_depth"][cells], truth[cells]
     e = 1e3 * (estimate - truth)
     target = removal["target_depth"]

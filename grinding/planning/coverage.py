@@ -40,3 +40,22 @@ def deposit(grid: Grid, depth: np.ndarray, *, p_WT, R_WT, v_WT, omega: float, pa
 def below_target(depth: np.ndarray, target: float, area_mask: np.ndarray) -> np.ndarray:
     """Mask of the area's cells whose estimated depth is short of ``target`` (m)."""
     return area_mask & (depth < target)
+
+
+def area_coordinates(corner_W, u_W, v_W, cell: float, shape, area) -> tuple:
+    """(a, b), m: the centre of each cell of a grid (``shape`` cells of ``cell`` m from
+    ``corner_W`` along ``u_W``, ``v_W``) along and across ``area`` (``scenario.Area``) from
+    its origin; the area is 0 <= a <= |along|, 0 <= b <= |across|."""
+    i, j = np.meshgrid(np.arange(shape[0]) + 0.5, np.arange(shape[1]) + 0.5, indexing="ij")
+    c = (np.asarray(corner_W, float) - np.asarray(area.origin, float))[None, None, :] \
+        + cell * (i[..., None] * np.asarray(u_W, float) + j[..., None] * np.asarray(v_W, float))
+    along, across = (np.asarray(e, float) for e in (area.along, area.across))
+    return c @ (along / np.linalg.norm(along)), c @ (across / np.linalg.norm(across))
+
+
+def cells_in_area(corner_W, u_W, v_W, cell: float, shape, area) -> np.ndarray:
+    """Mask of the grid's cells (``area_coordinates``' arguments) whose centre lies in
+    ``area``."""
+    a, b = area_coordinates(corner_W, u_W, v_W, cell, shape, area)
+    return ((a >= 0) & (a <= np.linalg.norm(area.along))
+            & (b >= 0) & (b <= np.linalg.norm(area.across)))

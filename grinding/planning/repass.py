@@ -15,18 +15,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from grinding.planning.coverage import below_target
+from grinding.planning.coverage import below_target, cells_in_area
 from grinding.planning.height_map import HeightMap
 from grinding.planning.surface_raster import footprints, on_surface
-
-
-def area_cells(grid, area) -> np.ndarray:
-    """Mask of the grid's cells whose centre lies in ``area`` (``scenario.Area``)."""
-    A, B = grid.centres()
-    o = np.asarray(area.origin, float) - grid.corner_W
-    a, b = A - o @ grid.u_W, B - o @ grid.v_W
-    return ((a >= 0) & (a <= np.linalg.norm(area.along))
-            & (b >= 0) & (b <= np.linalg.norm(area.across)))
 
 
 def legs_time(legs, v_max: float) -> float:
@@ -59,7 +50,8 @@ def plan_round(height_map: HeightMap, depth: np.ndarray, task, *, radius: float,
     (``legs_time``) fits into ``time_left_s`` (s); and the mask of the short cells of the
     bands planned. Points every ``step`` m. No legs: none is short, or no band fits."""
     g = height_map.grid
-    short = below_target(depth, task.target_depth, area_cells(g, task.area))
+    inside = cells_in_area(g.corner_W, g.u_W, g.v_W, g.cell, g.shape, task.area)
+    short = below_target(depth, task.target_depth, inside)
     if skip is not None:
         short &= ~skip
     aimed = np.zeros_like(short)
