@@ -106,3 +106,16 @@ def test_a_pass_stays_within_the_raster_s_ends():
     np.testing.assert_allclose(legs[0][0][[0, -1]], [start + PUSH,
                                                      ORIGIN + 0.165 * U + 0.09 * V + PUSH],
                                atol=1e-6)
+
+
+def test_a_pass_stays_where_the_disc_stays_on_the_wall():
+    # The short stripe along the area's first edge (b = 5..15 mm), but the disc kept on
+    # the wall seen with its centre at b >= 70 mm (the raster's ``within``, by a reveal):
+    # the pass runs there, not on the stripe.
+    flat = scanned(lambda a, b: 0.0 * a)
+    depth = depth_short_where(flat.grid, [(0.0, 0.3, 0.0, 0.02)])
+    legs, aimed = plan_round(flat, depth, TASK, radius=R, start_W=ORIGIN, time_left_s=20.0,
+                             within=(0.07, 0.18))
+    np.testing.assert_array_equal(aimed, depth == 0.0)
+    line = legs[-1][0]
+    np.testing.assert_allclose((line - ORIGIN) @ V, 0.07, atol=1e-9)

@@ -6,8 +6,8 @@ import pytest
 
 from grinding.planning.height_map import Grid, HeightMap
 from grinding.scenario import Area, Task
-from grinding.planning.surface_raster import (across, edge_depth, edge_overhang, patch, plan,
-                                              spacing)
+from grinding.planning.surface_raster import (across, edge_depth, edge_overhang, footprints,
+                                              patch, plan, spacing, wall_end)
 
 R, F, K = 0.09, 90.0, 8e6  # the disc's radius (m), the force (N), the pad (Pa/m)
 
@@ -118,10 +118,10 @@ def scanned(surface, lines=np.arange(-0.09, 0.2701, 0.045)):
     return m
 
 
-def planned(m, **task):
+def planned(m, overhang=0.0, **task):
     task = Task(area=AREA, **{"overlap": 0.09, "pass_spacing": 0.09, **task})
     return task, plan(m, task, radius=R, stiffness=K, omega=600.0, preston_k=k_p(task),
-                      radar_uv=UV, stand_off=0.07)
+                      radar_uv=UV, stand_off=0.07, overhang=overhang)
 
 
 def passes_of(p):
@@ -180,13 +180,34 @@ def test_over_an_edges_round_the_disc_keeps_the_face_s_normal():
 
 
 def test_a_frame_behind_an_opening_is_not_the_surface_under_the_disc():
-    # Past b = 0 the radars see a window's frame 150 mm behind the wall: the footprints on
-    # the edge fit the wall alone (height, normal), and the approach avoids the edge.
+    # Past b = 0 the radars see a window's frame 150 mm behind the wall: the footprints by
+    # the edge fit the wall alone (height, normal).
     _, p = planned(scanned(lambda a, b: np.where(b >= 0.0, 0.0, 0.15)))
     for points, normals in passes_of(p):
         np.testing.assert_allclose(points[:, 0], 1.52, atol=1e-6)
         np.testing.assert_allclose(normals, [[1.0, 0, 0]] * len(normals), atol=1e-6)
-    assert passes_of(p)[0][0][0] @ DOWN > passes_of(p)[-1][0][0] @ DOWN  # far edge first
+
+
+def test_by_a_window_s_reveal_the_side_pass_keeps_the_disc_on_the_wall():
+    # The area's first edge on the reveal's edge (b = 0), the frame 150 mm behind past it:
+    # the pass there moves in so that the disc hangs the overhang over the edge, the others
+    # spread evenly to the far edge; on the wall seen whole, passes from edge to edge.
+    reveal = scanned(lambda a, b: np.where(b >= 0.0, 0.0, 0.15))
+    g = reveal.grid
+    o = np.asarray(AREA.origin) - g.corner_W
+    a0, b0 = o @ g.u_W, o @ g.v_W
+    along = np.arange(-0.09, 0.39 + 0.01, 0.02)
+    end = wall_end(reveal, footprints(reveal, a0, b0, R), a0, b0, along, 0.0, -1.0, R)
+    # halfway between the last line on the wall (b = 0) and the first on the frame (-45 mm)
+    assert end == pytest.approx(0.0225, abs=1e-9)
+    for overhang in (0.0, 0.016):
+        _, p = planned(reveal, overhang=overhang)
+        sides = sorted((points[0] - np.asarray(AREA.origin)) @ DOWN for points, _ in passes_of(p))
+        assert sides[0] == pytest.approx(R - overhang - end, abs=1e-9)
+        assert sides[-1] == pytest.approx(0.18, abs=1e-9)
+        assert np.ptp(np.diff(sides)) < 1e-9 and np.diff(sides).max() <= 0.09 + 1e-9
+    flat = scanned(lambda a, b: 0.0 * a)
+    assert wall_end(flat, footprints(flat, a0, b0, R), a0, b0, along, 0.0, -1.0, R) == np.inf
 
 
 def test_the_passes_follow_the_dome_with_its_normal_and_run_closer():

@@ -286,10 +286,11 @@ def add_estimators(builder: DiagramBuilder, op: OperatingPoint, add) -> None:
 
 
 def add_motion(builder: DiagramBuilder, op: OperatingPoint, add) -> None:
-    """The path (the trajectory generator; with an area planned on the map, the planner),
-    the plan's clock, the edge stop (the reference kept on the wall the radars have seen,
-    pulled back at the task's a_max / v_max, the disc hanging over an edge as far as a pass
-    along it needs to grind the edge's line to the task's target depth), the tcp's direct
+    """The path (the trajectory generator; with an area planned on the map, the planner,
+    its side passes kept on the wall seen), the plan's clock, the edge stop (the reference
+    kept on the wall the radars have seen, pulled back at the task's a_max / v_max), each
+    letting the disc hang over an edge as far as a pass along it needs to grind the edge's
+    line to the task's target depth, the tcp's direct
     kinematics and the position loop (eq. 8, critically damped at
     ``controller.position_bandwidth``)."""
     s = op.scenario
@@ -299,6 +300,8 @@ def add_motion(builder: DiagramBuilder, op: OperatingPoint, add) -> None:
                                 c.plan_clock.max_wait_s, control_period_s=period))
     R, d = op.disc_radius, s.disturbance
     preston_k = preston_coefficient(task.force, task.v_max, d.omega_0, R, d.depth_of_cut)
+    overhang = edge_overhang(task.target_depth, force=task.force, radius=R, omega=d.omega_0,
+                             feed=task.v_max, preston_k=preston_k)
     if mapped(op):
         process = dict(radius=R, stiffness=op.nominal_stiffness / (np.pi * R**2),
                        omega=d.omega_0, preston_k=preston_k)
@@ -306,16 +309,14 @@ def add_motion(builder: DiagramBuilder, op: OperatingPoint, add) -> None:
             task, map_grid(op), **process, radar_uv=radar_uv(op),
             stand_off=float(raster.normal(task.area, op.p_start)
                             @ (np.asarray(task.area.origin) - op.p_start)),
-            control_period_s=period))
+            overhang=overhang, control_period_s=period))
         add("removal_estimate", RemovalEstimate(
             map_grid(op), **process, contact_force=c.contact_force_threshold))
     add("edge_stop", EdgeStop(
         op.radar_setback, op.radar_yz, R,
         dark_s=c.edge_stop.dark_samples * s.sensors.radars.sample_period,
         bandwidth=task.a_max / task.v_max, control_period_s=period,
-        max_range=s.sensors.radars.max_range,
-        overhang=edge_overhang(task.target_depth, force=task.force, radius=R,
-                               omega=d.omega_0, feed=task.v_max, preston_k=preston_k)))
+        max_range=s.sensors.radars.max_range, overhang=overhang))
     add("direct_kinematics", ToolKinematics())
     K_Pr, K_Dr = gains_from_bandwidth(op.scenario.controller.position_bandwidth)
     add("position_control_loop", PositionLoop(K_Pr, K_Dr))

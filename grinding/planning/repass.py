@@ -3,7 +3,8 @@ height map from the controller's own removal estimate (``grinding.planning.cover
 
 The short cells (``coverage.below_target``) are gathered into bands across the area (along
 v), each at most ``band`` wide; each band gets one pass along u with the disc centred on
-it, from a disc's radius before its first short cell to a radius past its last (a point
+it (or as near it as the disc stays on the wall seen: the raster's ``SurfacePlan.within``),
+from a disc's radius before its first short cell to a radius past its last (a point
 under the pass is worn by the whole disc's crossing), within the raster's ends (the
 area and ``task.overlap``). The bands run one after the other, from the one nearest the
 tcp, each from its end nearest to where the disc is; on-surface step-overs join them. The
@@ -40,7 +41,8 @@ def bands(short: np.ndarray, centres_b: np.ndarray, width: float) -> list[np.nda
 
 
 def plan_round(height_map: HeightMap, depth: np.ndarray, task, *, radius: float,
-               start_W, time_left_s: float, skip=None, step: float = 0.02) -> tuple:
+               start_W, time_left_s: float, skip=None, within=(-np.inf, np.inf),
+               step: float = 0.02) -> tuple:
     """(legs, aimed): the legs (as ``SurfacePlan.legs``) of one round of re-passes over the
     cells of ``task.area`` whose estimated ``depth`` (the map's grid, m) is short of
     ``task.target_depth`` (but those of the mask ``skip``), from the tcp at ``start_W``
@@ -48,7 +50,8 @@ def plan_round(height_map: HeightMap, depth: np.ndarray, task, *, radius: float,
     within half a radius either side of its centre line: 0.955 to 1.14 of it on the flat
     wall, ``surface_raster``), as many of them as their legs' time at ``task.v_max``
     (``legs_time``) fits into ``time_left_s`` (s); and the mask of the short cells of the
-    bands planned. Points every ``step`` m. No legs: none is short, or no band fits."""
+    bands planned. A pass's centre line lies ``within`` (lo, hi) (m across the area from
+    its origin). Points every ``step`` m. No legs: none is short, or no band fits."""
     g = height_map.grid
     inside = cells_in_area(g.corner_W, g.u_W, g.v_W, g.cell, g.shape, task.area)
     short = below_target(depth, task.target_depth, inside)
@@ -71,7 +74,7 @@ def plan_round(height_map: HeightMap, depth: np.ndarray, task, *, radius: float,
     push = task.approach_depth * g.n_W
     legs, used = [], 0.0
     for band in order:
-        b_c = 0.5 * (B[band].min() + B[band].max())
+        b_c = float(np.clip(0.5 * (B[band].min() + B[band].max()), *within))
         ends = np.clip([A[band].min() - radius, A[band].max() + radius],
                        -task.overlap, length + task.overlap)
         if abs(ends[1] - a) < abs(ends[0] - a):

@@ -118,34 +118,76 @@ class SurfacePlan:
     step-overs between them. No legs: not made yet. ``round``: 0 the raster, k the k-th
     round of re-passes (``grinding.planning.repass``), run after the rounds before it;
     ``final``: no round follows (False: the trajectory waits at the legs' end for the
-    next)."""
+    next). ``within``: (lo, hi), m across the area from its origin, where a pass's centre
+    line may lie (the disc kept on the wall seen, ``plan``)."""
 
     legs: tuple = ()
     offset_W: np.ndarray = dc.field(default_factory=lambda: np.array([1.0, 0.0, 0.0]))
     round: int = 0
     final: bool = True
+    within: tuple = (-np.inf, np.inf)
 
     def __deepcopy__(self, memo):
         return self  # not changed once made: a context's copy may share it
 
 
-def pass_offsets_on_map(footprints, width: float, widest: float) -> np.ndarray:
-    """m across the area: passes evenly spread from edge to edge, as far apart as the
+def pass_offsets_on_map(footprints, lo: float, hi: float, widest: float) -> np.ndarray:
+    """m across the area: passes evenly spread from ``lo`` to ``hi``, as far apart as the
     narrowest spacing any of their points asks (``footprints(b)``: the spacings, m, of the
     points of a pass at b; 0 where none reaches the target: left to the re-passes), at most
-    ``widest``."""
+    ``widest``; one pass halfway where hi <= lo."""
+    if hi <= lo:
+        return np.array([0.5 * (lo + hi)])
     s = widest
     for _ in range(5):  # closer passes see other points: until they ask no closer
-        offsets = raster.pass_offsets(width, s)
+        offsets = lo + raster.pass_offsets(hi - lo, s)
         asked = [w for b in offsets for w in footprints(b) if w > 0]
         if not asked or min(asked) >= s - 1e-9:
             return offsets
         s = min(asked)
-    return raster.pass_offsets(width, s)
+    return lo + raster.pass_offsets(hi - lo, s)
+
+
+def wall_end(height_map: HeightMap, footprint, a0: float, b0: float, along, b: float,
+             outward: float, radius: float, reach: float = REACH) -> float:
+    """m: how far beyond the pass at ``b`` (m across the area from its origin, at (``a0``,
+    ``b0``) on the grid), towards ``outward`` (+1: growing b, -1), the wall the disc can
+    press ends, assumed straight along the pass: halfway between the farthest cell seen on
+    the face under the disc at any of the pass's points ``along`` (m) and the nearest seen
+    more than ``reach`` behind that face (a window's frame past its reveal); inf where
+    no cell under the disc lies behind it. The fit at each point is ``footprint``'s."""
+    g = height_map.grid
+    heights = height_map.heights()
+    A, B = height_map.places()
+    seen = np.isfinite(heights)
+    on_face, behind = [], []
+    for a in along:
+        fit = footprint(a, b)
+        if fit is None:
+            continue
+        h0, n, (k_aa, k_ab, k_bb), _ = fit
+        slope = -np.array([n @ g.u_W, n @ g.v_W]) / (n @ g.n_W)
+        da, db = A - (a0 + a), B - (b0 + b)
+        under = seen & (da**2 + db**2 <= radius**2)
+        da, db = da[under], db[under]
+        face = (h0 + slope[0] * da + slope[1] * db
+                + 0.5 * (k_aa * da * da + 2 * k_ab * da * db + k_bb * db * db))
+        out = outward * db
+        far = heights[under] - face > reach
+        on_face.append(out[~far])
+        behind.append(out[far & (out >= 0.0)])
+    behind = np.concatenate(behind or [[]])
+    if not behind.size:
+        return np.inf
+    nearest = behind.min()
+    on_face = np.concatenate(on_face)
+    on_face = on_face[on_face < nearest]
+    return 0.5 * (nearest + (on_face.max() if on_face.size else nearest))
 
 
 def plan(height_map: HeightMap, task, *, radius: float, stiffness: float, omega: float,
-         preston_k: float, radar_uv, stand_off: float, step: float = 0.02) -> SurfacePlan:
+         preston_k: float, radar_uv, stand_off: float, overhang: float = 0.0,
+         step: float = 0.02) -> SurfacePlan:
     """The passes over ``task.area`` on the map, as a ``SurfacePlan``: every ``step`` along
     u from ``task.overlap`` before the area to as far past it, the tcp on the surface under
     the disc (the footprint's height) pushed ``task.approach_depth`` into it along the map's
@@ -176,7 +218,11 @@ def plan(height_map: HeightMap, task, *, radius: float, stiffness: float, omega:
                                    task.coverage_target))
         return out
 
-    offsets = pass_offsets_on_map(asked, width, task.pass_spacing)
+    keep_on = radius - overhang  # m: the nearest the centre comes to the wall's end
+    lo = max(0.0, keep_on - wall_end(height_map, footprint, a0, b0, along, 0.0, -1.0, radius))
+    hi = width - max(0.0, keep_on - wall_end(height_map, footprint, a0, b0, along, width, 1.0,
+                                              radius))
+    offsets = pass_offsets_on_map(asked, lo, hi, task.pass_spacing)
     corner = _approach_corner(height_map, footprint, (a0, b0), along, offsets, radar_uv,
                               radius)
     bs = offsets if corner[1] == 0 else offsets[::-1]
@@ -197,7 +243,7 @@ def plan(height_map: HeightMap, task, *, radius: float, stiffness: float, omega:
                               [(a_turn, b) for b in np.r_[across_b, bs[k]]])
             legs.append((turn[0] + push, turn[1]))
         legs.append((points + push, normals))
-    return SurfacePlan(tuple(legs), g.n_W.copy())
+    return SurfacePlan(tuple(legs), g.n_W.copy(), within=(lo, hi))
 
 
 def footprints(height_map: HeightMap, a0: float, b0: float, radius: float):

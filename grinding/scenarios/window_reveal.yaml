@@ -2,9 +2,11 @@
 #
 # A wall with a window opening (scripts/make_walls.py): 0.4 m wide, 0.6 m high, its
 # reveals 150 mm deep to the frame (y 0.14-0.54 m, z 0.9-1.5 m in W). The area runs beside
-# the opening's left reveal, up to its edge: three vertical 0.2 m passes, the first with
-# the disc's centre on the edge (the 180 mm disc cannot reach into a 150 mm deep reveal:
-# the rim would meet the frame first), then 85 mm and 170 mm from it.
+# the opening's left reveal, up to its edge, 0.17 m across: vertical 0.2 m passes at most
+# 85 mm apart. The scan sees the frame behind the edge, so the planner keeps the disc on
+# the wall: the pass by the edge lets the disc hang over it only as far as grinding the
+# edge's line needs (the 180 mm disc cannot reach into a 150 mm deep reveal: the rim
+# would meet the frame first).
 wall:
   shape: mesh
   mesh_file: walls/window_reveal.obj

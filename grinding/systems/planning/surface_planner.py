@@ -69,7 +69,7 @@ class SurfacePlanner(LeafSystem):
     """
 
     def __init__(self, task, grid: Grid, *, radius, stiffness, omega, preston_k, radar_uv,
-                 stand_off, control_period_s=1e-3):
+                 stand_off, overhang=0.0, control_period_s=1e-3):
         super().__init__()
         self._task = task
         self._args = dict(
@@ -77,7 +77,8 @@ class SurfacePlanner(LeafSystem):
             stiffness=number(stiffness, "stiffness", above=0.0, unit="Pa/m"),
             omega=number(omega, "omega", above=0.0, unit="rad/s"),
             preston_k=number(preston_k, "preston_k", above=0.0, unit="1/Pa"),
-            radar_uv=radar_uv, stand_off=number(stand_off, "stand_off", above=0.0, unit="m"))
+            radar_uv=radar_uv, stand_off=number(stand_off, "stand_off", above=0.0, unit="m"),
+            overhang=number(overhang, "overhang", minimum=0.0, unit="m"))
         self._map = self.DeclareAbstractInputPort(
             "height_map", AbstractValue.Make(HeightMap.empty(grid)))
         self._stage = self.DeclareVectorInputPort("stage", 1)
@@ -123,7 +124,8 @@ class SurfacePlanner(LeafSystem):
             legs, aimed = plan_round(
                 self._map.Eval(context), depth.reshape(self._grid.shape), self._task,
                 radius=self._args["radius"], start_W=made.legs[-1][0][-1],
-                time_left_s=budget - (t - t_end), skip=left.reshape(self._grid.shape))
+                time_left_s=budget - (t - t_end), skip=left.reshape(self._grid.shape),
+                within=made.within)
             state.get_mutable_abstract_state(self._plan).set_value(
                 dc.replace(made, legs=legs, round=made.round + 1, final=not legs))
             for index, value in ((self._before, depth), (self._aimed, aimed.ravel()),
