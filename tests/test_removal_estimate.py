@@ -151,8 +151,7 @@ def test_the_surface_under_the_disc_is_fitted_once_per_map_cell_it_enters():
                             period_s=period)
     context = block.CreateDefaultContext()
     block.GetInputPort("normal_force").FixValue(context, [F])
-    block.GetInputPort("height_map").FixValue(context, CountingMap(
-        GRID, *(np.zeros(GRID.shape) for _ in range(4))))
+    block.GetInputPort("height_map").FixValue(context, CountingMap.empty(GRID))
     simulator = Simulator(block, context)
     CountingMap.fits = 0
     for k in range(60):

@@ -22,9 +22,10 @@ def fix_contact(block, context, force, stiffness=2.0e5, misfit=0.0):
         block.GetInputPort(name).FixValue(context, [value])
 
 
-def test_returns_of_a_tilted_wall_are_its_heights_and_dropouts_add_nothing():
+def test_returns_of_a_tilted_wall_are_its_heights_and_dropouts_only_misses():
     # The wall x = 1.5 + 0.05 (y + 0.15): the tool's axis along +x_W at x = 1.40, the
     # radars' beams along x: radar i reads 1.5 + 0.05 (y_i + 0.15) - (1.40 - setback).
+    # A dropout adds no height, a miss where its beam crosses the area's plane (x = 1.5).
     block = SurfaceMap(SETBACK, YZ, GRID, sample_delay_s=0.0)
     context = block.CreateDefaultContext()
     seen = []
@@ -40,8 +41,14 @@ def test_returns_of_a_tilted_wall_are_its_heights_and_dropouts_add_nothing():
         fix_contact(block, context, 0.0)
         context.SetDiscreteState(block.EvalUniquePeriodicDiscreteUpdate(context))
         seen += [(y[i], 1.25 + YZ[i, 1]) for i in range(4) if k != 2 or i == 0]
+        if k == 2:
+            missed = [(y[i], 1.25 + YZ[i, 1]) for i in range(1, 4)]
     m = block.GetOutputPort("height_map").Eval(context)
     assert np.count_nonzero(m.information) == len(seen) == 17
+    assert np.count_nonzero(m.misses) == m.misses.sum() == 3
+    for y, z in missed:
+        a, b, _ = GRID.coordinates([1.5, y, z])
+        assert m.misses[int(a[0] // GRID.cell), int(b[0] // GRID.cell)] == 1.0
     for y, z in seen:
         a, b, h = GRID.coordinates([1.5, y, z])
         i, j = int(a[0] // GRID.cell), int(b[0] // GRID.cell)

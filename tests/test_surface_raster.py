@@ -106,15 +106,17 @@ def k_p(task):
 
 def scanned(surface, lines=np.arange(-0.09, 0.2701, 0.045)):
     """A map of ``surface(a, b)`` (m into the wall, a along, b across from the area's
-    origin) seen along lines across the area every 45 mm, as the scan sees it."""
+    origin; NaN: nothing there) seen along lines across the area every 45 mm by beams
+    along +x, as the scan sees it."""
     g = Grid.around(AREA, [1.0, 0.0, 0.0], 0.01, margin=0.2)
     m = HeightMap.empty(g)
     a = np.arange(-0.2, 0.5, 0.002)
     for b in lines:
         h = surface(a, np.full_like(a, b))
         keep = np.isfinite(h)
-        m.add(np.asarray(AREA.origin) + np.outer(a[keep], [0, 1, 0]) + b * DOWN
-              + np.outer(h[keep], [1, 0, 0]), 1e-4)
+        on_plane = np.asarray(AREA.origin) + np.outer(a, [0, 1, 0]) + b * DOWN
+        m.add(on_plane[keep] + np.outer(h[keep], [1, 0, 0]), 1e-4)
+        m.add_misses(on_plane[~keep] - [0.07, 0, 0], np.tile([1.0, 0, 0], (np.sum(~keep), 1)))
     return m
 
 
@@ -152,23 +154,38 @@ def test_on_the_flat_wall_four_passes_the_approach_first_and_the_legs_chained():
         assert abs(points[-1, 1] - points[0, 1]) == pytest.approx(0.48)
 
 
+def unlooked(m):
+    """The map ``m`` as if no beam had looked where nothing returned: no misses."""
+    m.misses[:] = 0.0
+    return m
+
+
 def test_by_an_edge_the_approach_is_where_three_radars_see_the_wall():
-    # The wall ends at b = 0 (an outside corner): past it nothing returns. At the first
-    # edge's corners two radars look past it: the raster starts on the far edge.
-    _, p = planned(scanned(lambda a, b: np.where(b >= 0.0, 0.0, np.nan)))
+    # The wall ends at b = 0 (an outside corner), and no beam looked past it: the passes
+    # run edge to edge. At the first edge's corners two radars look past it: the raster
+    # starts on the far edge.
+    _, p = planned(unlooked(scanned(lambda a, b: np.where(b >= 0.0, 0.0, np.nan))))
     firsts = [points[0] @ DOWN for points, _ in passes_of(p)]
     assert firsts[0] - firsts[-1] == pytest.approx(0.18)  # the far edge first
+    # Where the beams that looked past it returned nothing, the near pass moves in (the
+    # wall's end halfway between the lines at 0 and -45 mm) and its radars past the end
+    # see nothing: still the far edge first.
+    _, p = planned(scanned(lambda a, b: np.where(b >= 0.0, 0.0, np.nan)), overhang=0.016)
+    firsts = [(points[0] - np.asarray(AREA.origin)) @ DOWN for points, _ in passes_of(p)]
+    assert firsts[0] == pytest.approx(0.18)
+    assert firsts[-1] == pytest.approx(R - 0.016 - 0.0225)
 
 
 def test_over_an_edges_round_the_disc_keeps_the_face_s_normal():
     # The wall turns away round a 10 mm arris at b = 0: h = r - sqrt(r^2 - (r - b)^2) for
     # 0 <= b < r, nothing past it. The footprint of the pass on the edge, half the disc
     # over it, fits the round's slope at its centre (22.5 deg); the disc stands on the
-    # face: every pass keeps the face's normal.
+    # face: every pass keeps the face's normal (no beam looked past the edge, so a pass
+    # runs on it).
     r = 0.01
     round_ = lambda a, b: np.where(b >= r, 0.0, r - np.sqrt(np.clip(
         r * r - (r - b) ** 2, 0.0, None))) + np.where(b >= 0.0, 0.0, np.nan)
-    m = scanned(round_, lines=np.arange(-0.09, 0.2701, 0.015))
+    m = unlooked(scanned(round_, lines=np.arange(-0.09, 0.2701, 0.015)))
     g = m.grid
     o = np.asarray(AREA.origin) - g.corner_W
     edge = m.footprint(o @ g.u_W + 0.15, o @ g.v_W, R)
@@ -208,6 +225,12 @@ def test_by_a_window_s_reveal_the_side_pass_keeps_the_disc_on_the_wall():
         assert np.ptp(np.diff(sides)) < 1e-9 and np.diff(sides).max() <= 0.09 + 1e-9
     flat = scanned(lambda a, b: 0.0 * a)
     assert wall_end(flat, footprints(flat, a0, b0, R), a0, b0, along, 0.0, -1.0, R) == np.inf
+    # Past a column's edge the beams return nothing: the wall ends there too.
+    column = scanned(lambda a, b: np.where(b >= 0.0, 0.0, np.nan))
+    assert wall_end(column, footprints(column, a0, b0, R), a0, b0, along, 0.0, -1.0,
+                    R) == pytest.approx(0.0225, abs=1e-9)
+    assert wall_end(unlooked(column), footprints(column, a0, b0, R), a0, b0, along, 0.0,
+                    -1.0, R) == np.inf
 
 
 def test_the_passes_follow_the_dome_with_its_normal_and_run_closer():

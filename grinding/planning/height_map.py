@@ -7,6 +7,9 @@ in information form: I = sum 1 / sigma_k^2 and eta = sum h_k / sigma_k^2, so the
 eta / I and its standard deviation 1 / sqrt(I) (NaN where nothing fell). Points come from
 the radars' returns (range noise sigma) or from the disc's face in contact.
 
+A cell also counts the radar beams that crossed it (the area's plane) and returned nothing
+within the radar's range: where the radars looked and saw no wall (past a column's edge).
+
 ``footprint`` fits the plane (and the curvature) of the surface under a disc from the cells
 under it, weighted by their information: what a flat disc pressed there can follow, and
 what ``grinding.planning.surface_raster`` plans the disc's normal and the passes' spacing from.
@@ -71,17 +74,34 @@ class HeightMap:
     """The information I (1/m^2) and eta (1/m) of each cell of ``grid`` (arrays of its
     shape), and the information-weighted sums of the points' own places along u and v
     (``eta_a``, ``eta_b``, 1/m): a cell's height belongs where its points were, not at its
-    centre (a radar's line 5 mm off a centre on a slope of 0.1 would be 0.5 mm off)."""
+    centre (a radar's line 5 mm off a centre on a slope of 0.1 would be 0.5 mm off); and
+    ``misses``, the beams that crossed the cell with no return (``add_misses``)."""
 
     grid: Grid
     information: np.ndarray
     eta: np.ndarray
     eta_a: np.ndarray
     eta_b: np.ndarray
+    misses: np.ndarray
 
     @classmethod
     def empty(cls, grid: Grid) -> "HeightMap":
-        return cls(grid, *(np.zeros(grid.shape) for _ in range(4)))
+        return cls(grid, *(np.zeros(grid.shape) for _ in range(5)))
+
+    def add_misses(self, origins_W, directions_W) -> int:
+        """Counts beams (origins and unit directions, k x 3, m and W) that returned nothing
+        into the cells where they cross the grid's plane; beams that run away from it, or
+        cross it outside the grid, are left out. Returns how many were counted."""
+        o, d = np.atleast_2d(origins_W), np.atleast_2d(directions_W)
+        along = d @ self.grid.n_W
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = ((self.grid.corner_W - o) @ self.grid.n_W) / along
+        ahead = along > 0.0
+        a, b, _ = self.grid.coordinates(o[ahead] + t[ahead, None] * d[ahead])
+        i, j = np.floor(a / self.grid.cell).astype(int), np.floor(b / self.grid.cell).astype(int)
+        inside = (i >= 0) & (i < self.grid.shape[0]) & (j >= 0) & (j < self.grid.shape[1])
+        np.add.at(self.misses, (i[inside], j[inside]), 1.0)
+        return int(np.count_nonzero(inside))
 
     def add(self, p_W, sigma) -> int:
         """Takes in points (k, 3, m in W) of the surface, each of standard deviation

@@ -153,13 +153,15 @@ def wall_end(height_map: HeightMap, footprint, a0: float, b0: float, along, b: f
     """m: how far beyond the pass at ``b`` (m across the area from its origin, at (``a0``,
     ``b0``) on the grid), towards ``outward`` (+1: growing b, -1), the wall the disc can
     press ends, assumed straight along the pass: halfway between the farthest cell seen on
-    the face under the disc at any of the pass's points ``along`` (m) and the nearest seen
-    more than ``reach`` behind that face (a window's frame past its reveal); inf where
-    no cell under the disc lies behind it. The fit at each point is ``footprint``'s."""
+    the face under the disc at any of the pass's points ``along`` (m) and the nearest
+    beyond it, seen more than ``reach`` behind that face (a window's frame past its
+    reveal) or crossed by beams that returned nothing (past a column's edge); inf where no
+    cell under the disc lies beyond. The fit at each point is ``footprint``'s."""
     g = height_map.grid
     heights = height_map.heights()
     A, B = height_map.places()
     seen = np.isfinite(heights)
+    missed = ~seen & (height_map.misses > 0)
     on_face, behind = [], []
     for a in along:
         fit = footprint(a, b)
@@ -168,15 +170,18 @@ def wall_end(height_map: HeightMap, footprint, a0: float, b0: float, along, b: f
         h0, n, (k_aa, k_ab, k_bb), _ = fit
         slope = -np.array([n @ g.u_W, n @ g.v_W]) / (n @ g.n_W)
         da, db = A - (a0 + a), B - (b0 + b)
-        under = seen & (da**2 + db**2 <= radius**2)
+        disc = da**2 + db**2 <= radius**2
+        behind.append(outward * db[disc & missed])
+        under = seen & disc
         da, db = da[under], db[under]
         face = (h0 + slope[0] * da + slope[1] * db
                 + 0.5 * (k_aa * da * da + 2 * k_ab * da * db + k_bb * db * db))
         out = outward * db
         far = heights[under] - face > reach
         on_face.append(out[~far])
-        behind.append(out[far & (out >= 0.0)])
+        behind.append(out[far])
     behind = np.concatenate(behind or [[]])
+    behind = behind[behind >= 0.0]
     if not behind.size:
         return np.inf
     nearest = behind.min()
@@ -198,7 +203,8 @@ def plan(height_map: HeightMap, task, *, radius: float, stiffness: float, omega:
     as a boustrophedon with the step-overs on the surface between them; the approach from
     ``stand_off`` (m) along the first point's normal, at the corner of the raster where at
     least three radars (``radar_uv``, k x 2, m along and across from the tcp) see the
-    surface near the disc (``sees_wall``); at the first corner if none does. A point where
+    surface near the disc (``sees_wall``; none past the wall's end); at the first corner
+    if none does. A point where
     the map saw too little keeps the previous point's height and normal."""
     g = height_map.grid
     o = np.asarray(task.area.origin, float) - g.corner_W
@@ -218,13 +224,14 @@ def plan(height_map: HeightMap, task, *, radius: float, stiffness: float, omega:
                                    task.coverage_target))
         return out
 
+    # m across: where the wall ends beside the area (inf: not near it)
+    wall_ends = (-wall_end(height_map, footprint, a0, b0, along, 0.0, -1.0, radius),
+                 width + wall_end(height_map, footprint, a0, b0, along, width, 1.0, radius))
     keep_on = radius - overhang  # m: the nearest the centre comes to the wall's end
-    lo = max(0.0, keep_on - wall_end(height_map, footprint, a0, b0, along, 0.0, -1.0, radius))
-    hi = width - max(0.0, keep_on - wall_end(height_map, footprint, a0, b0, along, width, 1.0,
-                                              radius))
+    lo, hi = max(0.0, wall_ends[0] + keep_on), min(width, wall_ends[1] - keep_on)
     offsets = pass_offsets_on_map(asked, lo, hi, task.pass_spacing)
     corner = _approach_corner(height_map, footprint, (a0, b0), along, offsets, radar_uv,
-                              radius)
+                              radius, wall_ends)
     bs = offsets if corner[1] == 0 else offsets[::-1]
     ends = along if corner[0] == 0 else along[::-1]
     lines = [on_surface(g, footprint, a0, b0,
@@ -296,14 +303,17 @@ def sees_wall(height_map: HeightMap, fit, a: float, b: float, radar_uv, radius: 
     return count
 
 
-def _approach_corner(height_map, footprint, origin, along, offsets, radar_uv, radius):
+def _approach_corner(height_map, footprint, origin, along, offsets, radar_uv, radius,
+                     ends=(-np.inf, np.inf)):
     """(which end along: 0 first, 1 last; which edge across: 0 first, 1 last) of the
-    raster's first point: the first corner where three radars see the wall."""
+    raster's first point: the first corner where three radars see the wall (a radar whose
+    spot lies past the wall's ``ends``, m across the area, sees none)."""
     a0, b0 = origin
+    uv = np.asarray(radar_uv, float)
     for corner in ((0, 0), (1, 0), (0, 1), (1, 1)):
         a, b = along[-corner[0]], offsets[-corner[1]]
         fit = footprint(a, b)
-        if fit is not None and sees_wall(height_map, fit, a0 + a, b0 + b, radar_uv,
-                                         radius) >= 3:
+        on = uv[(b + uv[:, 1] >= ends[0]) & (b + uv[:, 1] <= ends[1])]
+        if fit is not None and sees_wall(height_map, fit, a0 + a, b0 + b, on, radius) >= 3:
             return corner
     return (0, 0)

@@ -1,10 +1,12 @@
 # An area ground right up to a column's outside edge (a mesh wall).
 #
 # An outside corner, a column's edge (scripts/make_walls.py): the wall turns away from the
-# arm at y = 0.25 m, 90 degrees round a 10 mm arris. Three vertical 0.2 m passes, the
-# first with the disc's centre on the edge (half the disc over it), then 85 mm and 170 mm
-# from it: the area is ground right up to the edge. Past the edge the radars see nothing
-# within their range (a dropout), or the side face far behind the wall.
+# arm at y = 0.25 m, 90 degrees round a 10 mm arris. The area runs up to the edge, 0.17 m
+# across: vertical 0.2 m passes at most 85 mm apart. Past the edge the radars see nothing
+# within their range (a dropout), or the side face far behind the wall: the scan's map
+# holds where they looked and saw nothing, so the planner keeps the disc on the wall, the
+# pass by the edge letting the disc hang over it only as far as grinding the edge's line
+# needs, and the tool approaches where all four radars see the wall.
 wall:
   shape: mesh
   mesh_file: walls/outside_corner.obj

@@ -14,6 +14,10 @@ from grinding.model.arm_state import ArmState
 from grinding.systems.estimation.wall_estimator import MIN_RANGE, MIN_RANGE_STD
 
 
+SUMS = 5
+"""The HeightMap's per-cell arrays: information, eta, eta_a, eta_b, misses."""
+
+
 class SurfaceMap(LeafSystem):
     r"""Every radar return, and the disc's face in contact, as points of the wall in W, into
     a ``HeightMap`` of the area: per cell, the information-weighted mean of the heights seen
@@ -42,14 +46,16 @@ class SurfaceMap(LeafSystem):
     **Update**, at each period whose sample differs from the last one taken in: each
     return's point p = p_WT + R_WT (o_i + r_i x), its pose taken ``sample_delay_s`` earlier
     (p_WT - delay v_WT), into its cell with the weight 1 / sigma^2, sigma =
-    max(``range_noise_std``, MIN_RANGE_STD). In contact (``normal_force`` at least
+    max(``range_noise_std``, MIN_RANGE_STD); each beam with no return counted as a miss
+    where it crosses the area's plane (``HeightMap.add_misses``). In contact (``normal_force`` at least
     ``contact_force``), every ``contact_period_s``, the surface under the disc's centre: the
     face's centre sunk
     F / k into the pad, p = p_WT - (F / k) x_T, with sigma = sqrt((F / k)^2 + misfit^2 +
     MIN_RANGE_STD^2) (the sink's own size, and how far a smooth face stands off a surface
     that waves under it). A reading of the encoders that is not finite takes nothing in.
-    Discrete state: [information, eta, eta_a, eta_b (cells each: ``HeightMap``), the last
-    sample (4), the last contact point's time (s)], cells row-major (i along u, j along v).
+    Discrete state: [information, eta, eta_a, eta_b, misses (cells each: ``HeightMap``),
+    the last sample (4), the last contact point's time (s)], cells row-major (i along u, j
+    along v).
 
     Arguments: ``setback`` (m) and ``radar_yz`` (4x2, m): the radars' origins in T;
     ``grid`` (``grinding.planning.height_map.Grid``); ``range_noise_std`` (m, >= 0);
@@ -83,7 +89,7 @@ class SurfaceMap(LeafSystem):
         self._force = self.DeclareVectorInputPort(name="normal_force", size=1)
         self._stiffness = self.DeclareVectorInputPort(name="stiffness", size=1)
         self._misfit = self.DeclareVectorInputPort(name="misfit", size=1)
-        self._state = self.DeclareDiscreteState(np.r_[np.zeros(4 * self._n),
+        self._state = self.DeclareDiscreteState(np.r_[np.zeros(SUMS * self._n),
                                                       np.full(4, math.inf), -math.inf])
         self.DeclarePeriodicDiscreteUpdateEvent(
             number(control_period_s, "control_period_s", above=0.0, unit="s"), 0.0,
@@ -95,7 +101,7 @@ class SurfaceMap(LeafSystem):
     def _update(self, context, discrete_state):
         x = discrete_state.get_mutable_value(self._state)
         r = wall_fit.sanitised(self._limits, self._ranges.Eval(context))
-        held, t_contact = x[4 * self._n:4 * self._n + 4], x[-1]
+        held, t_contact = x[SUMS * self._n:SUMS * self._n + 4], x[-1]
         t = context.get_time()
         new = not np.array_equal(r, held)
         touching = t - t_contact >= self._contact_period - 1e-9 \
@@ -108,9 +114,14 @@ class SurfaceMap(LeafSystem):
             return
         view = HeightMap(self._grid, *self._sums(x))  # in place, into the state
         returned = np.isfinite(r)
-        if new and returned.any():
-            p_T = self._o_T[returned] + np.outer(r[returned], [1.0, 0.0, 0.0])
-            view.add(p_T @ arm.R_WT.T + arm.p_WT - self._delay * arm.v_WT, self._sigma)
+        if new:
+            p_WT = arm.p_WT - self._delay * arm.v_WT
+            if returned.any():
+                p_T = self._o_T[returned] + np.outer(r[returned], [1.0, 0.0, 0.0])
+                view.add(p_T @ arm.R_WT.T + p_WT, self._sigma)
+            if not returned.all():
+                dark = self._o_T[~returned]
+                view.add_misses(dark @ arm.R_WT.T + p_WT, np.tile(arm.R_WT[:, 0], (len(dark), 1)))
         k = self._stiffness.Eval(context)[0] if touching else math.nan
         if k > 0.0:  # (False for NaN)
             sink = self._force.Eval(context)[0] / k
@@ -121,9 +132,9 @@ class SurfaceMap(LeafSystem):
             x[-1] = t
 
     def _sums(self, x):
-        """The map's four sums (``HeightMap``), views into the state ``x``."""
+        """The map's sums (``HeightMap``), views into the state ``x``."""
         n, shape = self._n, self._grid.shape
-        return [x[k * n:(k + 1) * n].reshape(shape) for k in range(4)]
+        return [x[k * n:(k + 1) * n].reshape(shape) for k in range(SUMS)]
 
     def _calc(self, context, output):
         x = context.get_discrete_state(self._state).get_value()
