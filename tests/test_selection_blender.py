@@ -12,10 +12,11 @@ D_INITIAL = 0.02  # m, radar range when the disc face touches the wall
 D_FINAL = 0.10  # m
 
 
-def _fix(system, context, d_wall, force, valid):
+def _fix(system, context, d_wall, force, valid, hold=1.0):
     system.GetInputPort("d_wall").FixValue(context, [d_wall])
     system.GetInputPort("normal_force_measured").FixValue(context, [force])
     system.GetInputPort("radars_valid").FixValue(context, [valid])
+    system.GetInputPort("blind_hold").FixValue(context, [hold])
 
 
 def _outputs(system, d_wall, force=0.0, context=None, valid=1.0):
@@ -138,9 +139,9 @@ def test_wall_seen_within_the_blending_range():
         assert system.GetOutputPort("wall_seen").Eval(context)[0] == seen
 
 
-def _blind_outputs(system, context, d_wall, valid):
+def _blind_outputs(system, context, d_wall, valid, hold=1.0):
     """(s_f, s_v, wall_seen, pause) for the inputs, force 0."""
-    _fix(system, context, d_wall, 0.0, valid)
+    _fix(system, context, d_wall, 0.0, valid, hold)
     return tuple(system.GetOutputPort(name).Eval(context)[0]
                  for name in ("s_f", "s_v", "wall_seen", "pause"))
 
@@ -163,6 +164,18 @@ def test_smooth_blind_before_contact_holds_the_approach():
     assert _blind_outputs(system, context, math.inf, 0.0) == (1.0, 0.0, 0.0, 0.0)
 
 
+def test_blind_on_the_scan_keeps_the_smooth_law():
+    # Where the blind approach does not hold (the scan at stand-off: blind_hold 0), S_f
+    # stays on the smooth law at the returns left (0.1 at 0.06 m; 0 with none), so the
+    # position loop keeps the stand-off; the path is still reported blind.
+    system = SelectionBlender(D_INITIAL, D_FINAL, force_threshold=5.0)
+    context = system.CreateDefaultContext()
+    s_f, s_v, seen, pause = _blind_outputs(system, context, 0.06, 0.0, hold=0.0)
+    assert (s_f, s_v, seen, pause) == (pytest.approx(0.1), pytest.approx(0.9), 0.0, 1.0)
+    assert _blind_outputs(system, context, math.inf, 0.0, hold=0.0) == (0.0, 1.0, 0.0, 1.0)
+    assert _blind_outputs(system, context, 0.06, 0.0, hold=math.nan)[0] == 1.0
+
+
 def test_direct_blind_before_contact_pauses_and_keeps_s_f():
     # Direct switching keeps S_f = 0 until the force latch; blind, the plan still pauses.
     system = SelectionBlender(D_INITIAL, D_FINAL, mode="direct", force_threshold=5.0)
@@ -177,7 +190,7 @@ def test_pause_feeds_through_from_radars_valid_only():
     system = SelectionBlender(D_INITIAL, D_FINAL)
     pause = system.GetOutputPort("pause").get_index()
     for name, expected in (("radars_valid", True), ("d_wall", False),
-                           ("normal_force_measured", False)):
+                           ("normal_force_measured", False), ("blind_hold", False)):
         port = system.GetInputPort(name).get_index()
         assert system.HasDirectFeedthrough(input_port=port, output_port=pause) == expected
 

@@ -89,6 +89,7 @@ LOOPS = (
     ("plan_clock.pause", "trajectory_generator.pause"),
     ("plan_clock.hold", "trajectory_generator.hold"),
     ("plan_clock.blind_hold", "supervisor.blind_hold"),
+    ("plan_clock.blind_hold", "selection_blender.blind_hold"),
     ("trajectory_generator.r_d", "edge_stop.r_d"),
     ("trajectory_generator.dr_d", "edge_stop.dr_d"),
     ("trajectory_generator.ddr_d", "edge_stop.ddr_d"),

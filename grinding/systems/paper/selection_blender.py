@@ -24,6 +24,7 @@ class SelectionBlender(LeafSystem):
         - d_wall
         - normal_force_measured
         - radars_valid
+        - blind_hold
         output_ports:
         - s_f
         - s_v
@@ -40,6 +41,9 @@ class SelectionBlender(LeafSystem):
       (below) in both modes.
     - ``radars_valid`` (1): 1 while the radars give the wall's plane (WallEstimator's
       ``valid``: at least three returns not on one line), else 0.
+    - ``blind_hold`` (1): 1 where a blind approach holds (PlanClock's: on the path, not on
+      the scan at stand-off, parallel to the wall, where a radar past an edge is no
+      danger); read only while blind before contact; NaN holds.
 
     Outputs (dimensionless, in [0, 1]):
 
@@ -77,7 +81,8 @@ class SelectionBlender(LeafSystem):
     **Blind before contact** (both modes): until the first contact, while
     ``radars_valid`` is 0 (two radars or more without a return: the distance, if any, is
     that of one side of the disc, and the tool's tilt to the wall is unknown), the
-    approach holds. ``pause`` = 1 stops the trajectory's clock (TrajectorySource), so the
+    approach holds (where ``blind_hold`` asks it; elsewhere S_f keeps the smooth law at
+    the returns left). ``pause`` = 1 stops the trajectory's clock (TrajectorySource), so the
     plan does not run on towards the wall, and in smooth mode S_f = 1 with ``wall_seen``
     = 0: the force loop then commands nothing and the normal axis only damps (the hybrid
     law's K_Dn term), so the tool stops where it is, ~v / K_Dn (0.7 mm at 0.1 m/s and
@@ -142,6 +147,7 @@ class SelectionBlender(LeafSystem):
         self._d_wall_port = self.DeclareVectorInputPort(name="d_wall", size=1)
         self._force_port = self.DeclareVectorInputPort(name="normal_force_measured", size=1)
         self._valid_port = self.DeclareVectorInputPort(name="radars_valid", size=1)
+        self._hold_port = self.DeclareVectorInputPort(name="blind_hold", size=1)
 
         # Latch: 0 until the force first exceeds the threshold, then 1 (both modes).
         self._latch_index = self.DeclareDiscreteState(1)
@@ -151,7 +157,7 @@ class SelectionBlender(LeafSystem):
         blind = {self.xd_ticket(), self._valid_port.ticket()}
         prerequisites = {self.xd_ticket()}
         if mode == "smooth":
-            prerequisites |= blind | {self._d_wall_port.ticket()}
+            prerequisites |= blind | {self._d_wall_port.ticket(), self._hold_port.ticket()}
         self._s_f_port = self.DeclareVectorOutputPort(
             name="s_f", size=1, prerequisites_of_calc=prerequisites,
             calc=lambda context, out: out.SetAtIndex(0, self._outputs(context, 0)))
@@ -204,7 +210,9 @@ class SelectionBlender(LeafSystem):
         valid = self._valid_port.Eval(context)[0] if latched < 0.5 else 1.0
         ranged = part == 1 or (part == 0 and self._mode == "smooth")
         d_wall = self._d_wall_port.Eval(context)[0] if ranged else math.inf
-        return _outputs(latched, valid, d_wall, self._constants)[part]
+        hold = (self._hold_port.Eval(context)[0]
+                if part == 0 and ranged and not valid >= 0.5 else 1.0)
+        return _outputs(latched, valid, d_wall, hold, self._constants)[part]
 
 
 @kernel
@@ -220,14 +228,15 @@ def _smooth_s_f(d_wall, constants):
 
 
 @kernel
-def _outputs(latched, valid, d_wall, constants):
+def _outputs(latched, valid, d_wall, hold, constants):
     """(S_f, wall_seen, pause): blind (before the first contact, the radars' plane not
-    valid) holds S_f = 1 (the force loop only damps the normal axis) and pauses the path."""
+    valid) pauses the path and, where ``hold`` (not < 0.5: NaN holds), holds S_f = 1 (the
+    force loop only damps the normal axis)."""
     blind = latched < 0.5 and not valid >= 0.5  # (NaN: blind)
     seen = 1.0 if d_wall <= constants[3] and not blind else 0.0
     if constants[4] == 0.0:  # direct switching
         s_f = latched
-    elif blind:
+    elif blind and not hold < 0.5:
         s_f = 1.0
     else:
         s_f = max(latched, _smooth_s_f(d_wall, constants))
