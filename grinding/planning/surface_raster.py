@@ -199,13 +199,15 @@ def plan(height_map: HeightMap, task, *, radius: float, stiffness: float, omega:
     normal, the disc's normal from the footprint where it spans the disc; passes spread
     evenly from edge to edge (``pass_offsets_on_map``: the spacing the predicted patch asks
     for ``task.coverage_target`` of the area at ``task.target_depth``, ``spacing``, where
-    the map saw the disc's whole footprint, ``HeightMap.footprint``'s eight sectors), run
-    as a boustrophedon with the step-overs on the surface between them; the approach from
+    the map saw the disc's whole footprint, ``HeightMap.footprint``'s eight sectors), the
+    outermost moved in where the wall ends beside them (``wall_end``) so that the disc
+    hangs at most ``overhang`` (m, ``edge_overhang``) over its end, run as a
+    boustrophedon with the step-overs on the surface between them; the approach from
     ``stand_off`` (m) along the first point's normal, at the corner of the raster where at
     least three radars (``radar_uv``, k x 2, m along and across from the tcp) see the
     surface near the disc (``sees_wall``; none past the wall's end); at the first corner
-    if none does. A point where
-    the map saw too little keeps the previous point's height and normal."""
+    if none does. A point where the map saw too little keeps the previous point's height
+    and normal. ``within`` of the plan: where the passes' centre lines may lie."""
     g = height_map.grid
     o = np.asarray(task.area.origin, float) - g.corner_W
     a0, b0 = o @ g.u_W, o @ g.v_W

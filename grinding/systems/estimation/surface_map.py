@@ -47,12 +47,12 @@ class SurfaceMap(LeafSystem):
     return's point p = p_WT + R_WT (o_i + r_i x), its pose taken ``sample_delay_s`` earlier
     (p_WT - delay v_WT), into its cell with the weight 1 / sigma^2, sigma =
     max(``range_noise_std``, MIN_RANGE_STD); each beam with no return counted as a miss
-    where it crosses the area's plane (``HeightMap.add_misses``). In contact (``normal_force`` at least
-    ``contact_force``), every ``contact_period_s``, the surface under the disc's centre: the
-    face's centre sunk
-    F / k into the pad, p = p_WT - (F / k) x_T, with sigma = sqrt((F / k)^2 + misfit^2 +
-    MIN_RANGE_STD^2) (the sink's own size, and how far a smooth face stands off a surface
-    that waves under it). A reading of the encoders that is not finite takes nothing in.
+    where it crosses the area's plane (``HeightMap.add_misses``). In contact
+    (``normal_force`` at least ``contact_force``), every ``contact_period_s``, the surface
+    under the disc's centre: the face's centre sunk F / k into the pad,
+    p = p_WT - (F / k) x_T, with sigma = sqrt((F / k)^2 + misfit^2 + MIN_RANGE_STD^2) (the
+    sink's own size, and how far a smooth face stands off a surface that waves under it).
+    A reading of the encoders that is not finite takes nothing in.
     Discrete state: [information, eta, eta_a, eta_b, misses (cells each: ``HeightMap``),
     the last sample (4), the last contact point's time (s)], cells row-major (i along u, j
     along v).
@@ -120,8 +120,8 @@ class SurfaceMap(LeafSystem):
                 p_T = self._o_T[returned] + np.outer(r[returned], [1.0, 0.0, 0.0])
                 view.add(p_T @ arm.R_WT.T + p_WT, self._sigma)
             if not returned.all():
-                dark = self._o_T[~returned]
-                view.add_misses(dark @ arm.R_WT.T + p_WT, np.tile(arm.R_WT[:, 0], (len(dark), 1)))
+                dark = self._o_T[~returned] @ arm.R_WT.T + p_WT  # the beams' origins
+                view.add_misses(dark, np.tile(arm.R_WT[:, 0], (len(dark), 1)))
         k = self._stiffness.Eval(context)[0] if touching else math.nan
         if k > 0.0:  # (False for NaN)
             sink = self._force.Eval(context)[0] / k

@@ -46,6 +46,7 @@ class SurfacePlanner(LeafSystem):
     **Update**, a periodic unrestricted one: at the first period with ``stage`` = 1, the map
     as it is then is planned on (``surface_raster.plan``: the passes' spacing from the
     contact patch it predicts, the tcp on the surface, the disc's normal from it, the
+    side passes kept on the wall seen, hanging at most ``overhang`` over its end, the
     approach where three radars see the wall), once (about a second of computing for a
     0.3 x 0.18 m area: the simulation waits for it, a robot's cell would too). The
     raster is round 0. At each period with ``stage`` = 3 that follows one with another
@@ -65,20 +66,22 @@ class SurfacePlanner(LeafSystem):
     as the controller knows it), ``omega`` (rad/s: the spindle's speed), ``preston_k``
     (1/Pa: the process's calibration), ``radar_uv`` (k x 2, m: the radars' offsets from
     the tcp along and across the area), ``stand_off`` (m: the approach's start off the
-    surface), ``control_period_s`` (s).
+    surface), ``overhang`` (m, in [0, radius): how far the disc may hang over the wall's
+    edge, ``surface_raster.edge_overhang``), ``control_period_s`` (s).
     """
 
     def __init__(self, task, grid: Grid, *, radius, stiffness, omega, preston_k, radar_uv,
                  stand_off, overhang=0.0, control_period_s=1e-3):
         super().__init__()
         self._task = task
+        radius = number(radius, "radius", above=0.0, unit="m")
         self._args = dict(
-            radius=number(radius, "radius", above=0.0, unit="m"),
+            radius=radius,
             stiffness=number(stiffness, "stiffness", above=0.0, unit="Pa/m"),
             omega=number(omega, "omega", above=0.0, unit="rad/s"),
             preston_k=number(preston_k, "preston_k", above=0.0, unit="1/Pa"),
             radar_uv=radar_uv, stand_off=number(stand_off, "stand_off", above=0.0, unit="m"),
-            overhang=number(overhang, "overhang", minimum=0.0, unit="m"))
+            overhang=number(overhang, "overhang", minimum=0.0, below=radius, unit="m"))
         self._map = self.DeclareAbstractInputPort(
             "height_map", AbstractValue.Make(HeightMap.empty(grid)))
         self._stage = self.DeclareVectorInputPort("stage", 1)
