@@ -168,7 +168,7 @@ def wall_end(height_map: HeightMap, footprint, a0: float, b0: float, along, b: f
         if fit is None:
             continue
         h0, n, (k_aa, k_ab, k_bb), _ = fit
-        slope = -np.array([n @ g.u_W, n @ g.v_W]) / (n @ g.n_W)
+        slope = _slope(g, n)
         da, db = A - (a0 + a), B - (b0 + b)
         disc = da**2 + db**2 <= radius**2
         behind.append(outward * db[disc & missed])
@@ -294,7 +294,7 @@ def sees_wall(height_map: HeightMap, fit, a: float, b: float, radar_uv, radius: 
     the surface ``fit`` (the footprint's height and normal at (a, b)) extends to there."""
     g = height_map.grid
     h0, n = fit[0], fit[1]
-    slope = -np.array([n @ g.u_W, n @ g.v_W]) / (n @ g.n_W)
+    slope = _slope(g, n)
     heights = height_map.heights()
     A, B = g.centres()
     count = 0
@@ -303,6 +303,12 @@ def sees_wall(height_map: HeightMap, fit, a: float, b: float, radar_uv, radius: 
         expected = h0 + slope[0] * (A[near] - a) + slope[1] * (B[near] - b)
         count += bool(np.any(np.abs(heights[near] - expected) <= reach))
     return count
+
+
+def _slope(g, n) -> np.ndarray:
+    """(dh/da, dh/db): the slope of the surface whose unit normal into the wall is ``n``
+    (W), along the grid ``g``'s u and v."""
+    return -np.array([n @ g.u_W, n @ g.v_W]) / (n @ g.n_W)
 
 
 def _approach_corner(height_map, footprint, origin, along, offsets, radar_uv, radius,
