@@ -11,19 +11,22 @@ from grinding.systems.paper.force_loop import ForceLoop
 H = 1e-3  # s, control period
 
 
-def _fix(system, context, force, s_f, wall_seen=1.0, cop_offset=0.0):
+def _fix(system, context, force, s_f, wall_seen=1.0, cop_offset=0.0, reading=None):
+    """The inputs; the F/T's ``reading`` the same as the estimate unless given."""
     system.GetInputPort("normal_force_measured").FixValue(context, [force])
+    system.GetInputPort("normal_force_reading").FixValue(
+        context, [force if reading is None else reading])
     system.GetInputPort("s_f").FixValue(context, [s_f])
     system.GetInputPort("wall_seen").FixValue(context, [wall_seen])
     system.GetInputPort("cop_offset").FixValue(context, [cop_offset])
 
 
-def _update_at(system, context, t, force, s_f, cop_offset=0.0):
+def _update_at(system, context, t, force, s_f, cop_offset=0.0, reading=None):
     """The periodic update at time t with the given inputs, copied into the context, which
     then moves on to the next sample t + H, where Drake's simulator reads the outputs
     (``f_d`` is the value the update wrote for that sample)."""
     context.SetTime(t)
-    _fix(system, context, force, s_f, cop_offset=cop_offset)
+    _fix(system, context, force, s_f, cop_offset=cop_offset, reading=reading)
     # the result of the system's (unique) periodic discrete update at the context time
     new_state = system.EvalUniquePeriodicDiscreteUpdate(context)
     context.SetDiscreteState(new_state)
@@ -98,11 +101,11 @@ def test_seek_at_f_0_then_ramp_from_measured_contact_by_hand():
     assert _out(system, context, "f_d") == pytest.approx(90.0)
 
 
-def _updates(system, context, start, count, force, s_f=1.0, cop_offset=0.0):
+def _updates(system, context, start, count, force, s_f=1.0, cop_offset=0.0, reading=None):
     """``count`` updates from ``start`` (s), every H, with the given inputs."""
     for k in range(count):
         _update_at(system, context, start + k * H, force=force, s_f=s_f,
-                   cop_offset=cop_offset)
+                   cop_offset=cop_offset, reading=reading)
 
 
 def _on_a_rim():
@@ -119,7 +122,7 @@ def test_the_ramp_waits_while_the_force_lags_by_more_than_its_lead():
     context = system.CreateDefaultContext()
     _update_at(system, context, 0.999, force=0.0, s_f=1.0)  # seeking at F_0
     # A rim barely loaded: 6 N from 1.0 s; eq. (14) asks 10.16 N at 1.001 s, more than
-    # 6 + 2: F_d holds at F_0 = 10 N (never below F_d now), the clock held 0.1 s by 1.1 s.
+    # 6 + 2: F_d holds at F_0 = 10 N (never below F_0), the clock held 0.1 s by 1.1 s.
     _updates(system, context, 1.0, 100, force=6.0)
     assert _out(system, context, "t_impact") == 1.0
     assert _out(system, context, "f_d") == pytest.approx(10.0)
@@ -132,21 +135,44 @@ def test_the_ramp_waits_while_the_force_lags_by_more_than_its_lead():
     assert _out(system, context, "f_d") == pytest.approx(52.0)
     assert _out(system, context, "f_cmd") == pytest.approx(53.0)
     assert _out(system, context, "force_error_integral") == 0.0
-    # 45 N at 1.5 s: F_d stays at 52 N (never back: the loop pushes after the wall), F_cmd =
-    # 52 + 0.5 (52 - 45) = 55.5 N; then 89 N: the ramp runs again from 52 N, to 90 N in
-    # 38 / 160 = 0.2375 s: it ends at 1.7385 s (0.2385 s later than eq. 14 by the clock);
-    # the integral starts with the update at 1.739 s: 61 updates of 1 N x 1 ms to 1.8 s.
+    # 45 N at 1.5 s (a bounce, a rim unloading): F_d falls with it to 45 + 2 = 47 N, F_cmd =
+    # 47 + 0.5 (47 - 45) = 48 N, the push still 2 N ahead; then 89 N: the ramp runs again
+    # from 47 N, to 90 N in 43 / 160 = 0.26875 s: it ends at 1.76975 s; the integral
+    # starts with the update at 1.770 s: 31 updates of 1 N x 1 ms to 1.8 s.
     _updates(system, context, 1.5, 1, force=45.0)
-    assert _out(system, context, "f_d") == pytest.approx(52.0)
-    assert _out(system, context, "f_cmd") == pytest.approx(55.5)
-    _updates(system, context, 1.501, 237, force=89.0)
-    assert _out(system, context, "f_d") == pytest.approx(52.0 + 0.16 * 237)  # 89.92 N
-    _updates(system, context, 1.738, 62, force=89.0)
+    assert _out(system, context, "f_d") == pytest.approx(47.0)
+    assert _out(system, context, "f_cmd") == pytest.approx(48.0)
+    _updates(system, context, 1.501, 268, force=89.0)
+    assert _out(system, context, "f_d") == pytest.approx(47.0 + 0.16 * 268)  # 89.88 N
+    _updates(system, context, 1.769, 31, force=89.0)
     assert _out(system, context, "f_d") == 90.0
-    assert _out(system, context, "force_error_integral") == pytest.approx(0.061)
+    assert _out(system, context, "force_error_integral") == pytest.approx(0.030)
     # Once over, the ramp is not held again: a dip to 50 N leaves F_d at F_final.
     _updates(system, context, 1.8, 10, force=50.0)
     assert _out(system, context, "f_d") == 90.0
+
+
+def test_the_ramps_lead_counts_from_the_sensors_reading():
+    # As above (F_0 = 10 N, r_f = 160 N/s, lead 2 N), the ramp waiting at a 20 N contact.
+    system = ForceLoop(f_final=90.0, ramp_duration_s=0.5, K_PF=0.5, f_0=10.0, ramp_lead=2.0)
+    context = system.CreateDefaultContext()
+    _update_at(system, context, 0.999, force=0.0, s_f=1.0)
+    _updates(system, context, 1.0, 200, force=20.0)
+    assert _out(system, context, "f_d") == pytest.approx(22.0)
+    # The estimate swinging to 25 N while the sensor reads 20 N: F_d stays 20 + 2 = 22 N;
+    # F_cmd = 22 + 0.5 (22 - 25) = 20.5 N (eq. 7 on the estimate).
+    _updates(system, context, 1.2, 1, force=25.0, reading=20.0)
+    assert _out(system, context, "f_d") == pytest.approx(22.0)
+    assert _out(system, context, "f_cmd") == pytest.approx(20.5)
+    # The sensor reading 25 N: F_d 0.16 N a period towards 27 N.
+    _updates(system, context, 1.201, 1, force=20.0, reading=25.0)
+    assert _out(system, context, "f_d") == pytest.approx(22.16)
+    # A dropped reading: the gate is the estimate (20 N), F_d back to 22 N.
+    _updates(system, context, 1.202, 1, force=20.0, reading=math.nan)
+    assert _out(system, context, "f_d") == pytest.approx(22.0)
+    # The force falling to 3 N: F_d no lower than F_0 = 10 N.
+    _updates(system, context, 1.203, 1, force=3.0)
+    assert _out(system, context, "f_d") == pytest.approx(10.0)
 
 
 def test_contact_latched_by_force():
@@ -320,7 +346,8 @@ def test_nan_force_is_no_measurement():
 
 def test_ports_and_feedthrough():
     system = ForceLoop(f_final=90.0, ramp_duration_s=0.5, K_PF=0.5)
-    for name in ("normal_force_measured", "s_f", "wall_seen", "cop_offset"):
+    for name in ("normal_force_measured", "normal_force_reading", "s_f", "wall_seen",
+                 "cop_offset"):
         assert system.GetInputPort(name).size() == 1
     for name in ("f_cmd", "f_d", "t_impact", "force_error_integral"):
         assert system.GetOutputPort(name).size() == 1

@@ -14,12 +14,12 @@ from grinding.systems.estimation.wrench_filter import WrenchFilter
 
 
 class ConstantForce(LeafSystem):
-    """The force loop's ports (inputs normal_force_measured, s_f, wall_seen, cop_offset;
-    outputs f_cmd, f_d, t_impact, force_error_integral), commanding ``force`` N from the
+    """The force loop's ports (inputs normal_force_measured, normal_force_reading, s_f,
+    wall_seen, cop_offset; outputs f_cmd, f_d, t_impact, force_error_integral), commanding ``force`` N from the
     first update on: no feedback at all."""
 
-    def __init__(self, force, inputs=("normal_force_measured", "s_f", "wall_seen",
-                                      "cop_offset"), f_cmd_size=1):
+    def __init__(self, force, inputs=("normal_force_measured", "normal_force_reading", "s_f",
+                                      "wall_seen", "cop_offset"), f_cmd_size=1):
         super().__init__()
         for name in inputs:
             self.DeclareVectorInputPort(name, 1)
@@ -55,13 +55,14 @@ def test_a_replacement_runs_in_the_closed_loop():
 
 
 @pytest.mark.parametrize("replacement, words", [
-    (ConstantForce(1.0, inputs=("normal_force_measured", "s_f", "cop_offset")),
+    (ConstantForce(1.0, inputs=("normal_force_measured", "normal_force_reading", "s_f",
+                                "cop_offset")),
      ["replace['force_control_loop']", "no input port 'wall_seen'", "a vector of 1"]),
     (ConstantForce(1.0, f_cmd_size=2),
      ["replace['force_control_loop']", "output port 'f_cmd' is a vector of 2",
       "force_control_loop's is a vector of 1"]),
-    (ConstantForce(1.0, inputs=("normal_force_measured", "s_f", "wall_seen", "cop_offset",
-                                "extra")),
+    (ConstantForce(1.0, inputs=("normal_force_measured", "normal_force_reading", "s_f",
+                                "wall_seen", "cop_offset", "extra")),
      ["input port 'extra' is not one of force_control_loop's", "unconnected"]),
     ("a force law", ["replace['force_control_loop']", "expected a pydrake System", "str"]),
 ])

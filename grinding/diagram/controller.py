@@ -97,6 +97,7 @@ LOOPS = (
     ("normal_force_estimator.f_normal", "selection_blender.normal_force_measured"),
     ("normal_force_estimator.f_normal", "force_control_loop.normal_force_measured"),
     ("normal_force_from_ft.y0", "force_limiter.normal_force_measured"),
+    ("normal_force_from_ft.y0", "force_control_loop.normal_force_reading"),
     ("selection_blender.s_f", "force_control_loop.s_f"),
     ("selection_blender.wall_seen", "force_control_loop.wall_seen"),
     ("wrench_filter.wrench_filtered", "centre_of_pressure.wrench"),

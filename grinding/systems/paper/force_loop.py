@@ -19,6 +19,7 @@ class ForceLoop(LeafSystem):
         name: ForceLoop
         input_ports:
         - normal_force_measured
+        - normal_force_reading
         - s_f
         - wall_seen
         - cop_offset
@@ -35,6 +36,8 @@ class ForceLoop(LeafSystem):
 
     - ``normal_force_measured`` (1, N): F_res, from the wrist force/torque sensor
       (compensated for the tool's weight and inertia upstream). NaN = no measurement.
+    - ``normal_force_reading`` (1, N): the F/T sensor's own reading of it (-f_x of the tared
+      wrench), for the ramp's lead only; NaN = a dropped sample.
     - ``s_f`` (1): S_f from the SelectionBlender.
     - ``wall_seen`` (1): 1 while the radars see the wall within reach (SelectionBlender).
     - ``cop_offset`` (1, m): the contact's centre of pressure, its distance from the disc
@@ -68,19 +71,24 @@ class ForceLoop(LeafSystem):
     context time and the t_impact held in the state, never from a hard-coded time.
 
     **The ramp waits for the contact** (our addition): its reference never runs more than
-    ``ramp_lead`` (N) ahead of the measured force. Eq. (14) assumes the force follows a
+    ``ramp_lead`` (N) ahead of the sensor's reading. Eq. (14) assumes the force follows a
     ramp of F_final / w; a disc that lands on its rim (a crest, a fillet, a dome's slope)
     does not: the rim's force rises only as the wrist lays the disc flat, and a ramp run
     by the clock alone leaves it tens of N behind while F_cmd (eq. 7) grows with the gap,
     drives the tool in at up to 10 mm/s and, once the disc lies flat, into a force peak.
-    So at each update F_d at the next sample is eq. (14)'s but at most F_res + ramp_lead,
-    and never less than F_d now: the ramp's clock stops (t in eq. 14 becomes t -
-    ``ramp_lag``, in the state) until the force catches up, and F_cmd - F_res stays (1 +
-    K_PF) ramp_lead: the tool closes on the wall at a bounded speed (the force axis' damping
-    K_Dn turns the push into a speed). A force that falls (the wall receding under a
-    sliding disc) does not take F_d down with it: the loop pushes after the wall. Once the ramp has reached F_final it
-    holds there (the band then is the integral's to keep). With ``ramp_lead`` = inf, eq.
-    (14) as printed; a missing measurement leaves the clock running.
+    So at each update F_d at the next sample is eq. (14)'s but at most F_m + ramp_lead
+    (F_m the reading; at least F_0): the ramp's clock stops (t in eq. 14 becomes t -
+    ``ramp_lag``, in the state) until the force catches up, and F_cmd - F_res stays about
+    (1 + K_PF) ramp_lead: the tool closes on the wall at a bounded speed (the force axis'
+    damping K_Dn turns the push into a speed). A force that falls (the disc bouncing off its
+    first touch, a rim unloading as the wrist lays the disc flat, a wall receding) takes F_d
+    down with it, the push staying ramp_lead ahead. The gate reads the sensor, not F_res:
+    F_d only ever rising, it would ratchet up on every upward swing of its input and stay
+    there, and the estimate swings most where the ramp waits (a disc rocking on its rim
+    moves the tcp as a penetration would: 0.32 N rms from the true force against the
+    reading's 0.10 N). Once the ramp has reached F_final it holds there (the band then is the
+    integral's to keep). With ``ramp_lead`` = inf, eq. (14) as printed; a dropped reading
+    gates on F_res, neither leaves the clock running.
 
     **The ramp waits while the disc bears on its rim** (our addition): while the contact's
     centre of pressure is more than ``rim_cop`` off the disc centre, F_d holds where it is
@@ -198,6 +206,7 @@ class ForceLoop(LeafSystem):
             self._s_f_contact, self._force_threshold, self._h, self._loss_s, self._lead])
 
         self._force_port = self.DeclareVectorInputPort(name="normal_force_measured", size=1)
+        self._reading_port = self.DeclareVectorInputPort(name="normal_force_reading", size=1)
         self._s_f_port = self.DeclareVectorInputPort(name="s_f", size=1)
         self._wall_seen_port = self.DeclareVectorInputPort(name="wall_seen", size=1)
         self._cop_port = self.DeclareVectorInputPort(name="cop_offset", size=1)
@@ -244,7 +253,12 @@ class ForceLoop(LeafSystem):
         cop = self._cop_port.Eval(context)[0] if touching else math.nan
         seated = not cop > self._cop_max
         on_rim = cop > self._rim_cop
-        _step(context.get_time(), force, wall_seen, s_f, seated, on_rim,
+        # The ramp's gate: the sensor's reading (read only where the ramp has a lead).
+        gate = force
+        if math.isfinite(self._lead):
+            reading = self._reading_port.Eval(context)[0]
+            gate = reading if math.isfinite(reading) else force
+        _step(context.get_time(), force, gate, wall_seen, s_f, seated, on_rim,
               state(self._t_impact_index),
               state(self._integral_index), memo, state(self._f_d_index), state(self._lag_index),
               self._constants)
@@ -272,11 +286,11 @@ def _force_reference(t, t_impact, constants):
 
 
 @kernel
-def _step(t, force, wall_seen, s_f, seated, on_rim, t_impact, integral, memo, f_d, lag,
-          constants):
+def _step(t, force, gate, wall_seen, s_f, seated, on_rim, t_impact, integral, memo, f_d,
+          lag, constants):
     """The update at t (the class's docstring), in place: t_impact, the integral (held
-    unless ``seated``), memo [t_seek, t_lost, gone], F_d at the next sample (held while
-    ``on_rim``) and the ramp's lag. constants: [F_0, F_final, w, r_f, integral limit, s_f in
+    unless ``seated``), memo [t_seek, t_lost, gone], F_d at the next sample (at most
+    ``gate`` + the ramp's lead, held while ``on_rim``) and the ramp's lag. constants: [F_0, F_final, w, r_f, integral limit, s_f in
     contact, force threshold, h, contact loss time, ramp lead]."""
     f_0, f_final, w = constants[0], constants[1], constants[2]
     limit, s_f_contact, threshold = constants[4], constants[5], constants[6]
@@ -317,22 +331,22 @@ def _step(t, force, wall_seen, s_f, seated, on_rim, t_impact, integral, memo, f_
     elif np.isnan(t_0):
         f_d[0] = f_0  # seeking the wall
     else:
-        f_d[0] = _paced_reference(t_next, t_0, force, f_d[0], on_rim, lag, constants)
+        f_d[0] = _paced_reference(t_next, t_0, gate, f_d[0], on_rim, lag, constants)
 
 
 @kernel
-def _paced_reference(t_next, t_0, force, f_d_now, on_rim, lag, constants):
+def _paced_reference(t_next, t_0, gate, f_d_now, on_rim, lag, constants):
     """F_d at the next sample t_next: eq. (14) with its clock held by ``lag`` (s, in place),
-    at most ``force`` + the ramp's lead while the ramp runs, never below ``f_d_now``, and
-    held at ``f_d_now`` (at least F_0) while the disc bears ``on_rim`` (for at most w of lag
-    in all)."""
+    at most ``gate`` + the ramp's lead (at least F_0) while the ramp runs, and held at
+    ``f_d_now`` (at least F_0) while the disc bears ``on_rim`` (for at most w of lag in
+    all)."""
     f_0, w, r_f, lead = constants[0], constants[2], constants[3], constants[9]
     f_next = _force_reference(t_next - lag[0], t_0, constants)
     ramping = t_next - t_0 - lag[0] <= w and r_f > 0.0
     if ramping and on_rim and lag[0] < w:
         f_held = max(f_d_now, f_0)  # the ramp's start, at the latch (F_d was 0 or F_0)
-    elif ramping and np.isfinite(force) and f_next > force + lead:
-        f_held = max(f_d_now, force + lead)
+    elif ramping and np.isfinite(gate) and f_next > gate + lead:
+        f_held = max(f_0, gate + lead)
     else:
         f_held = f_next
     if f_held < f_next:
