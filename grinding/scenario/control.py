@@ -137,8 +137,9 @@ class Controller:
     contact_force_threshold: float = 1.0
     """N: measured normal force that establishes contact (t_impact of eq. 14)."""
     ramp_lead: float = 0.0
-    """N: how far the force ramp of eq. (14) may run ahead of the measured normal force
-    (ForceLoop): its clock waits while the force lags more (a disc landing on its rim).
+    """N: how far the force ramp of eq. (14) may run ahead of the F/T's reading of the normal
+    force (ForceLoop): its clock waits while the force lags more (a disc landing on its rim),
+    and a force that falls takes the ramp down with it (to F_0 at least).
     0 (the default): off, the ramp by the clock alone, as eq. (14) prints it. The area
     scenarios ship 1.5 N, three quarters of the paper's force error (Fig. 12b: "an error
     less than 2 N"), the rest for the force's change within a period and the estimate's
