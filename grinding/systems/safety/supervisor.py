@@ -179,7 +179,10 @@ class Supervisor(LeafSystem):
     state), which runs, as the plant's own step, before the controller's discrete updates
     of the same time: it sees the sensors of the step before (one sample late for the
     detection) and writes the command those updates then read. Healthy, it compares the
-    readings with the last ones and stores them; its outputs are state, switched in C++.
+    readings with the last ones and stores them; it reads ``command`` only on a trip and
+    when the encoders repeat bit for bit with every joint's velocity zero (whether the plan
+    moves, dr_d), so the command's blocks are evaluated in the discrete updates, once, and
+    not before its update as well; its outputs are state, switched in C++.
 
     Arguments: ``control_period_s`` h (s), ``ft_timeout_s`` (s), ``ft_frozen_samples``,
     ``encoder_frozen_samples``, ``radars_dark_s`` (s), ``release_rate`` (N/s), ``backoff``
@@ -258,10 +261,13 @@ class Supervisor(LeafSystem):
                 self._safe(context, state,
                            context.get_discrete_state(self._status).get_value()[1])
             return
-        cause = _watch(self._x.Eval(context), self._u.Eval(context),
-                       self._ranges.Eval(context), self._t_impact.Eval(context)[0],
-                       self._command_in.Eval(context), self._blind.Eval(context)[0], memory,
-                       self._watch_limits)
+        readings = (self._x.Eval(context), self._u.Eval(context), self._ranges.Eval(context),
+                    self._t_impact.Eval(context)[0])
+        blind = self._blind.Eval(context)[0]
+        cause = _watch(*readings, _NO_COMMAND, blind, memory, self._watch_limits)
+        if cause < 0:  # the encoders repeat at rest: the plan's dr_d decides
+            cause = _watch(*readings, self._command_in.Eval(context), blind, memory,
+                           self._watch_limits)
         if cause:
             self._trip(context, state, cause)
 
@@ -312,6 +318,10 @@ class Supervisor(LeafSystem):
             np.r_[r, v, a, f, s_f, s_v])
 
 
+_NO_COMMAND = np.empty(0)
+"""``_watch``'s ``command`` when the controller's command has not been read."""
+
+
 @kernel
 def _watch(x, u, ranges, t_impact, command, blind, memory, limits):
     """The cause that trips (1-6, ``CAUSES``; 0: healthy), the counts and the last finite
@@ -322,12 +332,22 @@ def _watch(x, u, ranges, t_impact, command, blind, memory, limits):
     the plan's) is frozen, and so is one joint's [q_j; v_j] repeated while its own velocity
     is not zero (a joint the plan leaves still may read the same exactly); the F/T's
     repeats, whole or per watched component, count while the arm's reading changes. A
-    non-finite reading is never compared (the memory starts as NaN)."""
+    non-finite reading is never compared (the memory starts as NaN).
+
+    The plan's dr_d (``command``, ``COMMAND``) decides only a reading repeated whole with
+    every joint's velocity zero: with ``command`` empty (not read) that case returns -1,
+    ``memory`` untouched, for a call with the command."""
     x_finite = np.isfinite(np.sum(x))
     u_finite = np.isfinite(np.sum(u))
     x_same = x_finite and _same_bits(x, memory[5:17])
     u_same = u_finite and _same_bits(u, memory[17:23])
-    moving = command[3] != 0.0 or command[4] != 0.0 or command[5] != 0.0  # the plan's
+    moving = False
+    for j in range(_N):
+        moving |= x[_N + j] != 0.0
+    if x_same and not moving:
+        if command.size == 0:
+            return -1
+        moving = command[3] != 0.0 or command[4] != 0.0 or command[5] != 0.0  # the plan's
     joint_frozen = 0.0
     for j in range(_N):
         k = 30 + j
@@ -335,7 +355,6 @@ def _watch(x, u, ranges, t_impact, command, blind, memory, limits):
         same = x_finite and x[j] == memory[5 + j] and x[_N + j] == memory[5 + _N + j]
         memory[k] = memory[k] + 1.0 if same and x[_N + j] != 0.0 else 0.0  # its own v
         joint_frozen = max(joint_frozen, memory[k])
-        moving |= x[_N + j] != 0.0
     channel_frozen = 0.0
     for i in range(6):
         k = 24 + i
