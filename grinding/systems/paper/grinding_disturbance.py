@@ -12,6 +12,7 @@ import numpy as np
 
 from pydrake.systems.framework import EventStatus, LeafSystem
 
+from grinding.compiled import kernel
 from grinding.random_draws import BlockDraws
 from grinding.systems.arguments import number
 
@@ -24,8 +25,10 @@ _IMPACT_SLOTS = 4
 _K = 0  # number of periodic updates done so far (the random-stream index of the next one)
 _NOISE = 1  # held bounded-noise value, N m
 _COUNT = 2  # total number of impact arrivals so far
-_STARTS = slice(3, 3 + _IMPACT_SLOTS)  # start times of the impact pulses, s (-inf: unused)
-_AMPS = slice(3 + _IMPACT_SLOTS, 3 + 2 * _IMPACT_SLOTS)  # signed pulse amplitudes, N m
+_STARTS_AT = 3  # start times of the impact pulses, s (-inf: unused)
+_AMPS_AT = 3 + _IMPACT_SLOTS  # signed pulse amplitudes, N m
+_STARTS = slice(_STARTS_AT, _STARTS_AT + _IMPACT_SLOTS)
+_AMPS = slice(_AMPS_AT, _AMPS_AT + _IMPACT_SLOTS)
 _NEXT = 3 + 2 * _IMPACT_SLOTS  # noise plus impacts at the next sample time, N m
 _STATE_SIZE = 4 + 2 * _IMPACT_SLOTS
 
@@ -195,6 +198,12 @@ class GrindingDisturbance(LeafSystem):
                 f"min_speed_fraction must be a finite number in (0, 1]; got {min_speed_fraction!r}"
             )
         self._min_speed_fraction = frac
+        # The kernels' constants: [U, omega_0, beta mu, R1, R2, R3 m, d, b, max_torque,
+        # min_speed_fraction omega_0] and [n, delta, impact_duration, h].
+        self._process = np.array([self._U, self._omega_0, self._beta * self._mu, self._R1,
+                                  self._R2, self._R3 * self._m, self._d, self._b,
+                                  self._max_torque, frac * self._omega_0])
+        self._noise = np.array([self._n, self._delta, self._impact_duration, self._h])
 
         self._v_port = self.DeclareVectorInputPort(name="v_tool", size=3)
         self._a_port = self.DeclareVectorInputPort(name="a_tool", size=3)
@@ -236,23 +245,8 @@ class GrindingDisturbance(LeafSystem):
         a = [float(x) for x in a_tool]
         if len(v) != 3 or len(a) != 3:
             raise ValueError(f"v_tool and a_tool must be 3-vectors, got {v_tool!r}, {a_tool!r}")
-        F = float(f_norm)
-        if math.isnan(F):
-            return math.nan
-        if F <= 0.0:
-            return 0.0
-        v_norm = max(v[0], 0.0)
-        v_tan = math.hypot(v[1], v[2])
-        a_tan = math.hypot(a[1], a[2])
-        mrr_tan = v_tan * self._d * self._b
-        mrr_norm = v_norm * max(float(contact_area), 0.0)
-        omega_overload = (
-            self._beta
-            * self._mu
-            * (self._R1 * F / 2.0 + self._R2 * F / 2.0 + self._R3 * self._m * a_tan)
-        )
-        omega = max(self._omega_0 - omega_overload, self._min_speed_fraction * self._omega_0)
-        return min(self._U * (mrr_tan + mrr_norm) / omega, self._max_torque)  # F > 0 here
+        return _process_torque(v[0], math.hypot(v[1], v[2]), math.hypot(a[1], a[2]),
+                               float(f_norm), float(contact_area), self._process)
 
     # --- Noise and impacts ------------------------------------------------------------------
 
@@ -266,43 +260,79 @@ class GrindingDisturbance(LeafSystem):
         return x[_STARTS].copy(), x[_AMPS].copy()
 
     def _update_noise(self, context, discrete_state):
-        x = context.get_discrete_state(self._state_index).value().copy()
-        k = int(x[_K])
+        # discrete_state enters holding the current state (Drake's); the kernel updates it.
+        x = discrete_state.get_mutable_value(self._state_index)
         t = context.get_time()
-        noise, arrivals, offsets, signs = self._draws(k)
-        x[_NOISE] = self._n * noise
-        arrivals = int(arrivals)
-        if arrivals:
-            arrivals = min(arrivals, _IMPACT_SLOTS)  # more in one period: p ~ 1e-16
-            starts = t + self._h * np.sort(offsets[:arrivals])
-            signs = signs[:arrivals]
-            slot_starts, slot_amps = x[_STARTS], x[_AMPS]  # views into x
-            for t_i, s_i in zip(starts, signs):
-                free = np.flatnonzero(slot_starts + self._impact_duration <= t_i)
-                slot = free[0] if free.size else int(np.argmin(slot_starts))
-                slot_starts[slot] = t_i
-                slot_amps[slot] = s_i * self._delta
-            x[_COUNT] += arrivals
-        x[_K] = k + 1
         # The noise torque is read at the sample times: that of the next one, t_k+1 as
         # Drake's periodic event computes it, is held in the state.
-        x[_NEXT] = self._noise_torque(x, (round(t / self._h) + 1) * self._h)
-        discrete_state.set_value(self._state_index, x)
+        _advance(x, *self._draws(int(x[_K])), t, (round(t / self._h) + 1) * self._h,
+                 self._noise)
         return EventStatus.Succeeded()
 
-    def _noise_torque(self, x, t):
-        """The bounded noise plus the impacts' half-sines at time ``t`` (s), N m."""
-        tau = float(x[_NOISE])
-        for start, amplitude in zip(x[_STARTS].tolist(), x[_AMPS].tolist()):
-            elapsed = t - start
-            if 0.0 <= elapsed <= self._impact_duration:
-                tau += amplitude * math.sin(math.pi * elapsed / self._impact_duration)
-        return tau
-
     def _calc_torque(self, context, output):
+        v, a = self._v_port.Eval(context), self._a_port.Eval(context)
         F = self._f_port.Eval(context)[0]
-        tau = self.process_torque(self._v_port.Eval(context), self._a_port.Eval(context), F,
-                                  self._area_port.Eval(context)[0])
+        tau = _process_torque(v[0], math.hypot(v[1], v[2]), math.hypot(a[1], a[2]), F,
+                              self._area_port.Eval(context)[0], self._process)
         if F > 0.0:
             tau += context.get_discrete_state(self._state_index).GetAtIndex(_NEXT)
         output.SetAtIndex(0, tau)
+
+
+@kernel
+def _larger(a, b):
+    """Python's max(a, b) (a unless b > a: a NaN ``a`` is kept)."""
+    return b if b > a else a
+
+
+@kernel
+def _process_torque(v_x, v_tan, a_tan, F, area, p):
+    """N m: the noise-free torque of eq. (24) (``process_torque``) from v_x, v_tan = |(v_y,
+    v_z)|, a_tan = |(a_y, a_z)| (the norms are Python's ``math.hypot``, in the caller), F and
+    A_contact; p: [U, omega_0, beta mu, R1, R2, R3 m, d, b, max_torque, min_speed_fraction
+    omega_0]. The operations in the class's order (its docstring's model)."""
+    if np.isnan(F):
+        return np.nan
+    if F <= 0.0:
+        return 0.0
+    U, omega_0, beta_mu, R1, R2, R3_m, d, b, max_torque, omega_min = (
+        p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9])
+    mrr_tan = v_tan * d * b
+    mrr_norm = _larger(v_x, 0.0) * _larger(area, 0.0)
+    omega_overload = beta_mu * (R1 * F / 2.0 + R2 * F / 2.0 + R3_m * a_tan)
+    omega = _larger(omega_0 - omega_overload, omega_min)
+    tau = U * (mrr_tan + mrr_norm) / omega
+    return max_torque if max_torque < tau else tau  # F > 0 here
+
+
+@kernel
+def _advance(x, noise, arrivals, offsets, signs, t, t_next, c):
+    """Update k at time t, in place on the state ``x`` (the class's docstring): the held
+    noise from the uniform ``noise``, the ``arrivals`` (Poisson count) pulses started at t +
+    h sorted(``offsets``) with ``signs``, k + 1, and the noise plus impacts at ``t_next``.
+    c: [n, delta, impact_duration, h]."""
+    n, delta, duration, h = c[0], c[1], c[2], c[3]
+    x[_NOISE] = n * noise
+    if arrivals:
+        arrivals = min(arrivals, _IMPACT_SLOTS)  # more in one period: p ~ 1e-16
+        starts = t + h * np.sort(offsets[:arrivals])
+        for i in range(arrivals):
+            slot = -1
+            for j in range(_IMPACT_SLOTS):  # the first free slot, else the oldest pulse's
+                if x[_STARTS_AT + j] + duration <= starts[i]:
+                    slot = j
+                    break
+            if slot < 0:
+                slot = np.argmin(x[_STARTS_AT:_STARTS_AT + _IMPACT_SLOTS])
+            x[_STARTS_AT + slot] = starts[i]
+            x[_AMPS_AT + slot] = signs[i] * delta
+        x[_COUNT] += arrivals
+    x[_K] += 1.0
+    tau = x[_NOISE]  # the bounded noise plus the impacts' half-sines at t_next
+    for j in range(_IMPACT_SLOTS):
+        elapsed = t_next - x[_STARTS_AT + j]
+        if 0.0 <= elapsed <= duration:
+            tau += x[_AMPS_AT + j] * math.sin(math.pi * elapsed / duration)
+    x[_NEXT] = tau
+
+
