@@ -65,14 +65,21 @@ class WrenchFilter(LeafSystem):
         return self._a
 
     def _update(self, context, discrete_state):
-        y = self._output_port.Eval(context)  # the value the readers got: computed once
-        if math.isfinite(y.sum()):
-            discrete_state.set_value(self._state_index, y)
+        # y, the value the readers got (computed once), kept if finite; discrete_state
+        # enters holding the current state (Drake's), so a NaN y leaves it as it was.
+        _keep(self._output_port.Eval(context), discrete_state.get_mutable_value(self._state_index))
 
     def _calc_output(self, context, output):
         _low_pass(self._wrench_port.Eval(context),
                   context.get_discrete_state(self._state_index).get_value(), self._a,
                   output.get_mutable_value())
+
+
+@kernel
+def _keep(y, x):
+    """x = y, unless the sum of y is not finite (a NaN sample: x kept)."""
+    if np.isfinite(np.sum(y)):
+        x[:] = y
 
 
 @kernel

@@ -112,6 +112,11 @@ class EdgeStop(LeafSystem):
                                        self._ref[1].ticket(), self.xd_ticket()})
         self.DeclareVectorOutputPort("edge", 4, self._edge_output,
                                      prerequisites_of_calc={self.xd_ticket()})
+        # Loaded (compiled, or from numba's cache) now, not when the first edge is found: the
+        # argument types of _output's call (the state read-only, the inputs writable).
+        no_edge = np.array(NO_EDGE)
+        no_edge.flags.writeable = False
+        _pull_acceleration(no_edge, np.zeros(3), np.zeros(3), 0.0, 0.0, self._w, self._behind)
 
     def _output(self, context, k: int) -> np.ndarray:
         """The reference's derivative ``k`` (0, 1, 2) pulled back: minus c, c', c'' along u."""
@@ -123,7 +128,8 @@ class EdgeStop(LeafSystem):
                 return reference
             return reference - pull * context.get_discrete_state(self._edge).get_value()[3:]
         e_u = context.get_discrete_state(self._edge).get_value()
-        # (a kernel called every period, so no first compilation waits for the first edge)
+        if not (c or dc or math.isfinite(e_u[0])):
+            return reference  # c'' = w^2 (0 - 0) - 2 w 0: nothing to pull before an edge
         pull = _pull_acceleration(e_u, self._ref[0].Eval(context), self._ref[1].Eval(context),
                                   c, dc, self._w, self._behind)
         return reference - pull * e_u[3:] if pull else reference

@@ -100,8 +100,12 @@ class PlanClock(LeafSystem):
                 and self._stage.Eval(context)[0] == ON_PLAN)
 
     def _update(self, context, discrete_state):
+        # discrete_state enters holding the current state (Drake's): read and written in place.
         t = context.get_time()
-        t_in_band, settled, before = context.get_discrete_state(self._memo).get_value()
+        memo = discrete_state.get_mutable_value(self._memo)
+        hold = discrete_state.get_mutable_value(self._hold)
+        waiting_pause = discrete_state.get_mutable_value(self._waiting)
+        t_in_band, settled, before = memo
         t_impact = self._t_impact.Eval(context)[0]
         if not math.isfinite(t_impact):
             t_in_band, settled = math.nan, 0.0  # out of contact: the next one waits again
@@ -113,12 +117,12 @@ class PlanClock(LeafSystem):
             settled = float((in_band and t - t_in_band >= self._settle - _TICK)
                             or t - t_impact >= self._max_wait - _TICK)
         waiting = math.isfinite(t_impact) and not settled
-        held = context.get_discrete_state(self._hold).GetAtIndex(0) > 0.5
-        paused = context.get_discrete_state(self._waiting).GetAtIndex(0) > 0.5
+        held = hold[0] > 0.5
+        paused = waiting_pause[0] > 0.5
         pause = waiting and (paused or bool(before) or (not held and self._sliding(context)))
-        discrete_state.set_value(self._hold, [float(waiting and not pause)])
-        discrete_state.set_value(self._waiting, [float(pause)])
-        discrete_state.set_value(self._memo, [t_in_band, settled, float(before or settled)])
+        hold[0] = float(waiting and not pause)
+        waiting_pause[0] = float(pause)
+        memo[0], memo[1], memo[2] = t_in_band, settled, float(before or settled)
 
     def _sliding(self, context) -> bool:
         """Whether the trajectory moves more across the disc's axis than along it (False

@@ -114,7 +114,7 @@ class ForceLimiter(LeafSystem):
 
     def _command(self, context):
         """(f_cmd out (N), command limited (0/1), reflex engaged (0/1))."""
-        return _limited(context.get_discrete_state(self._z).get_value()[0],
+        return _limited(context.get_discrete_state(self._z).GetAtIndex(0),
                         self._f_cmd_in.Eval(context)[0], self._force.Eval(context)[0],
                         self._constants)
 

@@ -119,10 +119,10 @@ class FtTare(LeafSystem):
         return _weight(self._G, self._g_W, R_WS)
 
     def _update(self, context, discrete_state):
-        tare = context.get_discrete_state(self._tare).get_value()
-        if tare[7] != 0.0 or context.get_time() <= 0.0:
+        tare = context.get_discrete_state(self._tare)
+        if tare.GetAtIndex(7) != 0.0 or context.get_time() <= 0.0:
             return  # done, or the reading before the first step
-        tare = tare.copy()
+        tare = tare.get_value().copy()
         if self._d_wall.Eval(context)[0] > self._d_far:  # free space (False for NaN)
             u, arm = self._wrench.Eval(context), self._arm.Eval(context)
             if arm.finite and math.isfinite(u.sum()):
