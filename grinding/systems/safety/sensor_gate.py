@@ -5,6 +5,7 @@ import math
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
+from grinding.compiled import kernel
 from grinding.systems.arguments import number
 
 NO_RETURN = math.inf
@@ -72,23 +73,30 @@ class SensorGate(LeafSystem):
             self.DeclareVectorOutputPort(
                 name, bound.size, prerequisites_of_calc={port.ticket()},
                 calc=lambda context, out, port=port, bound=bound, strict=strict:
-                out.SetFromVector(within(port.Eval(context), bound, strict)))
+                _within(port.Eval(context), bound, strict, out.get_mutable_value()))
         ranges = self.DeclareVectorInputPort("ranges", 4)
         self.DeclareVectorOutputPort(
             "ranges", 4, prerequisites_of_calc={ranges.ticket()},
-            calc=lambda context, out: out.SetFromVector(
-                returns(ranges.Eval(context), low, high)))
+            calc=lambda context, out: _returns(ranges.Eval(context), low, high,
+                                               out.get_mutable_value()))
 
 
-def within(reading: np.ndarray, bound: np.ndarray, strict: bool) -> np.ndarray:
-    """``reading`` if every |reading_i| is within ``bound_i`` (below it when ``strict``), else
-    all NaN (a NaN is within no bound)."""
-    size = np.abs(reading)
-    if np.all(size < bound) if strict else np.all(size <= bound):
-        return reading
-    return np.full(reading.shape, math.nan)
+@kernel
+def _within(reading, bound, strict, out):
+    """out = ``reading`` if every |reading_i| is within ``bound_i`` (below it when
+    ``strict``), else all NaN (a NaN is within no bound)."""
+    for i in range(reading.size):
+        size = abs(reading[i])
+        if not (size < bound[i] if strict else size <= bound[i]):
+            out[:] = math.nan
+            return
+    out[:] = reading
 
 
-def returns(ranges: np.ndarray, low: float, high: float) -> np.ndarray:
-    """m: each reading in [low, high], the others +inf (no return)."""
-    return np.where((ranges >= low) & (ranges <= high), ranges, NO_RETURN)
+@kernel
+def _returns(ranges, low, high, out):
+    """m: out = each reading in [low, high], the others +inf (no return)."""
+    for i in range(ranges.size):
+        out[i] = ranges[i] if ranges[i] >= low and ranges[i] <= high else NO_RETURN
+
+
