@@ -15,11 +15,11 @@ from grinding.systems.estimation.wrench_filter import WrenchFilter
 
 class ConstantForce(LeafSystem):
     """The force loop's ports (inputs normal_force_measured, normal_force_reading, s_f,
-    wall_seen, cop_offset; outputs f_cmd, f_d, t_impact, force_error_integral), commanding ``force`` N from the
-    first update on: no feedback at all."""
+    wall_seen, cop_offset; outputs f_cmd, f_d, t_impact, force_error_integral), commanding
+    ``force`` N from the first update on: no feedback at all."""
 
-    def __init__(self, force, inputs=("normal_force_measured", "normal_force_reading", "s_f",
-                                      "wall_seen", "cop_offset"), f_cmd_size=1):
+    def __init__(self, force, inputs=("normal_force_measured", "normal_force_reading",
+                                      "s_f", "wall_seen", "cop_offset"), f_cmd_size=1):
         super().__init__()
         for name in inputs:
             self.DeclareVectorInputPort(name, 1)

@@ -85,10 +85,11 @@ class ForceLoop(LeafSystem):
     down with it, the push staying ramp_lead ahead. The gate reads the sensor, not F_res:
     F_d only ever rising, it would ratchet up on every upward swing of its input and stay
     there, and the estimate swings most where the ramp waits (a disc rocking on its rim
-    moves the tcp as a penetration would: 0.32 N rms from the true force against the
-    reading's 0.10 N). Once the ramp has reached F_final it holds there (the band then is the
-    integral's to keep). With ``ramp_lead`` = inf, eq. (14) as printed; a dropped reading
-    gates on F_res, neither leaves the clock running.
+    moves the tcp as a penetration would: in the inside corner with realistic sensors,
+    0.32 N rms from the true force against the reading's 0.10 N). Once the ramp has reached
+    F_final it holds there (the band then is the integral's to keep). With ``ramp_lead`` =
+    inf, eq. (14) as printed; a dropped reading gates on F_res, and with neither the clock
+    runs.
 
     **The ramp waits while the disc bears on its rim** (our addition): while the contact's
     centre of pressure is more than ``rim_cop`` off the disc centre, F_d holds where it is
@@ -290,8 +291,9 @@ def _step(t, force, gate, wall_seen, s_f, seated, on_rim, t_impact, integral, me
           lag, constants):
     """The update at t (the class's docstring), in place: t_impact, the integral (held
     unless ``seated``), memo [t_seek, t_lost, gone], F_d at the next sample (at most
-    ``gate`` + the ramp's lead, held while ``on_rim``) and the ramp's lag. constants: [F_0, F_final, w, r_f, integral limit, s_f in
-    contact, force threshold, h, contact loss time, ramp lead]."""
+    ``gate`` + the ramp's lead, held while ``on_rim``) and the ramp's lag. constants: [F_0,
+    F_final, w, r_f, integral limit, s_f in contact, force threshold, h, contact loss time,
+    ramp lead]."""
     f_0, f_final, w = constants[0], constants[1], constants[2]
     limit, s_f_contact, threshold = constants[4], constants[5], constants[6]
     h, loss_s = constants[7], constants[8]
