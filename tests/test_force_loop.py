@@ -138,7 +138,7 @@ def test_the_ramp_waits_while_the_force_lags_by_more_than_its_lead():
     # 45 N at 1.5 s (a bounce, a rim unloading): F_d falls with it to 45 + 2 = 47 N, F_cmd =
     # 47 + 0.5 (47 - 45) = 48 N, the push still 2 N ahead; then 89 N: the ramp runs again
     # from 47 N, to 90 N in 43 / 160 = 0.26875 s: it ends at 1.76975 s; the integral
-    # starts with the update at 1.770 s: 31 updates of 1 N x 1 ms to 1.8 s.
+    # starts with the update at 1.770 s: 30 updates of 1 N x 1 ms to 1.8 s.
     _updates(system, context, 1.5, 1, force=45.0)
     assert _out(system, context, "f_d") == pytest.approx(47.0)
     assert _out(system, context, "f_cmd") == pytest.approx(48.0)
