@@ -139,11 +139,10 @@ class Controller:
     ramp_lead: float = 0.0
     """N: how far the force ramp of eq. (14) may run ahead of the F/T's reading of the normal
     force (ForceLoop): its clock waits while the force lags more (a disc landing on its rim),
-    and a force that falls takes the ramp down with it (to F_0 at least).
-    0 (the default): off, the ramp by the clock alone, as eq. (14) prints it. The area
-    scenarios ship 1.5 N, three quarters of the paper's force error (Fig. 12b: "an error
-    less than 2 N"), the rest for the force's change within a period and the estimate's
-    error. While it waits, the tool closes on the wall at (1 + K_PF) ramp_lead / (Lambda
+    and a force that falls takes the ramp down with it (to F_0 at least). 0 (the default):
+    off, the ramp by the clock alone, as eq. (14) prints it. The area scenarios ship 1.5 N,
+    three quarters of the paper's force error (Fig. 12b: "an error less than 2 N"), the rest
+    for the force's change within a period and the reading's noise. While it waits, the tool closes on the wall at (1 + K_PF) ramp_lead / (Lambda
     K_Dn), ~0.7 mm/s on the project arm: on a contact softer than ~1.3e5 N/m (a line on a
     column, a rim) the ramp takes longer than ``task.force_ramp_s``."""
     integral_cop_max: float = 0.010
