@@ -163,6 +163,8 @@ BAD_FILES = [
     ("comments only", b"# a scenario\n", ["is empty"]),
     ("not UTF-8", b"seed: 0\nwall: {shape: \xe9}\n", ["not UTF-8", "0xe9", "line 2, column 15"]),
     ("NUL", b"seed: 0\x00\n", ["line 1, column 8", "#x0000"]),
+    ("NUL after wide characters", "# é ü\nseed: 0\x00\n".encode(),
+     ["line 2, column 8", "#x0000"]),
     ("tag", b"wall: !Box {radius: 2.0}\n", ["line 1, column 7", "tag (!Box)"]),
     ("key twice", b"seed: 1\nseed: 2\n", ["line 2, column 1", "'seed' given twice"]),
     ("top-level list", b"- seed: 1\n", ["the scenario: expected a mapping"]),
@@ -241,3 +243,20 @@ def test_a_huge_alias_is_not_expanded_into_the_message():
     ("wall: {radius: 0x10}", 16.0)])
 def test_yaml_numbers_as_a_user_means_them(text, value):
     assert load_scenario(text=text).wall.radius == value
+
+
+def test_the_typed_scenario_is_what_drakes_yaml_loader_makes_of_the_same_data():
+    # Every shipped scenario (its bases merged), built from the checked data directly and by
+    # Drake's yaml_load_typed from the same data written as YAML: equal, types included.
+    from pydrake.common.yaml import yaml_dump, yaml_load_typed
+
+    from grinding.scenario.loader import _check, _layers, typed
+    from grinding.scenario.shipped import SCENARIOS_DIR
+
+    files = [f for f in sorted(SCENARIOS_DIR.glob("*.yaml"))]
+    assert len(files) >= 10
+    for file in files:
+        data = _layers(file.read_text(), str(file), file, True)
+        _check(data, Scenario, "")
+        ours, drakes = typed(Scenario, data), yaml_load_typed(schema=Scenario, data=yaml_dump(data))
+        assert ours == drakes and repr(ours) == repr(drakes), file.name

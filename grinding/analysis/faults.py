@@ -25,14 +25,14 @@ import dataclasses as dc
 import math
 from pathlib import Path
 
-from pydrake.common.yaml import yaml_dump, yaml_dump_typed, yaml_load
+from pydrake.common.yaml import yaml_dump_typed, yaml_load
 
 from grinding.analysis.fault_judging import (HOLD_S, RECOVERY_DEADLINE_S, REQUIREMENTS,
                                              SAFE_STOP_REQUIREMENTS, detection_s, evaluate,
                                              safe_state_s)
 from grinding.analysis.metrics import compute_metrics
 from grinding.model.operating_point import operating_point
-from grinding.scenario import Scenario, ScenarioError, load_scenario
+from grinding.scenario import Scenario, ScenarioError, load_scenario, yaml_text
 from grinding.scenario.fields import merge
 from grinding.scenario.shipped import SCENARIOS_DIR
 from grinding.simulate import save_logs, simulate
@@ -244,7 +244,7 @@ def apply_fault(base: Scenario, fault: Fault | str) -> Scenario:
     merged = yaml_load(data=yaml_dump_typed(base))
     for layer in layers:
         merged = merge(merged, layer)
-    return load_scenario(text=yaml_dump(merged))
+    return load_scenario(text=yaml_text(merged))
 
 
 def run_fault(base: Scenario, fault: Fault, end_time: float | None = None, progress=None):

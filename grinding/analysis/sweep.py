@@ -51,11 +51,11 @@ import typing
 from pathlib import Path
 
 import numpy as np
-from pydrake.common.yaml import yaml_dump, yaml_dump_typed, yaml_load
+from pydrake.common.yaml import yaml_dump_typed, yaml_load
 
 from grinding.model.operating_point import checked
 from grinding.scenario import (Scenario, ScenarioError, load_scenario, parse_yaml, read_text,
-                               show)
+                               show, yaml_text)
 from grinding.scenario.fields import all_fields, get_field, leaf_type, not_a_field, set_field
 from grinding.scenario.shipped import resolve
 
@@ -375,9 +375,8 @@ def _make_case(sweep: Sweep, index: int, base: dict, values: dict, derived: dict
         values[field] = 1.0 / x
         set_field(tree, field, values[field])
     ordered = {f: values[f] for f in sweep.fields if f in values}
-    text = yaml_dump(tree)
     try:
-        scenario = load_scenario(text=text)
+        scenario = load_scenario(text=yaml_text(tree))
         checked(scenario)  # against the arm's model too, before anything runs
     except ScenarioError as error:
         shown = ", ".join(f"{f} = {_short(v)}" for f, v in ordered.items())

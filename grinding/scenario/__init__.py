@@ -9,7 +9,7 @@ name, ``shipped`` finds the scenarios shipped with the package by name.
 from grinding.scenario.control import (Bridge, Controller, EdgeStop, Estimation, PlanClock,
                                       Safety, Supervisor, Wrist)
 from grinding.scenario.errors import ScenarioError, require, show
-from grinding.scenario.loader import load_scenario, parse_yaml, read_text, writable_dir
+from grinding.scenario.loader import load_scenario, parse_yaml, read_text, writable_dir, yaml_text
 from grinding.scenario.ranges import check_ranges
 from grinding.scenario.schema import (
     MESH_UNITS, PROJECT_ARM, PROJECT_ARM_Q0, Area, Arm, Contact, Disturbance, Encoders, Faults,
@@ -21,4 +21,4 @@ __all__ = ["MESH_UNITS", "PROJECT_ARM", "PROJECT_ARM_Q0", "Area", "Arm", "Bridge
            "PlanClock", "PlantConfig", "Pose", "Radars", "Removal", "Safety", "Scenario", "ScenarioError",
            "Sensors", "Supervisor", "Task", "Wall", "Wrist", "check_ranges",
            "frozen_samples_needed", "load_scenario", "parse_yaml", "read_text", "require",
-           "show", "writable_dir"]
+           "show", "writable_dir", "yaml_text"]

@@ -1,10 +1,11 @@
 """YAML -> a typed scenario (``load_scenario``), with one-line errors.
 
-Every key is checked against the schema (``grinding.scenario.schema``) before Drake's
-``yaml_load_typed`` builds the objects, so a misspelled key or a value of the wrong type
-fails with one message that names the field (``wall.distance``), the value and what is
-allowed; then the ranges (``grinding.scenario.ranges.check_ranges``). ``read_text`` and
-``parse_yaml`` read any YAML file of the project (a sweep file too) the same way.
+Every key is checked against the schema (``grinding.scenario.schema``) before the objects
+are built from it (as Drake's ``yaml_load_typed`` builds them), so a misspelled key or a
+value of the wrong type fails with one message that names the field (``wall.distance``),
+the value and what is allowed; then the ranges (``grinding.scenario.ranges.check_ranges``).
+``read_text`` and ``parse_yaml`` read any YAML file of the project (a sweep file too) the
+same way.
 
 A file may start from another (``base: realistic_sensors``, a shipped scenario's name, or
 ``base: ../walls/mine.yaml``, relative to the file), and fields may be set by dotted name
@@ -17,13 +18,13 @@ after the file (``overrides``, the command's ``--set task.force=100``)::
 
 import dataclasses as dc
 import difflib
+import functools
 import math
 import re
 import typing
 from pathlib import Path
 
 import yaml
-from pydrake.common.yaml import yaml_dump, yaml_load_typed
 
 from grinding.scenario.errors import ScenarioError, show
 from grinding.scenario.fields import leaf_type, merge, not_a_field, set_field
@@ -66,9 +67,7 @@ def load_scenario(path=None, *, text=None, schema: type = Scenario, overrides=No
             set_field(given, field, value)
         data = merge(data, _anchored(given, Path.cwd())) if isinstance(data, dict) else data
     _check(data, schema, "")
-    if layered:
-        text = yaml_dump(data)
-    scenario = yaml_load_typed(schema=schema, data=text)
+    scenario = typed(schema, data)
     if layered:
         scenario = _without_project_q0(scenario, data)
     check_ranges(scenario)
@@ -167,9 +166,9 @@ def read_text(path: Path, source: str) -> str:
                             f"line {line}, column {column})") from None
 
 
-class _Loader(yaml.SafeLoader):
-    """PyYAML's safe loader, stricter: no key twice in a mapping, and YAML 1.2's floats
-    (``2e6``, which YAML 1.1 reads as a string)."""
+class _Loader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):
+    """PyYAML's safe loader (on libyaml's parser where PyYAML has it), stricter: no key twice
+    in a mapping, and YAML 1.2's floats (``2e6``, which YAML 1.1 reads as a string)."""
 
     def construct_mapping(self, node, deep=False):
         if isinstance(node, yaml.MappingNode):
@@ -195,6 +194,12 @@ _Loader.add_implicit_resolver(
     list("-+.0123456789"))
 
 
+def yaml_text(data) -> str:
+    """Plain data (dicts, lists, numbers, strings) as YAML text that ``parse_yaml`` reads back
+    to the same data (on libyaml's emitter where PyYAML has it)."""
+    return yaml.dump(data, Dumper=getattr(yaml, "CSafeDumper", yaml.SafeDumper))
+
+
 def parse_yaml(text: str, source: str, kind: str = "scenario"):
     """The YAML document of ``text`` as plain data; ScenarioError with the line and column
     of what does not parse, or saying the document is empty. ``kind``: what the document
@@ -210,8 +215,11 @@ def parse_yaml(text: str, source: str, kind: str = "scenario"):
             what = f"a tag ({tag[1]}) has no meaning in a {kind}"
         raise ScenarioError(f"{source} is not valid YAML{where}: {what}") from None
     except yaml.reader.ReaderError as error:  # a character YAML does not allow
-        line = text.count("\n", 0, error.position) + 1
-        column = error.position - (text.rfind("\n", 0, error.position) + 1) + 1
+        # The reader stops at the first one: its first occurrence (libyaml counts the
+        # position in bytes, PyYAML's own reader in characters).
+        position = text.find(chr(error.character))
+        line = text.count("\n", 0, position) + 1
+        column = position - (text.rfind("\n", 0, position) + 1) + 1
         raise ScenarioError(f"{source} is not valid YAML at line {line}, column {column}: "
                             f"character #x{error.character:04x} is not allowed") from None
     except RecursionError:
@@ -219,6 +227,42 @@ def parse_yaml(text: str, source: str, kind: str = "scenario"):
     if data is None:
         raise ScenarioError(f"{source} is empty (no YAML document; {{}} gives the defaults)")
     return data
+
+
+def typed(schema: type, data: dict):
+    """The dataclass ``schema`` from plain ``data`` that ``_check`` has passed: each field that
+    ``data`` gives set on the default instance, nested dataclasses merged field by field, a
+    whole number where a number is asked for as a float. This is what Drake's
+    ``yaml_load_typed`` (which mimics C++ ``LoadYamlFile``) makes of the same data, without
+    writing it as YAML and parsing it again."""
+    return _merged(schema(), schema, data)
+
+
+def _merged(target, schema: type, data: dict):
+    hints = _hints(schema)
+    for key, value in data.items():
+        setattr(target, key, _typed_value(hints[key], value, getattr(target, key)))
+    return target
+
+
+@functools.cache
+def _hints(schema: type) -> dict:
+    return typing.get_type_hints(schema)
+
+
+def _typed_value(hint, value, current):
+    if dc.is_dataclass(hint):
+        return _merged(hint() if current is None else current, hint, value)
+    origin = typing.get_origin(hint)
+    if origin is typing.Union:  # Optional[X]
+        if value is None:
+            return None
+        (item,) = [a for a in typing.get_args(hint) if a is not type(None)]
+        return _typed_value(item, value, current)
+    if origin is list:
+        (item,) = typing.get_args(hint)
+        return [_typed_value(item, v, None) for v in value]
+    return float(value) if hint is float else value
 
 
 def _without_project_q0(scenario: Scenario, data: dict) -> Scenario:
