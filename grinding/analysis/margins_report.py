@@ -268,7 +268,7 @@ def run(scenario: Scenario, out: Path, with_map: bool = False, say=print,
     progress_report(2, stages, "step study")
     report["step_study"] = step_study(op)
     progress_report(3, stages, "boundaries")
-    report["boundaries"] = {"as_simulated": S.boundaries(op),
+    report["boundaries"] = {"as_simulated": S.boundaries(op, base=lin),
                             "extra_F/T_sample": S.boundaries(
                                 M.variant(op, op.scenario, extra_delay=1))}
     write_json(report, out / "margins.json")

@@ -22,7 +22,7 @@ INTEGRAL = "force_error_integral[0]"
 """Its integral of F_d - F_res (N s), the state behind K_IF I in F_cmd (eq. 7)."""
 
 
-def gain_family(op: Operating, gains=("K_PF", "K_Dn"), relative=0.25):
+def gain_family(op: Operating, gains=("K_PF", "K_Dn"), relative=0.25, base=None):
     """(A0, {gain: dA/dgain}, base) at ``op`` (A0 on the states every linearization kept:
     ``base.states`` less at most the few that nothing reads). A is affine in K_PF, K_IF and
     K_Dn: each
@@ -30,8 +30,9 @@ def gain_family(op: Operating, gains=("K_PF", "K_Dn"), relative=0.25):
     eq. 7, its integral, the normal damping), and nothing else in the tick depends on it.
     So A at any gains is A0 + sum dA/dK (K - K0), from one linearization per gain at
     K0 (1 + ``relative``) (``relative`` if K0 = 0); a real linearization at K_PF = 1.5, 3,
-    246 and 300 agrees with it to 6e-8 (relative)."""
-    base = linear_model(op)
+    246 and 300 agrees with it to 6e-8 (relative). ``base``: ``linear_model(op)`` where the
+    caller has made it already."""
+    base = linear_model(op) if base is None else base
     others = {}
     for gain in gains:
         k0 = getattr(op.scenario.controller, gain)
@@ -115,11 +116,11 @@ def _peak(rho, low: float, high: float, steps: int = 60) -> float:
     return a if ra >= rb else b
 
 
-def boundaries(op: Operating) -> dict:
+def boundaries(op: Operating, base=None) -> dict:
     """The largest stable K_PF and K_Dn at ``op`` (each with the other at the scenario's),
     the spectral radius there, and the reflex's: the largest stable K_PF with K_IF at the
-    reflex's integral gain (``reflex_bound``)."""
-    A0, slopes, _ = gain_family(op, gains=("K_PF", "K_Dn", "K_IF"))
+    reflex's integral gain (``reflex_bound``). ``base``: as ``gain_family``'s."""
+    A0, slopes, _ = gain_family(op, gains=("K_PF", "K_Dn", "K_IF"), base=base)
     c, safety = op.scenario.controller, op.scenario.safety
     reflex = A0 + (safety.reflex_integral_gain - c.K_IF) * slopes["K_IF"]
     return {"K_PF": largest_stable(A0, slopes["K_PF"], c.K_PF),
