@@ -96,55 +96,65 @@ class ControllerWatchdog(LeafSystem):
         self._state = self.DeclareDiscreteState(np.r_[0.0, np.full(2 * _N, np.nan)])
         self.DeclarePeriodicDiscreteUpdateEvent(h, 0.0, self._latch)
         self.DeclareVectorOutputPort("actuation", _N, self._output)
-        self.DeclareVectorOutputPort("faults", 4, lambda context, out: out.SetFromVector(
-            self._faults(context)[0]))
+        # Computed once per context (Drake caches an output); everything else reads it.
+        self._faults = self.DeclareVectorOutputPort("faults", 4, lambda context, out:
+                                                    out.SetFromVector(self._fault_flags(context)))
         self.DeclareVectorOutputPort("tripped", 1, lambda context, out: out.SetFromVector(
             [float(self._tripped(context))]))
 
     def _ages_us(self, context):
         """Each channel's newest sample's age (us, a float: +inf before one)."""
-        now = messages.utime(context.get_time())
-        return np.array([now - messages.utime(t) if np.isfinite(t) else np.inf
-                         for t in self._times.Eval(context)])
+        times = self._times.Eval(context)
+        with np.errstate(invalid="ignore"):  # no sample yet: t = +inf, age +inf
+            return np.where(np.isfinite(times),
+                            messages.utime(context.get_time()) - np.round(times * 1e6), np.inf)
 
-    def _unusable(self, context) -> list:
-        """What is not usable (class docstring), one description each."""
-        x, wrench, ranges = (self._inputs[name].Eval(context) for _, name, _ in CHANNELS)
-        bad = [f"non-finite {name}" for name, value in (("measured_state", x),
-                                                        ("wrench", wrench))
-               if not np.all(np.isfinite(value))]
+    def _values(self, context):
+        """(measured_state, wrench, ranges, controller torques) as the inputs hold them."""
+        return (*(self._inputs[name].Eval(context) for _, name, _ in CHANNELS),
+                self._actuation.Eval(context))
+
+    def _unusable_ranges(self, ranges):
+        """Whether any range is one no radar reads (class docstring)."""
         beyond = np.isfinite(ranges) & (ranges > self._max_range)
-        if np.any(np.isnan(ranges) | (ranges < 0) | beyond):
-            bad.append(f"ranges {np.array2string(ranges, precision=4)} m (a radar reads 0 to "
-                       f"{self._max_range:g} m or +inf)")
-        if not np.all(np.isfinite(self._actuation.Eval(context))):
-            bad.append("non-finite controller torques")
-        return bad
+        return bool(np.any(np.isnan(ranges) | (ranges < 0) | beyond))
 
-    def _faults(self, context):
-        """([stale, gap, unusable value, rejected run] as 0/1, causes: a list of strings for
-        the log)."""
-        ages = self._ages_us(context)
-        stale = ages > self._limits_us
-        gaps, runs = self._gaps.Eval(context), self._runs.Eval(context)
-        garbled = runs >= self._rejected_limit
-        bad = self._unusable(context)
+    def _fault_flags(self, context):
+        """[stale, gap, unusable value, rejected run] as 0/1 (the ``faults`` output)."""
+        x, wrench, ranges, torques = self._values(context)
+        unusable = (not (np.all(np.isfinite(x)) and np.all(np.isfinite(wrench))
+                         and np.all(np.isfinite(torques)))
+                    or self._unusable_ranges(ranges))
+        return np.array([np.any(self._ages_us(context) > self._limits_us),
+                         np.any(self._gaps.Eval(context) > 0), unusable,
+                         np.any(self._runs.Eval(context) >= self._rejected_limit)], float)
+
+    def _causes(self, context) -> list:
+        """Why the watchdog trips, one description per fault, for the log."""
+        x, wrench, ranges, torques = self._values(context)
         causes = [f"{channel} sample {1e-3 * age:.1f} ms old (limit {1e-3 * limit:.1f} ms)"
                   if np.isfinite(age) else f"no {channel} sample yet"
-                  for (channel, _, _), age, limit, s in zip(CHANNELS, ages, self._limits_us,
-                                                            stale) if s]
+                  for (channel, _, _), age, limit in zip(CHANNELS, self._ages_us(context),
+                                                         self._limits_us) if age > limit]
         causes += [f"{channel} skipped {int(g)} sample(s)"
-                   for (channel, _, _), g in zip(CHANNELS, gaps) if g > 0]
-        causes += bad
+                   for (channel, _, _), g in zip(CHANNELS, self._gaps.Eval(context)) if g > 0]
+        causes += [f"non-finite {name}" for name, value in (("measured_state", x),
+                                                            ("wrench", wrench))
+                   if not np.all(np.isfinite(value))]
+        if self._unusable_ranges(ranges):
+            causes.append(f"ranges {np.array2string(ranges, precision=4)} m (a radar reads 0 "
+                          f"to {self._max_range:g} m or +inf)")
+        if not np.all(np.isfinite(torques)):
+            causes.append("non-finite controller torques")
         causes += [f"{channel}: {int(n)} messages in a row rejected (limit "
                    f"{self._rejected_limit:g})"
-                   for (channel, _, _), n, g in zip(CHANNELS, runs, garbled) if g]
-        return np.array([stale.any(), np.any(gaps > 0), bool(bad), garbled.any()],
-                        float), causes
+                   for (channel, _, _), n in zip(CHANNELS, self._runs.Eval(context))
+                   if n >= self._rejected_limit]
+        return causes
 
     def _tripped(self, context) -> bool:
         return (context.get_discrete_state(self._state).get_value()[0] > 0.5
-                or bool(self._faults(context)[0].any()))
+                or bool(self._faults.Eval(context).any()))
 
     def _valid_status(self, context):
         """The arm status to hold at: the present one if finite and fresh, else None."""
@@ -169,11 +179,10 @@ class ControllerWatchdog(LeafSystem):
 
     def _latch(self, context, state):
         s = context.get_discrete_state(self._state).get_value().copy()
-        faults, causes = self._faults(context)
-        if s[0] < 0.5 and faults.any():
+        if s[0] < 0.5 and self._faults.Eval(context).any():
             log.warning("controller watchdog at t = %.4f s: %s: force command zeroed, arm held "
                         "(gravity compensation and damping)", context.get_time(),
-                        "; ".join(causes))
+                        "; ".join(self._causes(context)))
             s[0] = 1.0
         x = self._valid_status(context)
         if x is not None:
