@@ -7,12 +7,11 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import EventStatus, LeafSystem
 
 from grinding.bridge import messages
-from grinding.bridge.state_ports import declare_state_slice
+from grinding.bridge.state_ports import StateParts
 from grinding.bridge.transport import Inbox
 from grinding.systems.arguments import number
 
 _N = messages.NUM_JOINTS
-_TIME, _REJECTED, _RUN, _LONGEST = _N, _N + 1, _N + 2, _N + 3
 
 
 def valid_command(data: bytes):
@@ -71,14 +70,16 @@ class CommandReceiver(LeafSystem):
         super().__init__()
         self._h = number(cycle_s, "cycle_s", above=0.0, unit="s")
         self._inbox = Inbox(bus, [messages.COMMAND])
-        # [torque (6), command_time (s), rejected, rejected run now, longest rejected run]
-        self._state = self.DeclareDiscreteState(np.r_[np.zeros(_N), -math.inf, 0.0, 0.0, 0.0])
+        # the torque, the time of the status it answers, the rejected count, the run of
+        # rejected messages now and the longest so far
+        self._parts = StateParts(self, [
+            ("command", np.zeros(_N)), ("command_time", -math.inf), ("rejected", 0.0),
+            ("run", 0.0), ("rejected_run", 0.0)], hidden={"run"})
+        at = self._parts.offsets
+        self._time, self._rejected, self._run, self._longest = (
+            at["command_time"], at["rejected"], at["run"], at["rejected_run"])
         self._waiting = self.DeclareAbstractState(AbstractValue.Make(messages.Samples()))
         self.DeclarePeriodicUnrestrictedUpdateEvent(self._h, self._h / 2, self._update)
-        for name, start, stop in (("command", 0, _N), ("command_time", _TIME, _TIME + 1),
-                                  ("rejected", _REJECTED, _REJECTED + 1),
-                                  ("rejected_run", _LONGEST, _LONGEST + 1)):
-            declare_state_slice(self, name, self._state, start, stop)
 
     def newest_utime(self, context):
         """The newest status time (us) a valid command received and not yet applied
@@ -89,25 +90,25 @@ class CommandReceiver(LeafSystem):
         return max(stamps, default=None)
 
     def _update(self, context, state):
-        x = context.get_discrete_state(self._state).get_value().copy()
+        x = self._parts.read(context)
         received = list(context.get_abstract_state(self._waiting).get_value())
         for _, data in self._inbox.take():
             sample = valid_command(data)
             if sample is None:
-                x[_REJECTED] += 1
-                x[_RUN] += 1
-                x[_LONGEST] = max(x[_LONGEST], x[_RUN])
+                x[self._rejected] += 1
+                x[self._run] += 1
+                x[self._longest] = max(x[self._longest], x[self._run])
             else:
-                x[_RUN] = 0.0
+                x[self._run] = 0.0
                 received.append(sample)
-        held = messages.utime(x[_TIME]) if math.isfinite(x[_TIME]) else None
+        held = messages.utime(x[self._time]) if math.isfinite(x[self._time]) else None
         limit = messages.utime(context.get_time() - self._h / 2)
         waiting = []
         for sample in received:
             if sample.utime > limit:
                 waiting.append(sample)
             elif held is None or sample.utime >= held:
-                x[:_N], x[_TIME], held = sample.values, sample.utime * 1e-6, sample.utime
-        state.get_mutable_discrete_state(self._state).SetFromVector(x)
+                x[:_N], x[self._time], held = sample.values, sample.utime * 1e-6, sample.utime
+        self._parts.write(state.get_mutable_discrete_state(), x)
         state.get_mutable_abstract_state(self._waiting).set_value(messages.Samples(waiting))
         return EventStatus.Succeeded()

@@ -1,6 +1,7 @@
 """The controller's watchdog on the robot's status: never act on a stale or broken sample."""
 
 import logging
+import math
 
 import numpy as np
 from pydrake.systems.framework import EventStatus, LeafSystem
@@ -8,6 +9,7 @@ from pydrake.systems.framework import EventStatus, LeafSystem
 from grinding.bridge import messages
 from grinding.systems.safety.drive_safe_stop import DampedHold
 from grinding.bridge.status_receiver import CHANNELS
+from grinding.compiled import kernel
 from grinding.systems.arguments import number, vector
 
 _N = messages.NUM_JOINTS
@@ -84,7 +86,7 @@ class ControllerWatchdog(LeafSystem):
         h = number(control_period_s, "control_period_s", above=0.0, unit="s")
         self._max_range = number(max_range_m, "max_range_m", above=0.0, unit="m")
         self._rejected_limit = number(rejected_limit, "rejected_limit", minimum=1.0)
-        self._limits_us = np.array([messages.utime(timeout + a) for a in ages])
+        self._limits_us = np.array([messages.utime(timeout + a) for a in ages], float)
         self._hold = DampedHold(self, model, hold_time_constant_s)
         self._actuation = self.DeclareVectorInputPort("actuation", _N)
         self._inputs = {name: self.DeclareVectorInputPort(name, size)
@@ -101,13 +103,16 @@ class ControllerWatchdog(LeafSystem):
                                                     out.SetFromVector(self._fault_flags(context)))
         self.DeclareVectorOutputPort("tripped", 1, lambda context, out: out.SetFromVector(
             [float(self._tripped(context))]))
+        # Loaded (compiled, or from numba's cache) now, not in the first cycle.
+        _fault_flags(0.0, np.zeros(3), self._limits_us, np.zeros(3), np.zeros(3), 1.0,
+                     np.zeros(2 * _N), np.zeros(6), np.zeros(4), np.zeros(_N), 1.0)
 
     def _ages_us(self, context):
         """Each channel's newest sample's age (us, a float: +inf before one)."""
         times = self._times.Eval(context)
-        with np.errstate(invalid="ignore"):  # no sample yet: t = +inf, age +inf
+        with np.errstate(invalid="ignore"):  # no sample yet: t = -inf, age +inf
             return np.where(np.isfinite(times),
-                            messages.utime(context.get_time()) - np.round(times * 1e6), np.inf)
+                            messages.utime(context.get_time()) - np.rint(times * 1e6), np.inf)
 
     def _values(self, context):
         """(measured_state, wrench, ranges, controller torques) as the inputs hold them."""
@@ -116,18 +121,14 @@ class ControllerWatchdog(LeafSystem):
 
     def _unusable_ranges(self, ranges):
         """Whether any range is one no radar reads (class docstring)."""
-        beyond = np.isfinite(ranges) & (ranges > self._max_range)
-        return bool(np.any(np.isnan(ranges) | (ranges < 0) | beyond))
+        return bool(_unusable_ranges(ranges, self._max_range))
 
     def _fault_flags(self, context):
         """[stale, gap, unusable value, rejected run] as 0/1 (the ``faults`` output)."""
-        x, wrench, ranges, torques = self._values(context)
-        unusable = (not (np.all(np.isfinite(x)) and np.all(np.isfinite(wrench))
-                         and np.all(np.isfinite(torques)))
-                    or self._unusable_ranges(ranges))
-        return np.array([np.any(self._ages_us(context) > self._limits_us),
-                         np.any(self._gaps.Eval(context) > 0), unusable,
-                         np.any(self._runs.Eval(context) >= self._rejected_limit)], float)
+        return _fault_flags(float(messages.utime(context.get_time())),
+                            self._times.Eval(context), self._limits_us,
+                            self._gaps.Eval(context), self._runs.Eval(context),
+                            self._rejected_limit, *self._values(context), self._max_range)
 
     def _causes(self, context) -> list:
         """Why the watchdog trips, one description per fault, for the log."""
@@ -159,7 +160,9 @@ class ControllerWatchdog(LeafSystem):
     def _valid_status(self, context):
         """The arm status to hold at: the present one if finite and fresh, else None."""
         x = self._inputs["measured_state"].Eval(context)
-        fresh = self._ages_us(context)[0] <= self._limits_us[0]
+        t = self._times.Eval(context)[0]
+        fresh = math.isfinite(t) and (messages.utime(context.get_time()) - messages.utime(t)
+                                      <= self._limits_us[0])
         return x if fresh and np.all(np.isfinite(x)) else None
 
     def _output(self, context, output):
@@ -189,3 +192,33 @@ class ControllerWatchdog(LeafSystem):
             s[1:] = x
         state.get_mutable_vector(self._state).SetFromVector(s)
         return EventStatus.Succeeded()
+
+
+@kernel
+def _unusable_ranges(ranges, max_range):
+    """Whether any range is NaN, negative or finite beyond ``max_range`` (m)."""
+    for r in ranges:
+        if np.isnan(r) or r < 0.0 or (np.isfinite(r) and r > max_range):
+            return True
+    return False
+
+
+@kernel
+def _fault_flags(now_us, times, limits_us, gaps, runs, rejected_limit, x, wrench, ranges,
+                 torques, max_range):
+    """[stale, gap, unusable value, rejected run] as 0/1 at the time ``now_us`` (us) from the
+    channels' newest sample ``times`` (s, -inf before one), their age limits (us), sequence
+    gaps and rejected runs, and the values (class docstring)."""
+    flags = np.zeros(4)
+    for i in range(times.size):
+        if not np.isfinite(times[i]) or now_us - np.rint(times[i] * 1e6) > limits_us[i]:
+            flags[0] = 1.0
+        if gaps[i] > 0.0:
+            flags[1] = 1.0
+        if runs[i] >= rejected_limit:
+            flags[3] = 1.0
+    finite = (np.all(np.isfinite(x)) and np.all(np.isfinite(wrench))
+              and np.all(np.isfinite(torques)))
+    if not finite or _unusable_ranges(ranges, max_range):
+        flags[2] = 1.0
+    return flags

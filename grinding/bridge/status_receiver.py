@@ -7,7 +7,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import EventStatus, LeafSystem
 
 from grinding.bridge import messages
-from grinding.bridge.state_ports import declare_state_slice
+from grinding.bridge.state_ports import StateParts
 from grinding.bridge.transport import Inbox
 from grinding.systems.arguments import number
 
@@ -83,30 +83,26 @@ class StatusReceiver(LeafSystem):
         super().__init__()
         h = number(control_period_s, "control_period_s", above=0.0, unit="s")
         self._inbox = Inbox(bus, [channel for channel, _, _ in CHANNELS])
-        sizes = [size for _, _, size in CHANNELS]
-        self._offsets = np.cumsum([0] + sizes)
-        n, c = self._offsets[-1], len(CHANNELS)
-        self._times, self._seqs, self._gaps = n, n + c, n + 2 * c
-        self._rejected, self._runs, self._longest = n + 3 * c, n + 3 * c + 1, n + 4 * c + 1
-        # [values (22), sample times (3), sequence numbers (3), gaps (3), rejected,
-        #  rejected run now (3), longest rejected run (3)]
-        self._state = self.DeclareDiscreteState(np.r_[
-            np.full(n, np.nan), np.full(c, -math.inf), np.full(c, -1.0), np.zeros(c), 0.0,
-            np.zeros(2 * c)])
+        c = len(CHANNELS)
+        # the values (22), the samples' times, numbers and gaps (3 each), the rejected
+        # count, per channel the run of rejected messages now and the longest so far
+        self._parts = StateParts(self, [
+            *((name, np.full(size, np.nan)) for _, name, size in CHANNELS),
+            ("sample_times", np.full(c, -math.inf)), ("sequence_numbers", np.full(c, -1.0)),
+            ("sequence_gaps", np.zeros(c)), ("rejected", 0.0), ("run", np.zeros(c)),
+            ("rejected_runs", np.zeros(c))], hidden={"run"})
+        at = self._parts.offsets
+        self._offsets = [at[name] for _, name, _ in CHANNELS] + [at["sample_times"]]
+        self._times, self._seqs, self._gaps = (at["sample_times"], at["sequence_numbers"],
+                                               at["sequence_gaps"])
+        self._rejected, self._runs, self._longest = (at["rejected"], at["run"],
+                                                     at["rejected_runs"])
         # per channel, the samples taken off the bus that wait for their time
         self._waiting = self.DeclareAbstractState(AbstractValue.Make(
             messages.Samples((messages.Samples(),) * c)))
         self.DeclarePeriodicUnrestrictedUpdateEvent(h, 0.0, self._update)
         self.DeclareInitializationUnrestrictedUpdateEvent(
             lambda context, state: self._update(context, state, initial=True))
-        for (_, name, _), start, stop in zip(CHANNELS, self._offsets[:-1], self._offsets[1:]):
-            declare_state_slice(self, name, self._state, start, stop)
-        for name, start in (("sample_times", self._times), ("sequence_numbers", self._seqs),
-                            ("sequence_gaps", self._gaps)):
-            declare_state_slice(self, name, self._state, start, start + c)
-        declare_state_slice(self, "rejected", self._state, self._rejected, self._rejected + 1)
-        declare_state_slice(self, "rejected_runs", self._state, self._longest,
-                            self._longest + c)
 
     def newest_utime(self, context, channel=messages.STATUS):
         """The newest sample time (us) received on ``channel`` and not yet taken (waiting in
@@ -132,7 +128,7 @@ class StatusReceiver(LeafSystem):
                 received[i].append(sample)
 
     def _update(self, context, state, initial=False):
-        x = context.get_discrete_state(self._state).get_value().copy()
+        x = self._parts.read(context)
         received = [list(w) for w in context.get_abstract_state(self._waiting).get_value()]
         self._receive(x, received)
         now = messages.utime(context.get_time())
@@ -153,7 +149,7 @@ class StatusReceiver(LeafSystem):
                     x[self._gaps + i] += sample.seq - last - 1
                 x[self._offsets[i]:self._offsets[i + 1]] = sample.values
                 x[self._times + i], x[self._seqs + i] = sample.utime * 1e-6, sample.seq
-        state.get_mutable_discrete_state(self._state).SetFromVector(x)
+        self._parts.write(state.get_mutable_discrete_state(), x)
         state.get_mutable_abstract_state(self._waiting).set_value(
             messages.Samples(map(messages.Samples, received)))
         return EventStatus.Succeeded()
