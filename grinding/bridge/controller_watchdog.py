@@ -1,7 +1,6 @@
 """The controller's watchdog on the robot's status: never act on a stale or broken sample."""
 
 import logging
-import math
 
 import numpy as np
 from pydrake.systems.framework import EventStatus, LeafSystem
@@ -103,16 +102,16 @@ class ControllerWatchdog(LeafSystem):
                                                     out.SetFromVector(self._fault_flags(context)))
         self.DeclareVectorOutputPort("tripped", 1, lambda context, out: out.SetFromVector(
             [float(self._tripped(context))]))
-        # Loaded (compiled, or from numba's cache) now, not in the first cycle.
-        _fault_flags(0.0, np.zeros(3), self._limits_us, np.zeros(3), np.zeros(3), 1.0,
-                     np.zeros(2 * _N), np.zeros(6), np.zeros(4), np.zeros(_N), 1.0)
+        # The kernels loaded (compiled, or from numba's cache) now, not in a cycle or a trip.
+        zeros = np.zeros(len(CHANNELS))
+        _fault_flags(0.0, zeros, self._limits_us, zeros, zeros, 1.0, np.zeros(2 * _N),
+                     np.zeros(6), np.zeros(4), np.zeros(_N), 1.0)
+        _ages_us(0.0, zeros)
+        _unusable_ranges(np.zeros(4), 1.0)
 
     def _ages_us(self, context):
         """Each channel's newest sample's age (us, a float: +inf before one)."""
-        times = self._times.Eval(context)
-        with np.errstate(invalid="ignore"):  # no sample yet: t = -inf, age +inf
-            return np.where(np.isfinite(times),
-                            messages.utime(context.get_time()) - np.rint(times * 1e6), np.inf)
+        return _ages_us(float(messages.utime(context.get_time())), self._times.Eval(context))
 
     def _values(self, context):
         """(measured_state, wrench, ranges, controller torques) as the inputs hold them."""
@@ -160,9 +159,7 @@ class ControllerWatchdog(LeafSystem):
     def _valid_status(self, context):
         """The arm status to hold at: the present one if finite and fresh, else None."""
         x = self._inputs["measured_state"].Eval(context)
-        t = self._times.Eval(context)[0]
-        fresh = math.isfinite(t) and (messages.utime(context.get_time()) - messages.utime(t)
-                                      <= self._limits_us[0])
+        fresh = self._ages_us(context)[0] <= self._limits_us[0]
         return x if fresh and np.all(np.isfinite(x)) else None
 
     def _output(self, context, output):
@@ -195,6 +192,16 @@ class ControllerWatchdog(LeafSystem):
 
 
 @kernel
+def _ages_us(now_us, times):
+    """Each channel's newest sample's age at ``now_us`` (us) from its sample time ``times``
+    (s, -inf before one: then +inf), in whole microseconds as the headers count them."""
+    ages = np.empty(times.size)
+    for i in range(times.size):
+        ages[i] = now_us - np.rint(times[i] * 1e6) if np.isfinite(times[i]) else np.inf
+    return ages
+
+
+@kernel
 def _unusable_ranges(ranges, max_range):
     """Whether any range is NaN, negative or finite beyond ``max_range`` (m)."""
     for r in ranges:
@@ -210,8 +217,9 @@ def _fault_flags(now_us, times, limits_us, gaps, runs, rejected_limit, x, wrench
     channels' newest sample ``times`` (s, -inf before one), their age limits (us), sequence
     gaps and rejected runs, and the values (class docstring)."""
     flags = np.zeros(4)
+    ages = _ages_us(now_us, times)
     for i in range(times.size):
-        if not np.isfinite(times[i]) or now_us - np.rint(times[i] * 1e6) > limits_us[i]:
+        if ages[i] > limits_us[i]:
             flags[0] = 1.0
         if gaps[i] > 0.0:
             flags[1] = 1.0
