@@ -2,6 +2,7 @@
 both, each value against its definition worked out by hand."""
 
 import dataclasses as dc
+import math
 from pathlib import Path
 
 import numpy as np
@@ -72,6 +73,18 @@ def test_the_start_and_the_gains_the_model_gives(paper):
     np.testing.assert_allclose(M_i, 20.0 / paper.omega_i**2)
     np.testing.assert_allclose(K_i, 20.0 * paper.stiffness_shares)
     np.testing.assert_allclose(D_i, 2 * np.sqrt(M_i * K_i))  # zeta_i = 1
+
+
+def test_the_wrist_inner_pd_follows_the_control_period():
+    # Left out, omega_pd is 100 rad/s at 1 ms and 100 sqrt(1 ms / h) at a period h, written
+    # into the complete scenario; given, it is kept.
+    for h, omega in ((1e-3, 100.0), (2e-3, 100.0 / math.sqrt(2.0)), (4e-3, 50.0)):
+        s = load_scenario(text=f"controller: {{control_period: {h}}}\n"
+                               f"sensors: {{force_torque: {{sample_period: {h}}}}}")
+        assert s.controller.wrist.omega_pd is None
+        assert checked(s).controller.wrist.omega_pd == pytest.approx(omega, rel=1e-12)
+    given = load_scenario(text="controller: {wrist: {omega_pd: 80.0}}")
+    assert checked(given).controller.wrist.omega_pd == 80.0
 
 
 def test_the_seek_closes_the_gap_at_the_ramps_speed_on_the_design_wall(paper):

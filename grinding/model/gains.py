@@ -6,7 +6,8 @@ damping K_Dn from the operational inertia along the disc axis at the start
 discretization (``admittance_zoh``) and how much of a stiff wall's torque it feeds straight
 back (``feedthrough_gain``), from which its inertia M_i, so omega_i, follows
 (``admittance_frequency``); each wrist joint's share of the stiffness
-(``stiffness_shares``). The design notes (docs/design-notes.md) derive each.
+(``stiffness_shares``); the inner PD's bandwidth from the control period
+(``inner_pd_bandwidth``). The design notes (docs/design-notes.md) derive each.
 """
 
 import math
@@ -139,6 +140,24 @@ def normal_damping(c: Controller, start: ArmState) -> float:
     return float(K_Dn)
 
 
+INNER_PD = (100.0, 1e-3)
+"""(rad/s, s): the wrist's inner PD bandwidth at the period it was designed for."""
+
+
+def inner_pd_bandwidth(c: Controller) -> float:
+    """rad/s: the wrist's inner PD (eq. 19), ``controller.wrist.omega_pd`` if given, else
+    100 rad/s at a 1 ms control period h and 100 sqrt(1 ms / h) at another: omega h grows
+    as sqrt(h) (0.1, 0.14, 0.2 at 1, 2, 4 ms). At a fixed 100 rad/s the discrete PD's phase
+    lag rings the wrist at 2 ms and destabilises it at 4 ms with the joint observer's
+    velocity; at a fixed omega h = 0.1 (25 rad/s at 4 ms) the wrist is too soft to hold
+    the disc flat against the grinding torque. Between the two, the paper's scenario meets
+    its bounds at 1, 2 and 4 ms with ideal and with realistic sensors (``scripts/rates.py``)."""
+    if c.wrist.omega_pd is not None:
+        return float(c.wrist.omega_pd)
+    omega, period = INNER_PD
+    return omega * math.sqrt(period / c.control_period)
+
+
 def admittance_frequency(c: Controller, start: ArmState, shares, *,
                          check: bool = True) -> float:
     """omega_i (rad/s): ``controller.wrist.omega_i`` if given, else sqrt(K_i / M_i) with
@@ -147,13 +166,13 @@ def admittance_frequency(c: Controller, start: ArmState, shares, *,
     ``shares``) is ``controller.wrist.feedthrough_gain``, by bisection. ScenarioError if,
     with ``check``, a given omega_i feeds back with a gain of 1 or more (the operating
     point checks; the margins explore past the check)."""
-    w = c.wrist
+    w, omega_pd = c.wrist, inner_pd_bandwidth(c)
     inertia = start.H.diagonal()[3:6]
 
     def gain(M_i):
         M, D, K = admittance_gains(math.sqrt(w.K_i / M_i) * np.sqrt(shares), w.zeta_i, M_i)
-        return float(np.max(feedthrough_gain(inertia, M, D, K, w.omega_pd**2,
-                                             2 * w.omega_pd, c.control_period)))
+        return float(np.max(feedthrough_gain(inertia, M, D, K, omega_pd**2, 2 * omega_pd,
+                                             c.control_period)))
 
     if w.omega_i is None:
         lo, hi = 1e-3 * inertia.max(), 1e3 * inertia.max()  # gain(lo) > 1 > gain(hi)
@@ -204,6 +223,6 @@ def wrist_feedthrough(c: Controller, start: ArmState, gains) -> np.ndarray:
     """(3,): how much of a stiff wall's torque the wrist admittance of ``gains`` (M_i, D_i,
     K_i: ``wrist_admittance_gains``) feeds straight back within one period
     (``feedthrough_gain``), against the wrist joints' own inertia H_ii at the start."""
-    w = c.wrist
-    return feedthrough_gain(start.H.diagonal()[3:6], *gains, w.omega_pd**2, 2 * w.omega_pd,
+    omega_pd = inner_pd_bandwidth(c)
+    return feedthrough_gain(start.H.diagonal()[3:6], *gains, omega_pd**2, 2 * omega_pd,
                             c.control_period)

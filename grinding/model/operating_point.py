@@ -24,8 +24,8 @@ from grinding.model.checks import (arm_model, check_force_estimation, check_path
                                    check_reflex, check_safety, check_start,
                                    effective_limits, start_configuration)
 from grinding.model.estimation import EstimatorNoise, estimator_noise
-from grinding.model.gains import (admittance_frequency, normal_damping, seek_force,
-                                  stiffness_shares, wrist_admittance_gains)
+from grinding.model.gains import (admittance_frequency, inner_pd_bandwidth, normal_damping,
+                                  seek_force, stiffness_shares, wrist_admittance_gains)
 from grinding.model.robot import (TOOL_BODY, disc_radius, joint_limits, make_arm_model,
                                   radar_geometry)
 from grinding.scenario import Scenario
@@ -134,6 +134,7 @@ def operating_point(scenario: Scenario, *, check: bool = True,
     roles = wrist_roles(model, q0)
     start = ArmStateEvaluator(model, roles).evaluate(q0, np.zeros(len(q0)))
     task, safety, c = scenario.task, scenario.safety, scenario.controller
+    c = dc.replace(c, wrist=dc.replace(c.wrist, omega_pd=inner_pd_bandwidth(c)))
     force_limit = safety.force_limit_factor * task.force
     noise = estimator_noise(scenario, start)
     if check:

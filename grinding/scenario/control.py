@@ -29,8 +29,11 @@ class Wrist:
     gain it gives must stay below 1."""
     K_reac: float = 1.0
     """eq. (15)."""
-    omega_pd: float = 100.0
-    """rad/s: the wrist's inner PD (eq. 19), K_p = omega^2, K_d = 2 omega (critical)."""
+    omega_pd: typing.Optional[float] = None
+    """rad/s: the wrist's inner PD (eq. 19), K_p = omega^2, K_d = 2 omega (critical). None
+    (the default): from the control period h when the scenario is run
+    (``grinding.model.gains.inner_pd_bandwidth``): 100 rad/s at 1 ms, 100 sqrt(1 ms / h)
+    at a slower period."""
     orientation_gain: float = 5.0
     """1/s: how fast the radar estimate turns the tool to the wall."""
     orientation_max_rate: float = 0.2

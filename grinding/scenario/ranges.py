@@ -226,8 +226,11 @@ def check_wrist(w: Wrist, fastest: float) -> None:
     require(finite(w.feedthrough_gain) and 0 < w.feedthrough_gain < 1,
             "controller.wrist.feedthrough_gain", w.feedthrough_gain,
             "in (0, 1): at 1 the wrist feeds a stiff wall's torque back at full gain")
+    require(w.omega_pd is None or 1.0 <= w.omega_pd <= fastest,
+            "controller.wrist.omega_pd", w.omega_pd,
+            f"in [1, {fastest:g}] rad/s, or left out: from the control period")
     for f, low, high in (("zeta_i", 0.05, 10.0), ("K_i", 1e-3, 1e4), ("K_reac", 1e-3, 10.0),
-                         ("omega_pd", 1.0, fastest), ("orientation_gain", 1e-3, fastest),
+                         ("orientation_gain", 1e-3, fastest),
                          ("orientation_max_rate", 1e-3, 10.0)):
         v = getattr(w, f)
         require(low <= v <= high, f"controller.wrist.{f}", v, f"in [{low:g}, {high:g}]")
