@@ -70,11 +70,41 @@ class Instruments:
     """A process's clocks: CPU time per ``Simulator.AdvanceTo`` and the wall-clock time
     (``time.perf_counter``: the system's monotonic clock, one for both processes) at which
     it publishes each status (the robot) or each command (the controller), by the status
-    time it answers (us)."""
+    time it answers (us). The records of ``cycles`` robot cycles are allocated and written
+    once before the run, so that keeping them does not grow the process while it runs (the
+    soak's memory slope); past that they grow."""
 
-    def __init__(self):
-        self.step_cpu = []  # (t reached, CPU s)
-        self.published = {}  # status utime -> wall s
+    def __init__(self, cycles: int):
+        self._cpu = np.full((2 * cycles + 8, 2), np.nan)  # (t reached, CPU s) per AdvanceTo
+        self._sent = np.full((cycles + 8, 2), np.nan)  # (status utime, wall s), first only
+        self._n_cpu = self._n_sent = 0
+
+    @staticmethod
+    def _append(rows, n, values):
+        if n == len(rows):
+            rows = np.concatenate([rows, np.full_like(rows, np.nan)])
+        rows[n] = values
+        return rows
+
+    @property
+    def step_cpu(self) -> np.ndarray:
+        """(t reached (s), CPU s) per ``AdvanceTo``."""
+        return self._cpu[:self._n_cpu]
+
+    @property
+    def published(self) -> dict:
+        """{status utime: wall s of the first message answering or carrying it}."""
+        return {int(u): float(w) for u, w in self._sent[:self._n_sent]}
+
+    def _record_step(self, t, cpu_s):
+        self._cpu = self._append(self._cpu, self._n_cpu, (t, cpu_s))
+        self._n_cpu += 1
+
+    def _record_sent(self, utime, wall_s):
+        if self._n_sent and utime <= self._sent[self._n_sent - 1, 0]:
+            return  # stamps rise: an older or repeated one was recorded before
+        self._sent = self._append(self._sent, self._n_sent, (utime, wall_s))
+        self._n_sent += 1
 
     def install(self):
         from pydrake.systems.analysis import Simulator
@@ -92,7 +122,7 @@ class Instruments:
             try:
                 return real_advance(simulator, t)
             finally:
-                me.step_cpu.append((t, time.thread_time() - start))
+                me._record_step(t, time.thread_time() - start)
 
         def open_bus(url, side):
             bus = real_open(url, side)
@@ -100,7 +130,7 @@ class Instruments:
 
             def timed_publish(channel, data):
                 if channel in stamps:
-                    me.published.setdefault(stamps[channel](data).utime, time.perf_counter())
+                    me._record_sent(stamps[channel](data).utime, time.perf_counter())
                 publish(channel, data)
             bus.publish = timed_publish
             return bus
@@ -108,8 +138,7 @@ class Instruments:
         Simulator.AdvanceTo, processes.open_bus = advance, open_bus
 
     def save(self, path):
-        np.savez(path, step_cpu=np.array(self.step_cpu).reshape(-1, 2),
-                 published=np.array(sorted(self.published.items())).reshape(-1, 2))
+        np.savez(path, step_cpu=self.step_cpu, published=self._sent[:self._n_sent])
 
 
 def recorded(path) -> tuple:
@@ -203,11 +232,11 @@ def control_child(scenario, out, url, end) -> int:
     from grinding.model.operating_point import operating_point
     from grinding.scenario import load_scenario
 
-    instruments = Instruments()
+    op = operating_point(load_scenario(scenario))
+    instruments = Instruments(round(float(end) / op.scenario.controller.control_period))
     instruments.install()
     try:
-        return run_control(operating_point(load_scenario(scenario)), url,
-                           end_time=float(end), out=out)
+        return run_control(op, url, end_time=float(end), out=out)
     finally:
         instruments.save(Path(out) / "clocks.npz")
 
@@ -240,7 +269,7 @@ def main():
     s = op.scenario
     end = duration(op) if args.end_time is None else args.end_time
     h, rate = s.controller.control_period, s.bridge.real_time_rate  # the robot's cycle
-    instruments = Instruments()
+    instruments = Instruments(round(end / h))
     instruments.install()
     url = f"zmq://127.0.0.1:{free_port_pair()}"
     for side in ("robot", "control"):

@@ -131,7 +131,7 @@ def main():
     h = scenario.controller.control_period
     print(f"soak: {end:g} s simulated ({laps} laps of the long raster) at real-time rate "
           f"{args.rate:g}: {args.minutes:g} min of wall clock", flush=True)
-    instruments = Instruments()
+    instruments = Instruments(round(end / h))
     instruments.install()
     url = f"zmq://127.0.0.1:{free_port_pair()}"
     for side in ("robot", "control"):
