@@ -118,10 +118,6 @@ class ControllerWatchdog(LeafSystem):
         return (*(self._inputs[name].Eval(context) for _, name, _ in CHANNELS),
                 self._actuation.Eval(context))
 
-    def _unusable_ranges(self, ranges):
-        """Whether any range is one no radar reads (class docstring)."""
-        return bool(_unusable_ranges(ranges, self._max_range))
-
     def _fault_flags(self, context):
         """[stale, gap, unusable value, rejected run] as 0/1 (the ``faults`` output)."""
         return _fault_flags(float(messages.utime(context.get_time())),
@@ -141,7 +137,7 @@ class ControllerWatchdog(LeafSystem):
         causes += [f"non-finite {name}" for name, value in (("measured_state", x),
                                                             ("wrench", wrench))
                    if not np.all(np.isfinite(value))]
-        if self._unusable_ranges(ranges):
+        if _unusable_ranges(ranges, self._max_range):
             causes.append(f"ranges {np.array2string(ranges, precision=4)} m (a radar reads 0 "
                           f"to {self._max_range:g} m or +inf)")
         if not np.all(np.isfinite(torques)):
