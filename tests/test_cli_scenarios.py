@@ -76,6 +76,7 @@ def test_an_unknown_name_lists_the_close_ones_in_one_line():
     ("wall.feature=hole", "wall.feature", "hole"),
     ("disturbance.enabled=false", "disturbance.enabled", False),
     ("seed=3", "seed", 3),
+    ("task.force_beside=null", "task.force_beside", None),
 ])
 def test_set_reads_a_dotted_field_and_a_yaml_value(text, field, value):
     assert parse_setting(text) == (field, value)
@@ -89,6 +90,7 @@ def test_set_reads_a_dotted_field_and_a_yaml_value(text, field, value):
     (["--set", "task.force=abc"], ["task.force", "expected a number", "'abc'"]),
     (["--set", "task.force=500"], ["task.force = 500"]),
     (["--set", "task.force=[1"], ["--set 'task.force=[1'", "not valid YAML"]),
+    (["--set", "task.force=null"], ["task.force", "expected a number", "None"]),
     (["--seed", "4294967296"], ["seed = 4294967296", "2**32"]),
 ])
 def test_a_bad_setting_is_one_line_and_exit_2(argv, says, tmp_path):

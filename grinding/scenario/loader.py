@@ -125,8 +125,8 @@ def _anchored(data: dict, folder: Path) -> dict:
 
 def parse_setting(text: str):
     """``("task.force", 100)`` from ``--set``'s ``task.force=100``: a leaf field by its dotted
-    name, the value read as YAML (``2e5`` a number, ``[0, 1]`` a list, ``none`` a string);
-    ScenarioError naming what is wrong."""
+    name, the value read as YAML (``2e5`` a number, ``[0, 1]`` a list, ``null`` None for a
+    field that may be null, ``none`` a string); ScenarioError naming what is wrong."""
     field, equals, value = text.partition("=")
     where = f"--set {text!r}"
     if not equals:
@@ -137,6 +137,8 @@ def parse_setting(text: str):
         raise ScenarioError(not_a_field(where, field))
     if not value.strip():
         raise ScenarioError(f"{where}: no value after '='")
+    if value.strip() in ("null", "Null", "NULL", "~"):
+        return field, None
     return field, parse_yaml(value, where, "value")
 
 
