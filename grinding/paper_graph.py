@@ -23,7 +23,7 @@ OUTER_LOOP = {
                    "removal_estimate"),
     "radar geometry (eqs. 9, 21)": ("radar_orientation",),
     "trajectory (jerk-limited)": ("trajectory_generator", "plan_clock", "edge_stop",
-                                  "surface_planner"),
+                                  "surface_planner", "force_schedule"),
     "selection blender (eqs. 10-13)": ("selection_blender",),
     "force loop (eqs. 7, 14)": ("normal_force_from_ft", "force_control_loop"),
 }

@@ -134,6 +134,8 @@ SHORT = (
                                                             _le(r["cop_steady_max_mm"], 10.0))),
     ("tilt max (deg)", lambda r: _met(_f(r["tilt_contact_max_deg"]),
                                       _le(r["tilt_contact_max_deg"], 2.0))),
+    ("deepest cut beside the area (mm)", lambda r: _met(
+        _f(r["depth_max_beside_mm"]), _le(r["depth_max_beside_mm"], 2 * r["target_depth_mm"]))),
     ("time to cover, against flat_area's", lambda r: "-" if not r["against_flat"]
      else f"{r['against_flat']:.2f}x"),
 )

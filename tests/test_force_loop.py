@@ -11,22 +11,25 @@ from grinding.systems.paper.force_loop import ForceLoop
 H = 1e-3  # s, control period
 
 
-def _fix(system, context, force, s_f, wall_seen=1.0, cop_offset=0.0, reading=None):
-    """The inputs; the F/T's ``reading`` the same as the estimate unless given."""
+def _fix(system, context, force, s_f, wall_seen=1.0, cop_offset=0.0, reading=None,
+         f_task=math.inf):
+    """The inputs; the F/T's ``reading`` the same as the estimate unless given; no task's
+    force below ``f_final`` unless given."""
     system.GetInputPort("normal_force_measured").FixValue(context, [force])
     system.GetInputPort("normal_force_reading").FixValue(
         context, [force if reading is None else reading])
     system.GetInputPort("s_f").FixValue(context, [s_f])
     system.GetInputPort("wall_seen").FixValue(context, [wall_seen])
     system.GetInputPort("cop_offset").FixValue(context, [cop_offset])
+    system.GetInputPort("f_task").FixValue(context, [f_task])
 
 
-def _update_at(system, context, t, force, s_f, cop_offset=0.0, reading=None):
+def _update_at(system, context, t, force, s_f, cop_offset=0.0, reading=None, f_task=math.inf):
     """The periodic update at time t with the given inputs, copied into the context, which
     then moves on to the next sample t + H, where Drake's simulator reads the outputs
     (``f_d`` is the value the update wrote for that sample)."""
     context.SetTime(t)
-    _fix(system, context, force, s_f, cop_offset=cop_offset, reading=reading)
+    _fix(system, context, force, s_f, cop_offset=cop_offset, reading=reading, f_task=f_task)
     # the result of the system's (unique) periodic discrete update at the context time
     new_state = system.EvalUniquePeriodicDiscreteUpdate(context)
     context.SetDiscreteState(new_state)
@@ -101,11 +104,32 @@ def test_seek_at_f_0_then_ramp_from_measured_contact_by_hand():
     assert _out(system, context, "f_d") == pytest.approx(90.0)
 
 
-def _updates(system, context, start, count, force, s_f=1.0, cop_offset=0.0, reading=None):
+def _updates(system, context, start, count, force, s_f=1.0, cop_offset=0.0, reading=None,
+             f_task=math.inf):
     """``count`` updates from ``start`` (s), every H, with the given inputs."""
     for k in range(count):
         _update_at(system, context, start + k * H, force=force, s_f=s_f,
-                   cop_offset=cop_offset, reading=reading)
+                   cop_offset=cop_offset, reading=reading, f_task=f_task)
+
+
+def test_the_task_force_caps_the_ramp_and_is_followed_after_it():
+    # F_0 = 10 N, r_f = 160 N/s, K_IF = 20 1/s; the task's force 20 N (past an area's end):
+    # the ramp stops there (62.5 ms after the contact at 1.0 s), the integral counts from
+    # 20 N once the ramp's 0.5 s are over; the task's force up to 60 N: F_d follows it.
+    system = ForceLoop(f_final=90.0, ramp_duration_s=0.5, K_PF=0.5, f_0=10.0, K_IF=20.0)
+    context = system.CreateDefaultContext()
+    _update_at(system, context, 0.999, force=0.0, s_f=1.0, f_task=20.0)  # seeking at F_0
+    _updates(system, context, 1.0, 200, force=19.0, f_task=20.0)
+    assert _out(system, context, "t_impact") == 1.0
+    assert _out(system, context, "f_d") == 20.0
+    assert _out(system, context, "f_cmd") == pytest.approx(20.5)  # 20 + 0.5 (20 - 19)
+    assert _out(system, context, "force_error_integral") == 0.0
+    _updates(system, context, 1.2, 330, force=19.0, f_task=20.0)  # 1 N short from 1.5 s
+    assert _out(system, context, "force_error_integral") == pytest.approx(0.030, abs=1.1e-3)
+    _updates(system, context, 1.53, 1, force=19.0, f_task=60.0)
+    assert _out(system, context, "f_d") == 60.0
+    integral = _out(system, context, "force_error_integral")
+    assert _out(system, context, "f_cmd") == pytest.approx(60.0 + 0.5 * 41.0 + 20.0 * integral)
 
 
 def _on_a_rim():
@@ -347,7 +371,7 @@ def test_nan_force_is_no_measurement():
 def test_ports_and_feedthrough():
     system = ForceLoop(f_final=90.0, ramp_duration_s=0.5, K_PF=0.5)
     for name in ("normal_force_measured", "normal_force_reading", "s_f", "wall_seen",
-                 "cop_offset"):
+                 "cop_offset", "f_task"):
         assert system.GetInputPort(name).size() == 1
     for name in ("f_cmd", "f_d", "t_impact", "force_error_integral"):
         assert system.GetOutputPort(name).size() == 1

@@ -15,10 +15,10 @@ class Rig:
     """The clock at 90 N, a 2 N band, 50 ms to settle, 2 s at most; every input fixed."""
 
     def __init__(self):
-        self.block = PlanClock(90.0, 2.0, 0.05, 2.0, control_period_s=H)
+        self.block = PlanClock(2.0, 0.05, 2.0, control_period_s=H)
         self.context = self.block.CreateDefaultContext()
-        self.set(normal_force=0.0, f_d=0.0, t_impact=math.nan, blind=0.0, stage=2.0,
-                 dr_d=[0.0, 0.0, 0.0], x_tool=[1.0, 0.0, 0.0])
+        self.set(normal_force=0.0, f_d=0.0, f_task=90.0, t_impact=math.nan, blind=0.0,
+                 stage=2.0, dr_d=[0.0, 0.0, 0.0], x_tool=[1.0, 0.0, 0.0])
 
     def set(self, **inputs):
         for name, value in inputs.items():
@@ -55,6 +55,19 @@ def test_the_first_contact_holds_the_departure_until_the_force_settles_in_its_ba
         rig.step(t, t_impact=1.0, f_d=f_d, normal_force=force)
         assert rig.out("pause") == 0.0
         assert rig.out("hold") == (1.0 if t < 1.65 - H / 2 else 0.0), t
+
+
+def test_the_band_is_around_the_task_force_at_that_point_of_the_path():
+    # Landing past the area's end, where the task asks 20 N (ForceSchedule): the ramp is
+    # over at 20 N (from the sample at 1.112 s) and the force in band from then: settled 50 ms
+    # later, not waiting for 90 N.
+    rig = Rig()
+    rig.step(0.999)
+    for k in range(300):
+        t = 1.0 + k * H
+        f_d = min(20.0, 180.0 * (t - 1.0))
+        rig.step(t, t_impact=1.0, f_d=f_d, f_task=20.0, normal_force=f_d - 1.0)
+        assert rig.out("hold") == (1.0 if t < 1.162 - H / 2 else 0.0), t
 
 
 def test_the_first_contact_on_a_pass_under_way_pauses_it_until_the_force_settles():
@@ -121,14 +134,14 @@ def test_a_contact_that_never_settles_holds_at_most_max_wait():
 
 
 def test_ports_and_arguments():
-    block = PlanClock(90.0, 2.0, 0.05, 2.0)
-    for name in ("normal_force", "f_d", "t_impact", "blind", "stage"):
+    block = PlanClock(2.0, 0.05, 2.0)
+    for name in ("normal_force", "f_d", "f_task", "t_impact", "blind", "stage"):
         assert block.GetInputPort(name).size() == 1
     assert block.GetInputPort("dr_d").size() == block.GetInputPort("x_tool").size() == 3
     blind, hold = block.GetInputPort("blind").get_index(), block.GetOutputPort("hold").get_index()
     assert block.HasDirectFeedthrough(blind, block.GetOutputPort("pause").get_index())
     assert not block.HasDirectFeedthrough(blind, hold)
     with pytest.raises(ValueError, match="band"):
-        PlanClock(90.0, 0.0, 0.05, 2.0)
+        PlanClock(0.0, 0.05, 2.0)
     with pytest.raises(ValueError, match="max_wait_s"):
-        PlanClock(90.0, 2.0, 0.05, -1.0)
+        PlanClock(2.0, 0.05, -1.0)

@@ -15,11 +15,12 @@ from grinding.systems.estimation.wrench_filter import WrenchFilter
 
 class ConstantForce(LeafSystem):
     """The force loop's ports (inputs normal_force_measured, normal_force_reading, s_f,
-    wall_seen, cop_offset; outputs f_cmd, f_d, t_impact, force_error_integral), commanding
-    ``force`` N from the first update on: no feedback at all."""
+    wall_seen, cop_offset, f_task; outputs f_cmd, f_d, t_impact, force_error_integral),
+    commanding ``force`` N from the first update on: no feedback at all."""
 
     def __init__(self, force, inputs=("normal_force_measured", "normal_force_reading",
-                                      "s_f", "wall_seen", "cop_offset"), f_cmd_size=1):
+                                      "s_f", "wall_seen", "cop_offset", "f_task"),
+                 f_cmd_size=1):
         super().__init__()
         for name in inputs:
             self.DeclareVectorInputPort(name, 1)
@@ -56,13 +57,13 @@ def test_a_replacement_runs_in_the_closed_loop():
 
 @pytest.mark.parametrize("replacement, words", [
     (ConstantForce(1.0, inputs=("normal_force_measured", "normal_force_reading", "s_f",
-                                "cop_offset")),
+                                "cop_offset", "f_task")),
      ["replace['force_control_loop']", "no input port 'wall_seen'", "a vector of 1"]),
     (ConstantForce(1.0, f_cmd_size=2),
      ["replace['force_control_loop']", "output port 'f_cmd' is a vector of 2",
       "force_control_loop's is a vector of 1"]),
     (ConstantForce(1.0, inputs=("normal_force_measured", "normal_force_reading", "s_f",
-                                "wall_seen", "cop_offset", "extra")),
+                                "wall_seen", "cop_offset", "f_task", "extra")),
      ["input port 'extra' is not one of force_control_loop's", "unconnected"]),
     ("a force law", ["replace['force_control_loop']", "expected a pydrake System", "str"]),
 ])

@@ -46,6 +46,7 @@ from grinding.systems.paper.tool_kinematics import ToolKinematics
 from grinding.systems.paper.trajectory_source import TrajectorySource
 from grinding.systems.paper.wrist_admittance import WristAdmittance
 from grinding.systems.planning.edge_stop import EdgeStop
+from grinding.systems.planning.force_schedule import ForceSchedule
 from grinding.systems.planning.plan_clock import PlanClock
 from grinding.systems.planning.removal_estimate import RemovalEstimate
 from grinding.systems.planning.surface_planner import SurfacePlanner
@@ -85,6 +86,9 @@ LOOPS = (
     ("direct_kinematics.x_tool", "plan_clock.x_tool"),
     ("normal_force_estimator.f_normal", "plan_clock.normal_force"),
     ("force_control_loop.f_d", "plan_clock.f_d"),
+    ("force_schedule.f_task", "plan_clock.f_task"),
+    ("force_schedule.f_task", "force_control_loop.f_task"),
+    ("trajectory_generator.r_d", "force_schedule.r_d"),
     ("force_control_loop.t_impact", "plan_clock.t_impact"),
     ("plan_clock.pause", "trajectory_generator.pause"),
     ("plan_clock.hold", "trajectory_generator.hold"),
@@ -167,6 +171,18 @@ def radar_uv(op: OperatingPoint) -> np.ndarray:
     tool as it starts."""
     o_T = np.c_[np.full(4, -op.radar_setback), op.radar_yz]
     return o_T @ op.start.R_WT.T @ np.column_stack(raster.axes(op.scenario.task.area))
+
+
+def force_schedule(task) -> ForceSchedule:
+    """The task's force along its path: ``task.force`` over the area, ``task.force_beside``
+    (at most ``task.force``) past its ends; the same force everywhere without an area, or
+    with ``force_beside`` null."""
+    if task.area is None or task.force_beside is None:
+        return ForceSchedule([0.0] * 3, [1.0, 0.0, 0.0], 1.0, force=task.force,
+                             force_beside=task.force, overlap=0.0)
+    return ForceSchedule(task.area.origin, task.area.along, np.linalg.norm(task.area.along),
+                         force=task.force, force_beside=min(task.force_beside, task.force),
+                         overlap=task.overlap)
 
 
 def make_trajectory(op_or_scenario) -> TrajectorySource:
@@ -298,8 +314,9 @@ def add_motion(builder: DiagramBuilder, op: OperatingPoint, add) -> None:
     s = op.scenario
     c, task, period = s.controller, s.task, s.controller.control_period
     add("trajectory_generator", make_trajectory(op))
-    add("plan_clock", PlanClock(task.force, c.plan_clock.band, c.plan_clock.settle_s,
+    add("plan_clock", PlanClock(c.plan_clock.band, c.plan_clock.settle_s,
                                 c.plan_clock.max_wait_s, control_period_s=period))
+    add("force_schedule", force_schedule(task))
     R, d = op.disc_radius, s.disturbance
     preston_k = preston_coefficient(task.force, task.v_max, d.omega_0, R, d.depth_of_cut)
     overhang = edge_overhang(task.target_depth, force=task.force, radius=R, omega=d.omega_0,

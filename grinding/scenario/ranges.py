@@ -277,6 +277,8 @@ def check_area(t: Task) -> None:
     require(finite(t.overlap) and t.overlap >= 0, "task.overlap", t.overlap,
             "a non-negative length, m")
     require(t.planner in ("map", "plane"), "task.planner", t.planner, "'map' or 'plane'")
+    require(t.force_beside is None or (finite(t.force_beside) and t.force_beside > 0),
+            "task.force_beside", t.force_beside, "null or a positive force, N")
     require(finite(t.coverage_target) and 0 < t.coverage_target <= 1, "task.coverage_target",
             t.coverage_target, "in (0, 1]")
     require(t.repass_budget_s is None or (finite(t.repass_budget_s)

@@ -23,6 +23,7 @@ class ForceLoop(LeafSystem):
         - s_f
         - wall_seen
         - cop_offset
+        - f_task
         output_ports:
         - f_cmd
         - f_d
@@ -42,6 +43,9 @@ class ForceLoop(LeafSystem):
     - ``wall_seen`` (1): 1 while the radars see the wall within reach (SelectionBlender).
     - ``cop_offset`` (1, m): the contact's centre of pressure, its distance from the disc
       centre (CentreOfPressure); NaN: not known.
+    - ``f_task`` (1, N): the task's force at this point of the path (ForceSchedule), at most
+      ``f_final``: F_d never exceeds it, after the ramp it follows it, and the integral
+      counts the error from it (a constant ``f_final``: eq. 14 as below).
 
     Outputs:
 
@@ -211,6 +215,7 @@ class ForceLoop(LeafSystem):
         self._s_f_port = self.DeclareVectorInputPort(name="s_f", size=1)
         self._wall_seen_port = self.DeclareVectorInputPort(name="wall_seen", size=1)
         self._cop_port = self.DeclareVectorInputPort(name="cop_offset", size=1)
+        self._f_task_port = self.DeclareVectorInputPort(name="f_task", size=1)
 
         # t_impact (s, NaN = not in contact); integral of F_d - F_res (N s);
         # [t_seek (s, NaN until S_f reaches s_f_contact), t_lost (s, when the measured force
@@ -260,7 +265,7 @@ class ForceLoop(LeafSystem):
             reading = self._reading_port.Eval(context)[0]
             gate = reading if math.isfinite(reading) else force
         _step(context.get_time(), force, gate, wall_seen, s_f, seated, on_rim,
-              state(self._t_impact_index),
+              self._f_task_port.Eval(context)[0], state(self._t_impact_index),
               state(self._integral_index), memo, state(self._f_d_index), state(self._lag_index),
               self._constants)
 
@@ -287,14 +292,16 @@ def _force_reference(t, t_impact, constants):
 
 
 @kernel
-def _step(t, force, gate, wall_seen, s_f, seated, on_rim, t_impact, integral, memo, f_d,
-          lag, constants):
+def _step(t, force, gate, wall_seen, s_f, seated, on_rim, f_task, t_impact, integral, memo,
+          f_d, lag, constants):
     """The update at t (the class's docstring), in place: t_impact, the integral (held
     unless ``seated``), memo [t_seek, t_lost, gone], F_d at the next sample (at most
-    ``gate`` + the ramp's lead, held while ``on_rim``) and the ramp's lag. constants: [F_0,
+    ``gate`` + the ramp's lead, held while ``on_rim``, at most ``f_task``) and the ramp's
+    lag. constants: [F_0,
     F_final, w, r_f, integral limit, s_f in contact, force threshold, h, contact loss time,
     ramp lead]."""
-    f_0, f_final, w = constants[0], constants[1], constants[2]
+    f_0, w = constants[0], constants[2]
+    target = min(constants[1], f_task)  # N: F_final here (the task's force, at most f_final)
     limit, s_f_contact, threshold = constants[4], constants[5], constants[6]
     h, loss_s = constants[7], constants[8]
     t_0, t_seek, t_lost = t_impact[0], memo[0], memo[1]
@@ -317,7 +324,7 @@ def _step(t, force, gate, wall_seen, s_f, seated, on_rim, t_impact, integral, me
         t_lost = np.nan
         # Not the ramp's lag (it would overshoot at its end), not a disc off its seat.
         if seated and t - t_0 - lag[0] >= w:
-            integral[0] = min(max(integral[0] + h * (f_final - force), -limit), limit)
+            integral[0] = min(max(integral[0] + h * (target - force), -limit), limit)
     elif np.isnan(t_lost):
         t_lost = t  # the force fell away: a hole, a step, a sensor glitch
     elif t - t_lost >= loss_s:
@@ -333,17 +340,17 @@ def _step(t, force, gate, wall_seen, s_f, seated, on_rim, t_impact, integral, me
     elif np.isnan(t_0):
         f_d[0] = f_0  # seeking the wall
     else:
-        f_d[0] = _paced_reference(t_next, t_0, gate, f_d[0], on_rim, lag, constants)
+        f_d[0] = _paced_reference(t_next, t_0, gate, f_d[0], on_rim, f_task, lag, constants)
 
 
 @kernel
-def _paced_reference(t_next, t_0, gate, f_d_now, on_rim, lag, constants):
+def _paced_reference(t_next, t_0, gate, f_d_now, on_rim, f_task, lag, constants):
     """F_d at the next sample t_next: eq. (14) with its clock held by ``lag`` (s, in place),
-    at most ``gate`` + the ramp's lead (at least F_0) while the ramp runs, and held at
-    ``f_d_now`` (at least F_0) while the disc bears ``on_rim`` (for at most w of lag in
-    all)."""
+    at most ``f_task``, at most ``gate`` + the ramp's lead (at least F_0) while the ramp
+    runs, and held at ``f_d_now`` (at least F_0) while the disc bears ``on_rim`` (for at
+    most w of lag in all)."""
     f_0, w, r_f, lead = constants[0], constants[2], constants[3], constants[9]
-    f_next = _force_reference(t_next - lag[0], t_0, constants)
+    f_next = min(_force_reference(t_next - lag[0], t_0, constants), f_task)
     ramping = t_next - t_0 - lag[0] <= w and r_f > 0.0
     if ramping and on_rim and lag[0] < w:
         f_held = max(f_d_now, f_0)  # the ramp's start, at the latch (F_d was 0 or F_0)

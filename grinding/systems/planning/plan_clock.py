@@ -22,6 +22,7 @@ class PlanClock(LeafSystem):
         input_ports:
         - normal_force
         - f_d
+        - f_task
         - t_impact
         - blind
         - stage
@@ -33,7 +34,8 @@ class PlanClock(LeafSystem):
         - blind_hold
 
     **Ports.** ``normal_force`` (1, N): the estimate the force loop uses. ``f_d`` (1, N):
-    the force loop's reference (eq. 14). ``t_impact`` (1, s): the force loop's contact time,
+    the force loop's reference (eq. 14). ``f_task`` (1, N): the task's force at this point
+    of the path (ForceSchedule), F_final of eq. (14) there. ``t_impact`` (1, s): the force loop's contact time,
     NaN out of contact (a contact lost resets it). ``blind`` (1): the selection blender's
     ``pause``, 1 while blind before the first contact. ``stage`` (1): TrajectorySource's
     (0 the scan, 1 waiting for the plan, 2 the plan). ``dr_d`` (3, m/s, W): the trajectory's
@@ -46,7 +48,7 @@ class PlanClock(LeafSystem):
     feedthrough, for the supervisor too.
 
     **Settling.** From each contact (``t_impact`` finite) until the force has been in its
-    band for ``settle_s``: the force ramp of eq. (14) over (F_d at ``f_final``) and |F - F_d|
+    band for ``settle_s``: the force ramp of eq. (14) over (F_d at ``f_task``) and |F - F_d|
     <= ``band``; at most ``max_wait_s`` from the contact: then the plan moves on, in band or
     not (the force loop goes on working, the metrics show the error). The first contact
     met on the approach or at rest holds the departure (the approach runs on into the wall:
@@ -61,19 +63,19 @@ class PlanClock(LeafSystem):
     State: [t_in_band (s, NaN while out of band), settled (0/1), a contact has settled
     (0/1)], ``hold`` and the contact's pause.
 
-    Arguments: ``f_final`` (N, > 0: the task's force), ``band`` (N, > 0), ``settle_s`` (s,
-    >= 0), ``max_wait_s`` (s, > 0), ``control_period_s`` (s, > 0).
+    Arguments: ``band`` (N, > 0), ``settle_s`` (s, >= 0), ``max_wait_s`` (s, > 0),
+    ``control_period_s`` (s, > 0).
     """
 
-    def __init__(self, f_final, band, settle_s, max_wait_s, control_period_s=1e-3):
+    def __init__(self, band, settle_s, max_wait_s, control_period_s=1e-3):
         super().__init__()
-        self._f_final = number(f_final, "f_final", above=0.0, unit="N")
         self._band = number(band, "band", above=0.0, unit="N")
         self._settle = number(settle_s, "settle_s", minimum=0.0, unit="s")
         self._max_wait = number(max_wait_s, "max_wait_s", above=0.0, unit="s")
         h = number(control_period_s, "control_period_s", above=0.0, unit="s")
         self._force = self.DeclareVectorInputPort("normal_force", 1)
         self._f_d = self.DeclareVectorInputPort("f_d", 1)
+        self._f_task = self.DeclareVectorInputPort("f_task", 1)
         self._t_impact = self.DeclareVectorInputPort("t_impact", 1)
         self._blind = self.DeclareVectorInputPort("blind", 1)
         self._stage = self.DeclareVectorInputPort("stage", 1)
@@ -112,7 +114,7 @@ class PlanClock(LeafSystem):
         elif not settled:
             f_d = self._f_d.Eval(context)[0]
             error = self._force.Eval(context)[0] - f_d
-            in_band = f_d >= self._f_final and abs(error) <= self._band  # NaN: not
+            in_band = f_d >= self._f_task.Eval(context)[0] and abs(error) <= self._band
             t_in_band = (t_in_band if math.isfinite(t_in_band) else t) if in_band else math.nan
             settled = float((in_band and t - t_in_band >= self._settle - _TICK)
                             or t - t_impact >= self._max_wait - _TICK)

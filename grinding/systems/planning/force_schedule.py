@@ -1,0 +1,74 @@
+"""The task's force along the path: the full force over the area, lighter past its ends."""
+
+import numpy as np
+from pydrake.systems.framework import LeafSystem
+
+from grinding.systems.arguments import number
+
+
+class ForceSchedule(LeafSystem):
+    r"""The force the task asks at the trajectory's reference: ``force`` where the disc's
+    centre is over the area along its passes, falling linearly to ``force_beside`` over
+    ``overlap`` past either end of the area (the lead-in, the turns and the landing lie
+    there), ``force_beside`` beyond.
+
+    .. pydrake_system::
+
+        name: ForceSchedule
+        input_ports:
+        - r_d
+        output_ports:
+        - f_task
+
+    **Ports.** ``r_d`` (3, m, in W): the trajectory's reference position of the tcp.
+    ``f_task`` (1, N): F_final of eq. (14) at that point, for the force loop and the plan's
+    clock.
+
+    **Why.** Preston's law removes in proportion to the pressure and the time a cell spends
+    under the disc. Where the pass stops to step over, the disc stands on the cells beside
+    the area (a standing disc cuts fastest near its rim, at the rim speed omega R), and the
+    landing's ramp dwells there too; the two passes' own swaths overlap beside the area as
+    they do inside it. Lightening the force past the area's ends takes off the turn's and the
+    landing's part there without shortening any pass over the area: a cell on the area's end
+    line is under the disc at the full force until the disc's centre has passed over it.
+
+    The area: ``origin`` (3, m, in W), ``along`` (3, W, the passes' direction; normalized
+    here), ``length`` (m, > 0). With a = (r_d - origin) . along and p = max(-a, a - length,
+    0) the distance past the area's ends, f_task = force - (force - force_beside) min(p /
+    overlap, 1) (``overlap`` 0: ``force_beside`` at once past the ends).
+
+    Arguments: ``force`` (N, > 0), ``force_beside`` (N, in (0, force]), ``overlap`` (m,
+    >= 0).
+    """
+
+    def __init__(self, origin, along, length, *, force, force_beside, overlap):
+        super().__init__()
+        self._origin = np.asarray(origin, float).reshape(3)
+        along = np.asarray(along, float).reshape(3)
+        self._along = along / np.linalg.norm(along)
+        self._length = number(length, "length", above=0.0, unit="m")
+        self._force = number(force, "force", above=0.0, unit="N")
+        self._beside = number(force_beside, "force_beside", above=0.0, maximum=self._force,
+                              unit="N")
+        self._overlap = number(overlap, "overlap", minimum=0.0, unit="m")
+        self._r_d = self.DeclareVectorInputPort("r_d", 3)
+        if self._beside == self._force:
+            # The same force everywhere (no area): a constant, read without a callback.
+            self.DeclareStateOutputPort("f_task", self.DeclareDiscreteState([self._force]))
+        else:
+            self.DeclareVectorOutputPort("f_task", 1, self._calc)
+
+    def force_at(self, r_d) -> float:
+        """N: ``f_task`` at the reference position ``r_d`` (m, in W)."""
+        a = float((np.asarray(r_d, float) - self._origin) @ self._along)
+        past = max(-a, a - self._length, 0.0)
+        if past == 0.0:
+            return self._force
+        share = 1.0 if self._overlap == 0.0 else min(past / self._overlap, 1.0)
+        return self._force - (self._force - self._beside) * share
+
+    def _calc(self, context, output):
+        output.SetAtIndex(0, self.force_at(self._r_d.Eval(context)))
+
+
+__all__ = ["ForceSchedule"]
