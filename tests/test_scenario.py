@@ -87,6 +87,8 @@ def test_exponent_without_sign_is_a_float():
     ("task: {coverage_target: 0.0}", ["task.coverage_target", "(0, 1]"]),
     ("task: {repass_budget_s: -1.0}", ["task.repass_budget_s", "non-negative"]),
     ("task: {planner: mesh}", ["task.planner", "'map' or 'plane'"]),
+    ("task: {force_beside: 0.5}", ["task.force_beside", "contact_force_threshold = 1 N"]),
+    ("task: {force_beside: .inf}", ["task.force_beside", "finite"]),
     ("task: {scan_speed: 5.0}", ["task.scan_speed", "[0.001, 2] m/s"]),
     ("controller: {plan_clock: {band: -1.0}}", ["controller.plan_clock.band", "positive"]),
     ("controller: {plan_clock: {max_wait_s: .nan}}", ["controller.plan_clock.max_wait_s"]),

@@ -197,6 +197,10 @@ def check_controller(s: Scenario) -> None:
             f"0 or, times 1 + K_PF (the seek's push), above "
             f"controller.contact_force_threshold = {c.contact_force_threshold} N (the ramp "
             "starts when the push is measured)")
+    beside = s.task.force_beside
+    require(beside is None or (finite(beside) and beside > c.contact_force_threshold),
+            "task.force_beside", beside, "null or above controller.contact_force_threshold "
+            f"= {c.contact_force_threshold:g} N (lighter, the disc leaves the wall in the turns)")
     require(finite(c.ramp_lead) and c.ramp_lead >= 0, "controller.ramp_lead", c.ramp_lead,
             "non-negative, N (0: off)")
     require(finite(c.integral_cop_max) and c.integral_cop_max >= 0,
@@ -277,8 +281,6 @@ def check_area(t: Task) -> None:
     require(finite(t.overlap) and t.overlap >= 0, "task.overlap", t.overlap,
             "a non-negative length, m")
     require(t.planner in ("map", "plane"), "task.planner", t.planner, "'map' or 'plane'")
-    require(t.force_beside is None or (finite(t.force_beside) and t.force_beside > 0),
-            "task.force_beside", t.force_beside, "null or a positive force, N")
     require(finite(t.coverage_target) and 0 < t.coverage_target <= 1, "task.coverage_target",
             t.coverage_target, "in (0, 1]")
     require(t.repass_budget_s is None or (finite(t.repass_budget_s)
