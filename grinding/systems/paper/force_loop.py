@@ -297,9 +297,8 @@ def _step(t, force, gate, wall_seen, s_f, seated, on_rim, f_task, t_impact, inte
     """The update at t (the class's docstring), in place: t_impact, the integral (held
     unless ``seated``), memo [t_seek, t_lost, gone], F_d at the next sample (at most
     ``gate`` + the ramp's lead, held while ``on_rim``, at most ``f_task``) and the ramp's
-    lag. constants: [F_0,
-    F_final, w, r_f, integral limit, s_f in contact, force threshold, h, contact loss time,
-    ramp lead]."""
+    lag. constants: [F_0, F_final, w, r_f, integral limit, s_f in contact, force threshold,
+    h, contact loss time, ramp lead]."""
     f_0, w = constants[0], constants[2]
     target = min(constants[1], f_task)  # N: F_final here (the task's force, at most f_final)
     limit, s_f_contact, threshold = constants[4], constants[5], constants[6]
