@@ -259,9 +259,8 @@ class Task:
     """N: the force past the area's ends, where the landing and the turns lie (at most
     ``force``): ``force`` over the area, falling linearly to this over ``overlap`` past its
     ends (``grinding.systems.planning.force_schedule``); null: ``force`` everywhere. The
-    disc standing to step over cuts deepest there; lighter, the disc bears less evenly
-    (the centre of pressure in the turns at 20 N: 7.4 mm on the flat area, 11-17 mm by a
-    corner, a reveal or crests)."""
+    disc standing to step over cuts deepest there; lighter, it bears less evenly in the
+    turns, most beside a feature (the walls and areas guide has the figures)."""
     approach_depth: float = 0.02
     """m: the raster's targets lie this far behind the planned plane (into the wall), so
     the tool meets the wall however far it really is; in contact the force loop holds it."""

@@ -35,10 +35,10 @@ class PlanClock(LeafSystem):
 
     **Ports.** ``normal_force`` (1, N): the estimate the force loop uses. ``f_d`` (1, N):
     the force loop's reference (eq. 14). ``f_task`` (1, N): the task's force at this point
-    of the path (ForceSchedule), F_final of eq. (14) there. ``t_impact`` (1, s): the force loop's contact time,
-    NaN out of contact (a contact lost resets it). ``blind`` (1): the selection blender's
-    ``pause``, 1 while blind before the first contact. ``stage`` (1): TrajectorySource's
-    (0 the scan, 1 waiting for the plan, 2 the plan). ``dr_d`` (3, m/s, W): the trajectory's
+    of the path (ForceSchedule), F_final of eq. (14) there. ``t_impact`` (1, s): the force
+    loop's contact time, NaN out of contact (a contact lost resets it). ``blind`` (1): the
+    selection blender's ``pause``, 1 while blind before the first contact. ``stage`` (1):
+    TrajectorySource's (0 the scan, 1 waiting for the plan, 2 the plan). ``dr_d`` (3, m/s, W): the trajectory's
     velocity (TrajectorySource's). ``x_tool`` (3, W): the disc's unit axis from the encoders
     (ToolKinematics'). ``hold`` (1): 1 holds the trajectory's next departure
     (TrajectorySource's ``hold``); state. ``pause`` (1): 1 stops the trajectory's clock where
@@ -114,7 +114,8 @@ class PlanClock(LeafSystem):
         elif not settled:
             f_d = self._f_d.Eval(context)[0]
             error = self._force.Eval(context)[0] - f_d
-            in_band = f_d >= self._f_task.Eval(context)[0] and abs(error) <= self._band
+            in_band = (f_d >= self._f_task.Eval(context)[0]
+                       and abs(error) <= self._band)  # NaN: not
             t_in_band = (t_in_band if math.isfinite(t_in_band) else t) if in_band else math.nan
             settled = float((in_band and t - t_in_band >= self._settle - _TICK)
                             or t - t_impact >= self._max_wait - _TICK)
