@@ -29,8 +29,9 @@ class ForceSchedule(LeafSystem):
     the area (a standing disc cuts fastest near its rim, at the rim speed omega R), and the
     landing's ramp dwells there too; the two passes' own swaths overlap beside the area as
     they do inside it. Lightening the force past the area's ends takes off the turn's and the
-    landing's part there without shortening any pass over the area: a cell on the area's end
-    line is under the disc at the full force until the disc's centre has passed over it.
+    landing's part there, and much of the passes' own, without shortening any pass over the
+    area: a cell on the area's end line is under the disc at the full force until the disc's
+    centre has passed over it.
 
     The area: ``origin`` (3, m, in W), ``along`` (3, W, the passes' direction; normalized
     here), ``length`` (m, > 0). With a = (r_d - origin) . along and p = max(-a, a - length,
@@ -38,7 +39,8 @@ class ForceSchedule(LeafSystem):
     overlap, 1) (``overlap`` 0: ``force_beside`` at once past the ends).
 
     Arguments: ``force`` (N, > 0), ``force_beside`` (N, in (0, force]), ``overlap`` (m,
-    >= 0).
+    >= 0). With ``force_beside`` = ``force`` the output is a constant (a state port, read
+    without a Python callback).
     """
 
     def __init__(self, origin, along, length, *, force, force_beside, overlap):
