@@ -173,18 +173,6 @@ def radar_uv(op: OperatingPoint) -> np.ndarray:
     return o_T @ op.start.R_WT.T @ np.column_stack(raster.axes(op.scenario.task.area))
 
 
-def force_schedule(task) -> ForceSchedule:
-    """The task's force along its path: ``task.force`` over the area, ``task.force_beside``
-    (at most ``task.force``) past its ends; the same force everywhere without an area, or
-    with ``force_beside`` null."""
-    if task.area is None or task.force_beside is None:
-        return ForceSchedule([0.0] * 3, [1.0, 0.0, 0.0], 1.0, force=task.force,
-                             force_beside=task.force, overlap=0.0)
-    return ForceSchedule(task.area.origin, task.area.along, np.linalg.norm(task.area.along),
-                         force=task.force, force_beside=min(task.force_beside, task.force),
-                         overlap=task.overlap)
-
-
 def make_trajectory(op_or_scenario) -> TrajectorySource:
     """The task's path from the tcp's start: its waypoints, the raster of its area on the
     nominal plane, or the scan of its area that the plan made on the map continues."""
@@ -316,7 +304,7 @@ def add_motion(builder: DiagramBuilder, op: OperatingPoint, add) -> None:
     add("trajectory_generator", make_trajectory(op))
     add("plan_clock", PlanClock(c.plan_clock.band, c.plan_clock.settle_s,
                                 c.plan_clock.max_wait_s, control_period_s=period))
-    add("force_schedule", force_schedule(task))
+    add("force_schedule", ForceSchedule(task))
     R, d = op.disc_radius, s.disturbance
     preston_k = preston_coefficient(task.force, task.v_max, d.omega_0, R, d.depth_of_cut)
     overhang = edge_overhang(task.target_depth, force=task.force, radius=R, omega=d.omega_0,

@@ -3,6 +3,7 @@
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
+from grinding.planning import raster
 from grinding.systems.arguments import number
 
 
@@ -33,35 +34,35 @@ class ForceSchedule(LeafSystem):
     area: a cell on the area's end line is under the disc at the full force until the disc's
     centre has passed over it.
 
-    The area: ``origin`` (3, m, in W), ``along`` (3, W, the passes' direction; normalized
-    here), ``length`` (m, > 0). With a = (r_d - origin) . along and p = max(-a, a - length,
-    0) the distance past the area's ends, f_task = force - (force - force_beside) min(p /
-    overlap, 1) (``overlap`` 0: ``force_beside`` at once past the ends).
-
-    Arguments: ``force`` (N, > 0), ``force_beside`` (N, in (0, force]), ``overlap`` (m,
-    >= 0). With ``force_beside`` = ``force`` the output is a constant (a state port, read
-    without a Python callback).
+    From ``task`` (``grinding.scenario.Task``): its ``force``, its ``area`` (the origin,
+    and the passes' direction and length from ``along``), ``overlap`` and ``force_beside``
+    (at most ``force``). With a = (r_d - origin) . u (u along the passes, unit) and p =
+    max(-a, a - |along|, 0) the distance past the area's ends, f_task = force - (force -
+    force_beside) min(p / overlap, 1) (``overlap`` 0: ``force_beside`` at once past the
+    ends). Without an area, or with ``force_beside`` null, f_task = force everywhere: a
+    constant, a state port read without a Python callback.
     """
 
-    def __init__(self, origin, along, length, *, force, force_beside, overlap):
+    def __init__(self, task):
         super().__init__()
-        self._origin = np.asarray(origin, float).reshape(3)
-        along = np.asarray(along, float).reshape(3)
-        self._along = along / np.linalg.norm(along)
-        self._length = number(length, "length", above=0.0, unit="m")
-        self._force = number(force, "force", above=0.0, unit="N")
-        self._beside = number(force_beside, "force_beside", above=0.0, maximum=self._force,
-                              unit="N")
-        self._overlap = number(overlap, "overlap", minimum=0.0, unit="m")
+        self._force = number(task.force, "task.force", above=0.0, unit="N")
         self._r_d = self.DeclareVectorInputPort("r_d", 3)
-        if self._beside == self._force:
-            # The same force everywhere (no area): a constant, read without a callback.
+        self._along = None  # the passes' unit direction in W; None: the same force everywhere
+        if task.area is None or task.force_beside is None:
             self.DeclareStateOutputPort("f_task", self.DeclareDiscreteState([self._force]))
-        else:
-            self.DeclareVectorOutputPort("f_task", 1, self._calc)
+            return
+        self._origin = np.asarray(task.area.origin, float)
+        self._along = raster.axes(task.area)[0]
+        self._length = float(np.linalg.norm(task.area.along))
+        self._beside = min(number(task.force_beside, "task.force_beside", above=0.0,
+                                  unit="N"), self._force)
+        self._overlap = number(task.overlap, "task.overlap", minimum=0.0, unit="m")
+        self.DeclareVectorOutputPort("f_task", 1, self._calc)
 
     def force_at(self, r_d) -> float:
         """N: ``f_task`` at the reference position ``r_d`` (m, in W)."""
+        if self._along is None:
+            return self._force
         a = float((np.asarray(r_d, float) - self._origin) @ self._along)
         past = max(-a, a - self._length, 0.0)
         if past == 0.0:
