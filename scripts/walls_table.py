@@ -98,20 +98,31 @@ def _le(value, bound) -> bool:
     return value is not None and value <= bound
 
 
+def _coverage(r) -> str:
+    return _met(_f(r["coverage"], 3), (r["coverage"] or 0) >= 0.98)
+
+
+def _tilt(r) -> str:
+    return _met(_f(r["tilt_contact_max_deg"]), _le(r["tilt_contact_max_deg"], 2.0))
+
+
+def _beside(r) -> str:
+    return _met(_f(r["depth_max_beside_mm"]),
+                _le(r["depth_max_beside_mm"], 2 * r["target_depth_mm"]))
+
+
 COLUMNS = (
-    ("coverage", lambda r: _met(_f(r["coverage"], 3), (r["coverage"] or 0) >= 0.98)),
+    ("coverage", _coverage),
     ("force error max (N): contact (ramp, steady)", lambda r: _met(
         _f(r["force_error_contact_max_N"]), _le(r["force_error_contact_max_N"], 2.0))
      + f" ({_f(r['force_error_ramp_max_N'])}, {_f(r['force_error_steady_max_N'])})"),
     ("centre of pressure max (mm): ramp / steady", lambda r: " / ".join(
         _met(_f(r[k], 1), _le(r[k], 10.0)) for k in ("cop_ramp_max_mm", "cop_steady_max_mm"))),
-    ("tilt max (deg)", lambda r: _met(_f(r["tilt_contact_max_deg"]),
-                                      _le(r["tilt_contact_max_deg"], 2.0))),
+    ("tilt max (deg)", _tilt),
     ("depth max in / beside (mm)", lambda r: " / ".join((
         _met(_f(r["depth_max_in_area_mm"]), _le(r["depth_max_in_area_mm"],
                                                 3 * r["target_depth_mm"])),
-        _met(_f(r["depth_max_beside_mm"]), _le(r["depth_max_beside_mm"],
-                                               2 * r["target_depth_mm"]))))),
+        _beside(r)))),
     ("ramp (s)", lambda r: _f(r["ramp_s"])),
     ("time to cover (s; per m^2, against flat_area's)", lambda r: _f(r["time_to_cover_s"], 1)
      + (f" ({r['per_m2']:.0f} s/m^2" + (f", {r['against_flat']:.2f}x" if r["against_flat"]
@@ -127,15 +138,13 @@ COLUMNS = (
 
 
 SHORT = (
-    ("coverage", lambda r: _met(_f(r["coverage"], 3), (r["coverage"] or 0) >= 0.98)),
+    ("coverage", _coverage),
     ("force error max (N)", lambda r: _met(_f(r["force_error_contact_max_N"]),
                                            _le(r["force_error_contact_max_N"], 2.0))),
     ("centre of pressure max, steady (mm)", lambda r: _met(_f(r["cop_steady_max_mm"], 1),
                                                             _le(r["cop_steady_max_mm"], 10.0))),
-    ("tilt max (deg)", lambda r: _met(_f(r["tilt_contact_max_deg"]),
-                                      _le(r["tilt_contact_max_deg"], 2.0))),
-    ("deepest cut beside the area (mm)", lambda r: _met(
-        _f(r["depth_max_beside_mm"]), _le(r["depth_max_beside_mm"], 2 * r["target_depth_mm"]))),
+    ("tilt max (deg)", _tilt),
+    ("deepest cut beside the area (mm)", _beside),
     ("time to cover, against flat_area's", lambda r: "-" if not r["against_flat"]
      else f"{r['against_flat']:.2f}x"),
 )
