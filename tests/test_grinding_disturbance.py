@@ -7,11 +7,11 @@ from pydrake.systems.analysis import Simulator
 
 from grinding.systems.paper.grinding_disturbance import GrindingDisturbance
 
-# Hand-worked inputs: v = (0.002, 0.03, -0.04) m/s -> v_norm = 0.002, v_tan = 0.05 m/s;
+# Hand-worked inputs: v = (0.0002, 0.03, -0.04) m/s -> v_norm = 0.0002, v_tan = 0.05 m/s;
 # a = (5, 0.6, 0.8) m/s^2 -> a_tan = 1.0 m/s^2.
-V = [0.002, 0.03, -0.04]
+V = [0.0002, 0.03, -0.04]
 A = [5.0, 0.6, 0.8]
-QUIET = dict(n=0.0, delta=0.0, max_torque=1e9)  # noise, impacts and the torque cap off
+QUIET = dict(n=0.0, delta=0.0, max_torque=1e9)  # noise, impacts and the stall cap off
 AREA = 0.02  # m^2, contact area input
 
 
@@ -60,31 +60,46 @@ def test_ports():
 def test_deterministic_torque_by_hand():
     system = GrindingDisturbance(**QUIET)  # defaults below written out
     # MRR_tan = v_tan d b = 0.05 * 1e-3 * 0.18 = 9e-6 m^3/s
-    # MRR_norm = v_norm A_contact = 0.002 * 0.02 (input) = 4e-5 m^3/s
+    # MRR_norm = v_norm A_contact = 0.0002 * 0.02 (input) = 4e-6 m^3/s
     # omega_overload = beta mu (R1 F/2 + R2 F/2 + R3 m a_tan)
     #                = 40 * 0.5 * (0.04 * 45 + 0.09 * 45 + 0.065 * 4 * 1) = 20 * 6.11 = 122.2 rad/s
-    # tau = U (MRR_tan + MRR_norm) / (omega_0 - omega_overload) = 1e8 * 4.9e-5 / 537.8
-    np.testing.assert_allclose(_torque(system, V, A, 90.0), 4900.0 / 537.8, rtol=1e-12)
-    np.testing.assert_allclose(system.process_torque(V, A, 90.0, AREA), 4900.0 / 537.8,
+    # tau = U (MRR_tan + MRR_norm) / (omega_0 - omega_overload) = 1e8 * 1.3e-5 / 537.8
+    # = 2.417 N m, within the grip mu (R1 F/2 + R2 F/2) = 0.5 * 5.85 = 2.925 N m.
+    np.testing.assert_allclose(_torque(system, V, A, 90.0), 1300.0 / 537.8, rtol=1e-12)
+    np.testing.assert_allclose(system.process_torque(V, A, 90.0, AREA), 1300.0 / 537.8,
                                rtol=1e-12)
 
 
 def test_only_plunging_grinds_and_area_scales_it():
     system = GrindingDisturbance(**QUIET)
-    # Moving away from the wall (v_x = -0.002): MRR_norm = 0, only MRR_tan = 9e-6 m^3/s:
+    # Moving away from the wall (v_x = -0.0002): MRR_norm = 0, only MRR_tan = 9e-6 m^3/s:
     # tau = 1e8 * 9e-6 / 537.8 = 900 / 537.8.
-    np.testing.assert_allclose(_torque(system, [-0.002, 0.03, -0.04], A, 90.0),
+    np.testing.assert_allclose(_torque(system, [-0.0002, 0.03, -0.04], A, 90.0),
                                900.0 / 537.8, rtol=1e-12)
-    # A grazing touch, 1 cm^2 of contact: MRR_norm = 0.002 * 1e-4 = 2e-7 m^3/s:
-    # tau = 1e8 * (9e-6 + 2e-7) / 537.8 = 920 / 537.8.
-    np.testing.assert_allclose(_torque(system, V, A, 90.0, area=1e-4), 920.0 / 537.8,
+    # A grazing touch, 1 cm^2 of contact: MRR_norm = 0.0002 * 1e-4 = 2e-8 m^3/s:
+    # tau = 1e8 * (9e-6 + 2e-8) / 537.8 = 902 / 537.8.
+    np.testing.assert_allclose(_torque(system, V, A, 90.0, area=1e-4), 902.0 / 537.8,
                                rtol=1e-12)
+
+
+def test_torque_at_most_the_contacts_grip():
+    system = GrindingDisturbance(**QUIET)
+    # The touch: 1.3 N, closing at 0.8 mm/s over the whole 180 mm disc (0.0254 m^2), no
+    # sliding: U v_norm A / omega = 1e8 * 0.0008 * 0.0254 / (660 - 20 * 0.065 * 1.3)
+    # = 2032 / 658.31 = 3.09 N m, but the contact grips with at most
+    # mu (R1 F/2 + R2 F/2) = 0.5 * 0.065 * 1.3 = 0.04225 N m.
+    assert _torque(system, [0.0008, 0.0, 0.0], [0.0] * 3, 1.3, area=0.0254) == \
+        pytest.approx(0.04225, rel=1e-12)
+    # Plunging ten times faster at 90 N: 1e8 * (9e-6 + 4e-5) / 537.8 = 9.11 N m, held to
+    # the grip 0.5 * 5.85 = 2.925 N m.
+    assert _torque(system, [0.002, 0.03, -0.04], A, 90.0) == pytest.approx(2.925, rel=1e-12)
 
 
 def test_torque_capped_at_stall_torque():
     system = GrindingDisturbance(n=0.0, delta=0.0, max_torque=8.0)
-    # Uncapped: 4900 / 537.8 = 9.11 N m > 8 N m.
-    assert _torque(system, V, A, 90.0) == pytest.approx(8.0)
+    # 400 N: omega = 660 - 20 * (0.065 * 400 + 0.26) = 134.8 rad/s, tau = 1300 / 134.8 =
+    # 9.64 N m, within the grip (0.5 * 0.065 * 400 = 13 N m) but above the 8 N m stall.
+    assert _torque(system, V, A, 400.0) == pytest.approx(8.0)
 
 
 def test_deterministic_torque_custom_parameters():
@@ -104,14 +119,16 @@ def test_deterministic_torque_custom_parameters():
 def test_stall_clamp():
     system = GrindingDisturbance(**QUIET)
     # F = 1000 N: omega_overload = 20 * (0.13 * 500 + 0.26) = 1305.2 > omega_0 = 660, so the
-    # speed is clamped to 0.05 * 660 = 33 rad/s: tau = 4900 / 33.
-    np.testing.assert_allclose(_torque(system, V, A, 1000.0), 4900.0 / 33.0, rtol=1e-12)
+    # speed is clamped to 0.05 * 660 = 33 rad/s; sliding only: tau = 900 / 33 (the grip:
+    # 32.5 N m).
+    np.testing.assert_allclose(_torque(system, [-0.0002, 0.03, -0.04], A, 1000.0),
+                               900.0 / 33.0, rtol=1e-12)
 
 
 def test_from_cut_thickness():
     # K1 = 1e5 J/m^2, t = 1 mm -> U = 1e8 J/m^3, the default.
     a = GrindingDisturbance.from_cut_thickness(1e5, 1e-3, **QUIET)
-    np.testing.assert_allclose(_torque(a, V, A, 90.0), 4900.0 / 537.8, rtol=1e-12)
+    np.testing.assert_allclose(_torque(a, V, A, 90.0), 1300.0 / 537.8, rtol=1e-12)
     with pytest.raises(ValueError, match="t must"):
         GrindingDisturbance.from_cut_thickness(1e5, 0.0)
 

@@ -67,7 +67,9 @@ class GrindingDisturbance(LeafSystem):
         MRR_norm = v_norm A_contact                            [m^3/s]
         omega_overload = beta mu (R1 F/2 + R2 F/2 + R3 m a_tan)     [rad/s]   (eq. 22)
         omega = max(omega_0 - omega_overload, min_speed_fraction omega_0)
-        tau = sign(F) min(U (MRR_tan + MRR_norm) / omega, max_torque) + N(n, delta)  (eq. 24)
+        tau_grip = mu (R1 F/2 + R2 F/2)                                         [N m]
+        tau = sign(F) min(U (MRR_tan + MRR_norm) / omega, tau_grip, max_torque) + N(n, delta)
+                                                                                (eq. 24)
 
     Corrections and choices, against the printed text:
 
@@ -81,6 +83,16 @@ class GrindingDisturbance(LeafSystem):
       (``max(v_x, 0)``, where ``|v_x|`` would), and A_contact is the real contact area, an
       input (a constant 0.02 m^2 gave 13.5 N m on the axle at the first 0.2 N touch, which
       tipped the wrist on a tilted wall).
+    - The process torque is at most ``tau_grip``, the friction torque of eq. (22)'s own
+      overload term: the disc's reaction torque is carried by the tangential stresses of the
+      contact, at most mu times the pressure, so it cannot exceed mu F at the contact's
+      mean radius. The printed eq. (24) has no such bound: at the paper's touch (1.3 N,
+      the disc still closing at 0.8 mm/s over its whole face) ``U MRR_norm / omega`` gave
+      3.1 N m, the grinder's full power from a push whose grip is 0.04 N m, and its onset
+      on the axle joint tilted the disc by 0.04 deg: the centre of pressure 36 mm off
+      centre at 3-6 N.
+      The noise and impacts N(n, delta) are added as printed (the wheel's unevenness and
+      hard inclusions).
     - The process torque is capped at ``max_torque``, the motor's stall torque: near stall
       ``1/omega`` alone multiplied it twenty-fold (2224 N m seen during an impact).
     - ``F^R1_norm`` and ``F^R2_norm`` (the normal force carried at the inner and outer contact
@@ -199,10 +211,10 @@ class GrindingDisturbance(LeafSystem):
             )
         self._min_speed_fraction = frac
         # The kernels' constants: [U, omega_0, beta mu, R1, R2, R3 m, d, b, max_torque,
-        # min_speed_fraction omega_0] and [n, delta, impact_duration, h].
+        # min_speed_fraction omega_0, mu] and [n, delta, impact_duration, h].
         self._process = np.array([self._U, self._omega_0, self._beta * self._mu, self._R1,
                                   self._R2, self._R3 * self._m, self._d, self._b,
-                                  self._max_torque, frac * self._omega_0])
+                                  self._max_torque, frac * self._omega_0, self._mu])
         self._noise = np.array([self._n, self._delta, self._impact_duration, self._h])
 
         self._v_port = self.DeclareVectorInputPort(name="v_tool", size=3)
@@ -290,18 +302,21 @@ def _process_torque(v_x, v_tan, a_tan, F, area, p):
     """N m: the noise-free torque of eq. (24) (``process_torque``) from v_x, v_tan = |(v_y,
     v_z)|, a_tan = |(a_y, a_z)| (the norms are Python's ``math.hypot``, in the caller), F and
     A_contact; p: [U, omega_0, beta mu, R1, R2, R3 m, d, b, max_torque, min_speed_fraction
-    omega_0]. The operations in the class's order (its docstring's model)."""
+    omega_0, mu]. The operations in the class's order (its docstring's model)."""
     if np.isnan(F):
         return np.nan
     if F <= 0.0:
         return 0.0
-    U, omega_0, beta_mu, R1, R2, R3_m, d, b, max_torque, omega_min = (
-        p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9])
+    U, omega_0, beta_mu, R1, R2, R3_m, d, b, max_torque, omega_min, mu = (
+        p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9], p[10])
     mrr_tan = v_tan * d * b
     mrr_norm = _larger(v_x, 0.0) * _larger(area, 0.0)
-    omega_overload = beta_mu * (R1 * F / 2.0 + R2 * F / 2.0 + R3_m * a_tan)
+    F_r = R1 * F / 2.0 + R2 * F / 2.0  # F at the contact's mean radius, N m
+    omega_overload = beta_mu * (F_r + R3_m * a_tan)
     omega = _larger(omega_0 - omega_overload, omega_min)
     tau = U * (mrr_tan + mrr_norm) / omega
+    grip = mu * F_r
+    tau = grip if grip < tau else tau
     return max_torque if max_torque < tau else tau  # F > 0 here
 
 
