@@ -2,13 +2,14 @@
 pressure, tilt, depths and the time to cover, one full run per wall, sensor set and seed.
 
 Run: .venv/bin/python scripts/walls_table.py [--walls NAME ...] [--sensors ideal realistic]
-[--seeds 0 ...] [--out DIR] [--workers 2]
+[--seeds 0 ...] [--out DIR] [--workers 2] [--logs]
 
 Each case is ``grinding run NAME --no-reference`` (the wall's file of grinding/scenarios/),
 with ``realistic`` the sensors of grinding/scenarios/realistic_sensors.yaml in place of the
 ideal ones, at the seed given. A finished case is kept in ``--out``/cases/ and not run
 again (a killed table resumes); the table goes to ``--out``/walls.md and walls.json and to
-stdout, its short form (the README's columns) to walls_short.md. Targets (bold where
+stdout, its short form (the README's columns) to walls_short.md. ``--logs`` also writes each
+case it runs' logs (``grinding run``'s logs.npz) to ``--out``/logs/WALL_SENSORS_SEED.npz. Targets (bold where
 met): coverage >= 0.98 at the task's target depth; force error <= 2 N, centre of pressure
 <= 10 mm and tilt <= 2 deg over the whole contact; no cell inside the area deeper than
 3 x the target depth, none beside it deeper than 2 x. The ramp: from the first contact to
@@ -48,14 +49,17 @@ def scenario_of(wall: str, sensors: str, seed: int):
 
 
 def case(job) -> dict:
-    """One (wall, sensors, seed): the table's figures from its metrics and logs."""
-    wall, sensors, seed = job
+    """One (wall, sensors, seed, logs): the table's figures from its metrics and logs; the
+    logs also into the folder ``logs`` as WALL_SENSORS_SEED.npz unless it is None."""
+    wall, sensors, seed, logs = job
     from grinding.analysis.metrics import compute_metrics
-    from grinding.simulate import simulate
+    from grinding.simulate import save_logs, simulate
 
     scenario = scenario_of(wall, sensors, seed)
     start = time.perf_counter()
     run = simulate(scenario)
+    if logs is not None:
+        save_logs(run, Path(logs) / f"{wall}_{sensors}_{seed}.npz")
     m = compute_metrics(run)
     task, windows, removal = scenario.task, m["contact_windows"], m.get("removal") or {}
     t, t_impact, f_d = run.t, run.logs["t_impact"][:, 0], run.logs["f_d"][:, 0]
@@ -141,8 +145,8 @@ SHORT = (
     ("coverage", _coverage),
     ("force error max (N)", lambda r: _met(_f(r["force_error_contact_max_N"]),
                                            _le(r["force_error_contact_max_N"], 2.0))),
-    ("centre of pressure max, steady (mm)", lambda r: _met(_f(r["cop_steady_max_mm"], 1),
-                                                            _le(r["cop_steady_max_mm"], 10.0))),
+    ("centre of pressure max (mm)", lambda r: _met(_f(r["cop_contact_max_mm"], 1),
+                                                    _le(r["cop_contact_max_mm"], 10.0))),
     ("tilt max (deg)", _tilt),
     ("deepest cut beside the area (mm)", _beside),
     ("time to cover, against flat_area's", lambda r: "-" if not r["against_flat"]
@@ -189,15 +193,20 @@ def main():
     parser.add_argument("--seeds", type=int, nargs="+", default=[0], help="seeds (default 0)")
     parser.add_argument("--out", default="walls", help="folder for the cases and the table")
     parser.add_argument("--workers", type=int, default=2, help="processes (default 2)")
+    parser.add_argument("--logs", action="store_true",
+                        help="also write each case run's logs.npz into --out/logs/")
     args = parser.parse_args()
     cases = Path(args.out) / "cases"
     cases.mkdir(parents=True, exist_ok=True)
+    logs = Path(args.out) / "logs" if args.logs else None
+    if logs is not None:
+        logs.mkdir(exist_ok=True)
     jobs = [(w, s, seed) for w in args.walls for s in args.sensors for seed in args.seeds]
     path = {job: cases / f"{job[0]}_{job[1]}_{job[2]}.json" for job in jobs}
     todo = [job for job in jobs if not path[job].is_file()]
     with multiprocessing.get_context("spawn").Pool(max(1, min(args.workers, len(todo) or 1))) \
             as pool:
-        for row in pool.imap_unordered(case, todo):
+        for row in pool.imap_unordered(case, [job + (logs,) for job in todo]):
             job = (row["wall"], row["sensors"], row["seed"])
             path[job].write_text(json.dumps(row, indent=1))
             print(f"{job[0]}, {job[1]}, seed {job[2]}: run {row['run_s']:.0f} s",
