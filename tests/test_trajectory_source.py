@@ -359,6 +359,32 @@ def test_a_plan_continues_the_scan_along_its_legs_on_the_surface():
     assert port["path_end"].Eval(context)[0] == end
 
 
+def test_a_leg_whose_last_two_targets_coincide_ends_on_the_last():
+    # A step-over as the map's planner gives it on a long raster: targets every 20 mm over
+    # 60 mm, 1e-8 m off the chord, the last 1e-10 m short of the one before it along the
+    # chord. The spline's knots must rise strictly: the near-duplicate gives way to the
+    # leg's last target.
+    q0 = P1 + [0.0, 0.1, 0.0]
+    s = np.array([0.0, 0.02, 0.04, 0.06, 0.06 - 1e-10])
+    points = q0 + np.c_[[0.0, 2.6e-8, -1.7e-8, 0.0, 1e-8], s, np.zeros(5)]
+    normals = np.tile([1.0, 0.0, 0.0], (5, 1))
+    plan = SurfacePlan(legs=((points, normals),), offset_W=np.array([1.0, 0.0, 0.0]))
+    source = TrajectorySource([P0, P1], v_max=V, a_max=A, j_max=J, accepts_plan=True)
+    simulator = Simulator(source)
+    context = simulator.get_mutable_context()
+    for name in ("pause", "hold"):
+        source.GetInputPort(name).FixValue(context, [0.0])
+    source.GetInputPort("plan").FixValue(context, SurfacePlan())
+    simulator.AdvanceTo(3.5)  # the scan ended at 2.7 s: waiting at P1
+    source.GetInputPort("plan").FixValue(context, plan)
+    simulator.AdvanceTo(3.6)
+    end = source.GetOutputPort("path_end").Eval(context)[0]
+    assert 3.6 < end < 3.6 + 3.0
+    simulator.AdvanceTo(end + 0.1)
+    np.testing.assert_allclose(source.GetOutputPort("r_d").Eval(context), points[-1],
+                               atol=1e-12)
+
+
 def test_a_paused_plan_asks_for_the_normal_where_it_stands():
     # The plan of the test above; paused 0.5 s into its leg: normal_ref, which runs
     # normal_lead_s = 0.1 s ahead on the moving clock, is the normal at the held r_d

@@ -150,8 +150,14 @@ def _curved(index, points, normals, n_W, limits, plan_segment):
     n = n_W - (n_W @ u) * u
     n /= np.linalg.norm(n)
     s = (points - p0) @ u
-    keep = np.r_[True, np.diff(s) > _SAME_S]
-    keep[-1] = True
+    # Targets ahead of the last one kept by more than _SAME_S, and the leg's end, its last
+    # target, in place of any kept within _SAME_S before it (a step-over whose last two
+    # targets coincide): the spline's knots rise strictly.
+    keep = [0]
+    for k in range(1, len(s) - 1):
+        if s[k] > s[keep[-1]] + _SAME_S:
+            keep.append(k)
+    keep = [k for k in keep if s[k] < s[-1] - _SAME_S] + [len(s) - 1]
     s, g, normals = s[keep], (points[keep] - p0) @ n, normals[keep]
     if len(s) < 3 or np.all(np.abs(g) < 1e-12):
         return _Leg(plan_segment(index, p0, p1, limits), p0, u, None, None, s, normals)
