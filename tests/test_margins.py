@@ -73,22 +73,24 @@ def test_K_PF_past_the_predicted_boundary_is_unstable_in_simulation(settled):
 
 def test_a_slow_divergence_below_50_hz_is_unstable_in_simulation(settled):
     """An undamped wrist admittance (zeta_i = 0) behind a 5 Hz F/T filter: the model's least
-    stable mode, at 4 Hz, grows at sigma = ln|z| / h (7.4 1/s); run as long as a growth of
-    e^4 needs (4 / sigma = 0.54 s), the kick's deviation grows from the second quarter to
+    stable mode, at 3.8 Hz, grows at sigma = ln|z| / h (5.0 1/s); run as long as a growth
+    of e^8 needs (8 / sigma = 1.6 s), the kick's deviation grows from the second quarter to
     the last (a stable loop's decays, as at 0.85 K* of K_PF above). The kicked force's part
-    above ~50 Hz (minus its 20 ms moving mean) stays below the kick in the second half: a
-    check on it alone calls the divergence stable."""
+    above ~50 Hz (minus its 20 ms moving mean) stays below the kick over the first half,
+    while the mode grows there unseen: a check on it alone, over a run that long, calls the
+    divergence stable."""
     undamped = M.with_gains(settled, wrench_filter_hz=5.0, wrist={"zeta_i": 0.0})
     z = S.least_stable_mode(undamped)
     assert abs(z) > 1 and abs(np.angle(z)) / (2 * np.pi * settled.period) < 50
     duration = S.validation_duration(z, settled.period)
-    assert duration == pytest.approx(4 * settled.period / np.log(abs(z)))
+    assert duration == pytest.approx(8 * settled.period / np.log(abs(z)))
     diverging = S.trial(undamped, duration)
     assert diverging.unstable and diverging.late > diverging.middle
     t, force = S.normal_force(undamped, S.kicked_context(undamped, 1.0), duration)
     n = round(0.02 / settled.period)
     above_50_hz = force[n - 1:] - np.convolve(force, np.ones(n) / n, mode="valid")
-    assert np.abs(above_50_hz[t[n - 1:] >= duration / 2]).max() < diverging.kick
+    first_half = (t[n - 1:] >= duration / 4) & (t[n - 1:] < duration / 2)
+    assert np.abs(above_50_hz[first_half]).max() < diverging.kick
 
 
 def test_a_band_narrower_than_the_grid_is_found():

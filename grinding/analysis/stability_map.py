@@ -265,10 +265,12 @@ def least_stable_mode(op: Operating) -> complex:
 
 
 def validation_duration(z_max: complex, period: float, shortest: float = 0.4,
-                        growth: float = 4.0) -> float:
+                        growth: float = 8.0) -> float:
     """s: how long a ``trial`` runs to see a mode z_max (the least stable eigenvalue of the
     loop the model calls unstable, per ``period`` h) grow by e^growth: growth h / ln|z|, at
-    least ``shortest``."""
+    least ``shortest``. A kick of the force command excites a slow mode weakly, under the
+    decaying rest at first: e^8 (~3000 times) lets it stand out by the trial's last quarter
+    (at e^4 a 3.8 Hz mode growing at 5 1/s still hid under the rest there)."""
     rate = math.log(abs(z_max)) / period
     return max(shortest, growth / rate) if rate > 0 else shortest
 
