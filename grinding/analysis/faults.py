@@ -154,15 +154,15 @@ FAULTS = [
                   snapshot_error_N=0.7, snapshot_recovery_s=0.0),
     # The approach after the blind spell is the fault-free one: the disc touches the column
     # at 2.29 s along its centre line, a contact ~20 times softer than the face; the seek's
-    # push raises the 1 N that starts the ramp by 2.342 s and the force lags the ramp by
-    # up to 6.7 N, back within 5 N at 2.496 s (deadline 2.70 s).
+    # push raises the 1 N that starts the ramp by 2.343 s and the force lags the ramp by
+    # up to 6.8 N, back within 5 N at 2.498 s (deadline 2.70 s).
     _sensor_fault("curved_approach_radars_all_dead", "1 m column: all four radars dark "
                   "0.7-1.7 s, approaching", _DEAD_ALL, APPROACH, _CURVED,
                   snapshot_error_N=8.7, snapshot_recovery_s=2.33),
     # Blind, the disc's face no longer turns with the column: the centre of pressure drifts
     # 22.5 mm off centre (the integral holds) and the force sags to 88.2 N; when the radars
-    # return the disc turns back and the force dips to 83.9 N (3.54 s), back within 5 N at
-    # 3.57 s; 90.9 N at the most after.
+    # return the disc turns back and the force dips to 83.6 N (3.54 s), back within 5 N at
+    # 3.58 s; 91.1 N at the most after.
     _sensor_fault("curved_sliding_radars_all_dead", "1 m column: all four radars dark "
                   "2.5-3.5 s, sliding: the orientation holds while the wall's normal turns "
                   "by 0.1 rad", _DEAD_ALL, SLIDING, _CURVED,
@@ -198,14 +198,15 @@ FAULTS = [
           "wall: {feature: hole, feature_y: 0.1}", snapshot_error_N=3.7,
           snapshot_recovery_s=0.0),
     # Riding over the edge on the upper level only, the disc pivots about it (the centre of
-    # pressure up to 21 mm off centre: the integral holds) and the force sags to 85.0 N;
-    # landing on the lower level it peaks at 94.9 N, back within 5 N at 3.483 s (deadline
+    # pressure up to 21 mm off centre: the integral holds) and the force sags to 84.9 N;
+    # landing on the lower level it peaks at 94.5 N, back within 5 N at 3.484 s (deadline
     # 3.60 s).
     Fault("wall_step_5mm", "the surface steps 5 mm back past y = 0.1 m",
           "wall: {feature: step, feature_y: 0.1, step_depth: 0.005}",
           snapshot_error_N=6.6, snapshot_recovery_s=1.15),
     # The leading radars go dark past the edge: EdgeStop pulls the reference back until the
-    # disc's rim is on the edge (13 mm past it at the most, the tilt 0.09 deg).
+    # disc hangs over the edge as a pass along it needs (the rim 17.3 mm past it at the
+    # most, the tilt 0.07 deg).
     Fault("wall_edge", "the wall ends at y = 0.1 m: the radars see it, the slide stops "
           "with the disc on the wall",
           "wall: {feature: edge, feature_y: 0.1}",
