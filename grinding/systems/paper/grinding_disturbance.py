@@ -311,7 +311,7 @@ def _process_torque(v_x, v_tan, a_tan, F, area, p):
         p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9], p[10])
     mrr_tan = v_tan * d * b
     mrr_norm = _larger(v_x, 0.0) * _larger(area, 0.0)
-    F_r = R1 * F / 2.0 + R2 * F / 2.0  # F at the contact's mean radius, N m
+    F_r = R1 * F / 2.0 + R2 * F / 2.0  # F times the contact's mean radius (R1 + R2) / 2, N m
     omega_overload = beta_mu * (F_r + R3_m * a_tan)
     omega = _larger(omega_0 - omega_overload, omega_min)
     tau = U * (mrr_tan + mrr_norm) / omega
