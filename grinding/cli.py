@@ -218,7 +218,8 @@ def cmd_faults(args) -> int:
 
     scenario = _load(args)
     return run_faults_command(_out(args, "_faults"), names=args.only, end_time=args.end_time,
-                              scenario=scenario, save_logs=args.save_logs)
+                              scenario=scenario, save_logs=args.save_logs,
+                              workers=args.workers, scheduler=args.scheduler)
 
 
 def cmd_sweep(args) -> int:
@@ -377,6 +378,7 @@ def _add_faults(sub, common) -> None:
                         "recovery deadline plus the time it must then hold)")
     p.add_argument("--save-logs", action="store_true",
                    help="also write each fault's logs to DIR/logs/FAULT.npz")
+    _add_executor(p)
     p.set_defaults(func=cmd_faults)
 
 

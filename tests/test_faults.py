@@ -749,6 +749,17 @@ def test_write_matrix(tmp_path):
     assert data[1]["force_error_max_from_onset_N"] is None and data[0]["meets_requirements"]
 
 
+def test_the_matrix_on_a_pool_gives_the_rows_one_process_gives(tmp_path):
+    # Two short runs: the pool's rows, in the order asked, are the serial ones, and each
+    # worker writes its run's logs.
+    names = ["approach_radar_1_dead", "none"]
+    serial = run_matrix(Scenario(), names, end_time=0.1)
+    pooled = run_matrix(Scenario(), names, end_time=0.1, logs_dir=tmp_path, workers=2)
+    assert [row["fault"] for row in pooled] == names
+    assert json.dumps(pooled) == json.dumps(serial)
+    assert sorted(p.name for p in tmp_path.iterdir()) == [f"{n}.npz" for n in sorted(names)]
+
+
 def test_run_matrix_rejects_unknown_faults():
     with pytest.raises(ScenarioError, match="radar_9_dead"):
         run_matrix(Scenario(), names=["radar_9_dead"])

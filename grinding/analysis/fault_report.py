@@ -101,14 +101,15 @@ def write_matrix(rows: list, out_dir) -> None:
 
 
 def run_faults_command(out_dir, names=None, end_time: float | None = None,
-                       scenario=None, save_logs: bool = False) -> int:
+                       scenario=None, save_logs: bool = False, workers: int | None = 1,
+                       scheduler: str | None = None) -> int:
     """``grinding faults --out DIR``: runs the matrix on ``scenario`` (a Scenario, a shipped
     scenario's name or a YAML path; default the paper's scenario), writes ``faults.md`` and ``faults.json`` to ``out_dir`` (with
     ``save_logs``, each run's logs to ``out_dir/logs/<fault>.npz``) and prints the table.
     Returns 0 when every fault meets the requirements, else 1; a bad scenario, fault name
     or out folder raises ScenarioError (the CLI prints it and exits 2). ``end_time`` (s)
     overrides every fault's ``end_s`` (a run shorter than its recovery deadline plus
-    ``HOLD_S`` does not show ``force_recovery``)."""
+    ``HOLD_S`` does not show ``force_recovery``). ``workers``, ``scheduler``: ``run_matrix``'s."""
     base = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     checked(base)  # the arm's model checked before any fault runs (exit 2)
     out = writable_dir(out_dir)
@@ -116,11 +117,13 @@ def run_faults_command(out_dir, names=None, end_time: float | None = None,
     order = [f.name for f in faults.FAULTS] if names is None else list(names)
     report = console.progress("faults", unit="faults", digits=1, name=None)
 
-    def progress(name, t, end):  # the faults done, and this one's share of its end time
-        done = order.index(name) + min(t / end, 1.0) if name in order else 0.0
-        report(done, len(order), name)
+    shares = {}  # each fault's share of its end time done
 
-    rows = faults.run_matrix(base, names, end_time, progress, logs_dir)
+    def progress(name, t, end):
+        shares[name] = min(t / end, 1.0)
+        report(sum(shares.values()), len(order), name)
+
+    rows = faults.run_matrix(base, names, end_time, progress, logs_dir, workers, scheduler)
     report(len(order), len(order))
     write_matrix(rows, out)
     print(matrix_markdown(rows), end="")

@@ -260,21 +260,48 @@ def run_fault(base: Scenario, fault: Fault, end_time: float | None = None, progr
 
 
 def run_matrix(base: Scenario, names=None, end_time: float | None = None,
-               progress=None, logs_dir=None) -> list:
+               progress=None, logs_dir=None, workers: int | None = 1,
+               scheduler: str | None = None) -> list:
     """Runs ``base`` with each fault of ``names`` (default: all of ``FAULTS``), each to its
     ``end_s`` or to ``end_time`` (s) if given, and returns one row (a dict, see
-    ``evaluate``) per fault. ``progress(name, t, end_time)`` is called while each one runs;
-    with ``logs_dir`` each run's logs are written there as ``<fault>.npz``."""
+    ``evaluate``) per fault, in the order of ``names``. With ``logs_dir`` each run's logs
+    are written there as ``<fault>.npz``. One fault after the other in this process when
+    ``workers`` is 1 (``progress(name, t, end_time)`` is called while each one runs), else
+    several at once on ``grinding.analysis.sweep_run.executor``'s pool of ``workers`` (None:
+    one per core) or the Dask cluster at ``scheduler`` (``progress(name, end_time,
+    end_time)`` as each one ends): the runs do not depend on each other, and the rows are
+    the same."""
     names = [f.name for f in FAULTS] if names is None else list(names)
     unknown = [n for n in names if n not in FAULTS_BY_NAME]
     if unknown:
         raise ScenarioError(f"faults {unknown}: unknown (known: {', '.join(FAULTS_BY_NAME)})")
-    rows = []
-    for name in names:
-        report = None if progress is None else (
-            lambda t, end, name=name: progress(name, t, end))
-        run, _, row = run_fault(base, FAULTS_BY_NAME[name], end_time, report)
-        if logs_dir is not None:
-            save_logs(run, Path(logs_dir) / f"{name}.npz")
-        rows.append(row)
-    return rows
+    if scheduler is None and (workers == 1 or len(names) < 2):
+        rows = []
+        for name in names:
+            report = None if progress is None else (
+                lambda t, end, name=name: progress(name, t, end))
+            rows.append(_matrix_row(base, name, end_time, logs_dir, report))
+        return rows
+    import concurrent.futures as cf
+
+    from grinding.analysis.sweep_run import executor
+
+    text = yaml_dump_typed(base)
+    with executor(workers, scheduler) as (pool, _):
+        futures = {pool.submit(_matrix_row, text, name, end_time, logs_dir): name
+                   for name in names}
+        for future in cf.as_completed(futures):
+            if progress is not None:
+                end = FAULTS_BY_NAME[futures[future]].end_s if end_time is None else end_time
+                progress(futures[future], end, end)
+        return [future.result() for future in futures]
+
+
+def _matrix_row(base, name: str, end_time, logs_dir, progress=None) -> dict:
+    """``run_matrix``'s row of the fault ``name`` on ``base`` (a Scenario, or its YAML in a
+    worker process), its logs written into ``logs_dir`` unless it is None."""
+    base = load_scenario(text=base) if isinstance(base, str) else base
+    run, _, row = run_fault(base, FAULTS_BY_NAME[name], end_time, progress)
+    if logs_dir is not None:
+        save_logs(run, Path(logs_dir) / f"{name}.npz")
+    return row
