@@ -8,9 +8,9 @@ Each case is ``grinding run NAME --no-reference`` (the wall's file of grinding/s
 with ``realistic`` the sensors of grinding/scenarios/realistic_sensors.yaml in place of the
 ideal ones, at the seed given. A finished case is kept in ``--out``/cases/ and not run
 again (a killed table resumes); the table goes to ``--out``/walls.md and walls.json and to
-stdout, its short form (the README's columns) to walls_short.md. ``--logs`` also writes each
-case it runs' logs (``grinding run``'s logs.npz) to ``--out``/logs/WALL_SENSORS_SEED.npz. Targets (bold where
-met): coverage >= 0.98 at the task's target depth; force error <= 2 N, centre of pressure
+stdout, its short form (the README's columns) to walls_short.md. ``--logs`` also writes the
+logs of each case it runs (``grinding run``'s logs.npz) to ``--out``/logs/WALL_SENSORS_SEED.npz.
+Targets (bold where met): coverage >= 0.98 at the task's target depth; force error <= 2 N, centre of pressure
 <= 10 mm and tilt <= 2 deg over the whole contact; no cell inside the area deeper than
 3 x the target depth, none beside it deeper than 2 x. The ramp: from the first contact to
 F_d at the task's force. The time to cover per m^2 of the area, and against flat_area's
@@ -20,9 +20,9 @@ cell of its grid (``grinding.analysis.removal_check``).
 """
 
 import argparse
+import concurrent.futures as cf
 import dataclasses as dc
 import json
-import multiprocessing
 import sys
 import time
 from pathlib import Path
@@ -204,9 +204,11 @@ def main():
     jobs = [(w, s, seed) for w in args.walls for s in args.sensors for seed in args.seeds]
     path = {job: cases / f"{job[0]}_{job[1]}_{job[2]}.json" for job in jobs}
     todo = [job for job in jobs if not path[job].is_file()]
-    with multiprocessing.get_context("spawn").Pool(max(1, min(args.workers, len(todo) or 1))) \
-            as pool:
-        for row in pool.imap_unordered(case, [job + (logs,) for job in todo]):
+    from grinding.analysis.sweep_run import executor
+
+    with executor(max(1, min(args.workers, len(todo) or 1))) as (pool, _):
+        for future in cf.as_completed([pool.submit(case, job + (logs,)) for job in todo]):
+            row = future.result()
             job = (row["wall"], row["sensors"], row["seed"])
             path[job].write_text(json.dumps(row, indent=1))
             print(f"{job[0]}, {job[1]}, seed {job[2]}: run {row['run_s']:.0f} s",
