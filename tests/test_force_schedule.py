@@ -3,7 +3,10 @@ scenario sets it."""
 
 import numpy as np
 import pytest
+from pydrake.common.value import AbstractValue
+from pydrake.systems.analysis import Simulator
 
+from grinding.planning.surface_raster import SurfacePlan
 from grinding.scenario import Area, Task, load_scenario
 from grinding.systems.planning.force_schedule import ForceSchedule
 
@@ -44,6 +47,35 @@ def test_no_overlap_falls_at_once_and_no_lighter_force_is_a_constant():
     for same in (task(force_beside=95.0), task(force_beside=None), task(area=None)):
         block = ForceSchedule(same)
         assert all(f_task(block, y) == 90.0 for y in np.linspace(-1.0, 1.0, 11))
+
+
+def test_a_round_s_force_is_eased_into_at_the_ramp_s_rate():
+    # A round of re-passes asking 20 N: the ceiling falls from 90 N at half eq. (14)'s
+    # ramp rate, 90 N / (2 x 0.5 s) = 90 N/s, so 72 N after 0.2 s and 20 N from 0.778 s; a
+    # plan of the task's force (None) takes it back up as fast. With force_beside the
+    # schedule past the area's ends (20 N there) stays under it.
+    for beside in (None, 20.0):
+        block = ForceSchedule(task(force_beside=beside), planned=True, control_period_s=1e-3)
+        simulator = Simulator(block)
+        context = simulator.get_mutable_context()
+        block.GetInputPort("r_d").FixValue(context, [1.5, 0.0, 1.2])  # over the area
+        plan = block.GetInputPort("plan")
+        plan.FixValue(context, AbstractValue.Make(SurfacePlan()))
+        simulator.AdvanceTo(0.1)
+        assert block.GetOutputPort("f_task").Eval(context)[0] == 90.0
+        plan.FixValue(context, AbstractValue.Make(SurfacePlan(force=20.0)))
+        simulator.AdvanceTo(0.3 - 1e-9)
+        assert block.GetOutputPort("f_task").Eval(context)[0] == pytest.approx(72.0, abs=0.2)
+        simulator.AdvanceTo(1.0)
+        assert block.GetOutputPort("f_task").Eval(context)[0] == pytest.approx(20.0)
+        block.GetInputPort("r_d").FixValue(context, [1.5, 0.3, 1.2])  # 150 mm past
+        assert block.GetOutputPort("f_task").Eval(context)[0] == pytest.approx(20.0)
+        block.GetInputPort("r_d").FixValue(context, [1.5, 0.0, 1.2])
+        plan.FixValue(context, AbstractValue.Make(SurfacePlan(force=None)))
+        simulator.AdvanceTo(1.2 - 1e-9)
+        assert block.GetOutputPort("f_task").Eval(context)[0] == pytest.approx(38.0, abs=0.2)
+        simulator.AdvanceTo(2.0)
+        assert block.GetOutputPort("f_task").Eval(context)[0] == 90.0
 
 
 def test_ports_and_arguments():

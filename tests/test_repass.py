@@ -5,9 +5,11 @@ import pytest
 
 from grinding.planning.repass import legs_time, plan_round
 from grinding.scenario import Task
-from test_surface_raster import AREA, R, scanned
+from test_surface_raster import AREA, K, R, k_p, scanned
 
 TASK = Task(area=AREA, overlap=0.09, pass_spacing=0.09)
+ROUND = dict(radius=R, process=dict(stiffness=K, omega=600.0, preston_k=k_p(TASK)))
+"""plan_round's disc and process: the flat disc's calibration of test_surface_raster."""
 ORIGIN = np.asarray(AREA.origin)
 U, V = np.array([0.0, 1.0, 0.0]), np.array([0.0, 0.0, -1.0])  # along, across the area
 PUSH = np.array([TASK.approach_depth, 0.0, 0.0])  # into the flat wall at x = 1.5 m
@@ -31,7 +33,7 @@ def test_one_band_one_pass_centred_on_it_a_radius_beyond_its_ends():
     # the area's origin the near end (15 mm) first: a step-over of
     # sqrt(15^2 + 65^2) = 66.7 mm in 4 steps of at most 20 mm, then the 220 mm pass.
     depth = depth_short_where(flat.grid, [(0.1, 0.15, 0.05, 0.08)])
-    legs, aimed = plan_round(flat, depth, TASK, radius=R, start_W=ORIGIN, time_left_s=10.0)
+    legs, aimed, _ = plan_round(flat, depth, TASK, **ROUND, start_W=ORIGIN, time_left_s=10.0)
     assert len(legs) == 2
     np.testing.assert_array_equal(aimed, depth == 0.0)  # the 5 x 3 cells
     assert aimed.sum() == 15
@@ -62,7 +64,7 @@ def test_bands_from_the_nearest_as_many_as_the_time_left_allows():
     # 160 mm step-over and 470 mm, 6.3 s) does not fit in 10 s: one band.
     depth = depth_short_where(flat.grid, [(0.0, 0.3, 0.0, 0.02), (0.0, 0.3, 0.16, 0.18)])
     start = ORIGIN + 0.18 * V
-    legs, aimed = plan_round(flat, depth, TASK, radius=R, start_W=start, time_left_s=10.0)
+    legs, aimed, _ = plan_round(flat, depth, TASK, **ROUND, start_W=start, time_left_s=10.0)
     assert len(legs) == 2
     A, B = flat.grid.centres()
     np.testing.assert_array_equal(aimed, (depth == 0.0) & (B - 0.2 > 0.16))  # 30 cells
@@ -71,15 +73,15 @@ def test_bands_from_the_nearest_as_many_as_the_time_left_allows():
                                atol=1e-6)
     assert legs_time(legs, TASK.v_max) == pytest.approx((np.hypot(0.085, 0.01) + 0.47) / 0.1,
                                                         rel=1e-6)
-    both, _ = plan_round(flat, depth, TASK, radius=R, start_W=start, time_left_s=20.0)
+    both, _, _ = plan_round(flat, depth, TASK, **ROUND, start_W=start, time_left_s=20.0)
     assert len(both) == 4  # then the far band, from the end the first one left at (385 mm)
     np.testing.assert_allclose(both[3][0][[0, -1]], [ORIGIN + 0.385 * U + 0.01 * V + PUSH,
                                                      ORIGIN - 0.085 * U + 0.01 * V + PUSH],
                                atol=1e-6)
-    assert plan_round(flat, depth, TASK, radius=R, start_W=start, time_left_s=5.0)[0] == ()
+    assert plan_round(flat, depth, TASK, **ROUND, start_W=start, time_left_s=5.0)[0] == ()
     # The near stripe given up (a round's pass wore nothing there): the far one alone,
     # from (0, 180 mm) to its near end (-85, 10 mm), then along it.
-    far, _ = plan_round(flat, depth, TASK, radius=R, start_W=start, time_left_s=20.0,
+    far, _, _ = plan_round(flat, depth, TASK, **ROUND, start_W=start, time_left_s=20.0,
                         skip=(B - 0.2 > 0.16))
     assert len(far) == 2
     np.testing.assert_allclose(far[1][0][[0, -1]], [ORIGIN - 0.085 * U + 0.01 * V + PUSH,
@@ -90,7 +92,7 @@ def test_bands_from_the_nearest_as_many_as_the_time_left_allows():
 def test_nothing_short_no_legs():
     flat = scanned(lambda a, b: 0.0 * a)
     depth = depth_short_where(flat.grid, [(0.31, 0.4, 0.0, 0.18)])  # short only outside
-    assert plan_round(flat, depth, TASK, radius=R, start_W=ORIGIN, time_left_s=100.0)[0] == ()
+    assert plan_round(flat, depth, TASK, **ROUND, start_W=ORIGIN, time_left_s=100.0)[0] == ()
 
 
 def test_a_pass_stays_within_the_raster_s_ends():
@@ -101,7 +103,8 @@ def test_a_pass_stays_within_the_raster_s_ends():
     depth = depth_short_where(flat.grid, [(0.25, 0.3, 0.08, 0.1)])
     task = Task(area=AREA, overlap=0.0, pass_spacing=0.09)
     start = ORIGIN + 0.3 * U + 0.09 * V
-    legs, aimed = plan_round(flat, depth, task, radius=R, start_W=start, time_left_s=10.0)
+    legs, aimed, _ = plan_round(flat, depth, task, **ROUND, start_W=start,
+                                time_left_s=10.0)
     assert len(legs) == 1  # starts where the tcp is: no step-over
     np.testing.assert_allclose(legs[0][0][[0, -1]], [start + PUSH,
                                                      ORIGIN + 0.165 * U + 0.09 * V + PUSH],
@@ -114,8 +117,8 @@ def test_a_pass_stays_within_the_raster_s_span_short_of_a_rise():
     # starts there too, not at 5 - 90 mm, and ends a radius past the stripe.
     flat = scanned(lambda a, b: 0.0 * a)
     depth = depth_short_where(flat.grid, [(0.0, 0.05, 0.08, 0.1)])
-    legs, _ = plan_round(flat, depth, TASK, radius=R, start_W=ORIGIN, time_left_s=10.0,
-                         span=(0.04, 0.39))
+    legs, _, _ = plan_round(flat, depth, TASK, **ROUND, start_W=ORIGIN, time_left_s=10.0,
+                            span=(0.04, 0.39))
     ends = (legs[-1][0][[0, -1]] - ORIGIN) @ U
     np.testing.assert_allclose(sorted(ends), [0.04, 0.045 + R], atol=1e-6)
 
@@ -126,8 +129,28 @@ def test_a_pass_stays_where_the_disc_stays_on_the_wall():
     # the pass runs there, not on the stripe.
     flat = scanned(lambda a, b: 0.0 * a)
     depth = depth_short_where(flat.grid, [(0.0, 0.3, 0.0, 0.02)])
-    legs, aimed = plan_round(flat, depth, TASK, radius=R, start_W=ORIGIN, time_left_s=20.0,
-                             within=(0.07, 0.18))
+    legs, aimed, _ = plan_round(flat, depth, TASK, **ROUND, start_W=ORIGIN,
+                                time_left_s=20.0, within=(0.07, 0.18))
     np.testing.assert_array_equal(aimed, depth == 0.0)
     line = legs[-1][0]
     np.testing.assert_allclose((line - ORIGIN) @ V, 0.07, atol=1e-9)
+
+
+@pytest.mark.parametrize("short_by, force", [
+    (1.0, 90.0),  # nothing removed: more than a whole pass asks (1.1 / 0.955 x 90 N): 90 N
+    (0.5, 0.6 / (3 / np.pi) * 90.0),  # 0.5 mm and a tenth more: 56.5 N
+    (0.05, 20.0),  # 0.15 mm asks 14.1 N: the least, task.repass_force_min
+])
+def test_a_round_runs_at_the_force_its_short_cells_ask(short_by, force):
+    # The flat disc's calibration: a pass at 90 N removes 3 d / pi = 0.955 mm under its
+    # centre line, and Preston's depth is in proportion to the force on a flat wall. Short
+    # cells 5 x 3 with the band's middle row on the pass's centre line, each asking what it
+    # lacks and a tenth of the 1 mm target more.
+    flat = scanned(lambda a, b: 0.0 * a)
+    depth = depth_short_where(flat.grid, [(0.1, 0.15, 0.05, 0.08)])
+    depth[depth == 0.0] = TASK.target_depth - 1e-3 * short_by
+    _, aimed, asked = plan_round(flat, depth, TASK, **ROUND, start_W=ORIGIN, time_left_s=10.0)
+    assert aimed.sum() == 15
+    assert asked == pytest.approx(force, rel=0.01)
+    # No leg planned (no time for one): the task's force.
+    assert plan_round(flat, depth, TASK, **ROUND, start_W=ORIGIN, time_left_s=0.1)[2] == 90.0

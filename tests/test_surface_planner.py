@@ -14,8 +14,8 @@ from grinding.systems.planning.surface_planner import SurfacePlanner
 from test_surface_raster import AREA, K, R, UV, k_p, scanned
 
 TASK = Task(area=AREA, overlap=0.09, pass_spacing=0.09)
-ARGS = dict(radius=R, stiffness=K, omega=600.0, preston_k=k_p(TASK), radar_uv=UV,
-            stand_off=0.07)
+PROCESS = dict(stiffness=K, omega=600.0, preston_k=k_p(TASK))
+ARGS = dict(radius=R, **PROCESS, radar_uv=UV, stand_off=0.07)
 
 
 def test_the_plan_is_made_at_the_scans_end_once_on_the_map_then():
@@ -66,9 +66,11 @@ def test_rounds_of_re_passes_at_each_round_s_end_until_none_is_short():
     # Nothing removed: the first round over every cell, from the raster's last point,
     # in the budget's whole (half the raster's legs' time, none of it spent yet).
     budget = 0.5 * legs_time(raster.legs, TASK.v_max)
-    expected, aimed = plan_round(flat, nothing, TASK, radius=R,
-                                 start_W=raster.legs[-1][0][-1], time_left_s=budget)
+    expected, aimed, force = plan_round(flat, nothing, TASK, radius=R, process=PROCESS,
+                                        start_W=raster.legs[-1][0][-1], time_left_s=budget)
     assert first.round == 1 and not first.final and len(first.legs) == len(expected) > 0
+    assert first.force == force == TASK.force  # nothing removed: a whole pass's force
+    assert raster.force is None  # the raster: the task's
     for (points, normals), (p, n) in zip(first.legs, expected):
         np.testing.assert_array_equal(points, p)
         np.testing.assert_array_equal(normals, n)
@@ -81,15 +83,17 @@ def test_rounds_of_re_passes_at_each_round_s_end_until_none_is_short():
     worn = np.where(B - 0.2 < 0.06, TASK.target_depth, 0.0)
     second = step(3.0, worn)
     assert (aimed & (B - 0.2 > 0.06)).any() and not aimed.all()
-    again, _ = plan_round(flat, worn, TASK, radius=R, start_W=first.legs[-1][0][-1],
-                          time_left_s=budget - (context.get_time() - 1e-3 - t_end),
-                          skip=aimed & (B - 0.2 > 0.06))
+    again, _, _ = plan_round(flat, worn, TASK, radius=R, process=PROCESS,
+                             start_W=first.legs[-1][0][-1],
+                             time_left_s=budget - (context.get_time() - 1e-3 - t_end),
+                             skip=aimed & (B - 0.2 > 0.06))
     assert second.round == 2 and len(second.legs) == len(again) > 0
     for (points, _), (p, _) in zip(second.legs, again):
         np.testing.assert_array_equal(points, p)
     step(2.0, nothing)
     last = step(3.0, done)  # none short: the path ends
     assert last.round == 3 and last.final and last.legs == ()
+    assert last.force == second.force  # standing where the last round ended, at its force
     step(2.0, nothing)
     assert step(3.0, nothing) is last
 

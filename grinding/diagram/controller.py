@@ -129,6 +129,7 @@ MAP_LOOPS = (
     ("surface_map.height_map", "surface_planner.height_map"),
     ("trajectory_generator.stage", "surface_planner.stage"),
     ("surface_planner.plan", "trajectory_generator.plan"),
+    ("surface_planner.plan", "force_schedule.plan"),
     ("normal_force_estimator.f_normal", "removal_estimate.normal_force"),
     ("arm_model.arm_state", "removal_estimate.arm_state"),
     ("surface_map.height_map", "removal_estimate.height_map"),
@@ -304,7 +305,7 @@ def add_motion(builder: DiagramBuilder, op: OperatingPoint, add) -> None:
     add("trajectory_generator", make_trajectory(op))
     add("plan_clock", PlanClock(c.plan_clock.band, c.plan_clock.settle_s,
                                 c.plan_clock.max_wait_s, control_period_s=period))
-    add("force_schedule", ForceSchedule(task))
+    add("force_schedule", ForceSchedule(task, planned=mapped(op), control_period_s=period))
     R, d = op.disc_radius, s.disturbance
     preston_k = preston_coefficient(task.force, task.v_max, d.omega_0, R, d.depth_of_cut)
     overhang = edge_overhang(task.target_depth, force=task.force, radius=R, omega=d.omega_0,

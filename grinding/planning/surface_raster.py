@@ -133,7 +133,9 @@ class SurfacePlan:
     ``final``: no round follows (False: the trajectory waits at the legs' end for the
     next). ``within``: (lo, hi), m across the area from its origin, where a pass's centre
     line may lie (the disc kept on the wall seen, ``plan``); ``span``: (first, last), m
-    along it, where a pass may run (short of a rise past the area's ends)."""
+    along it, where a pass may run (short of a rise past the area's ends). ``force`` (N):
+    the force the legs are run at (at most the task's: ``ForceSchedule``); None: the
+    task's (the raster)."""
 
     legs: tuple = ()
     offset_W: np.ndarray = dc.field(default_factory=lambda: np.array([1.0, 0.0, 0.0]))
@@ -141,6 +143,7 @@ class SurfacePlan:
     final: bool = True
     within: tuple = (-np.inf, np.inf)
     span: tuple = (-np.inf, np.inf)
+    force: float | None = None
 
     def __deepcopy__(self, memo):
         return self  # not changed once made: a context's copy may share it

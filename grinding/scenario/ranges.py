@@ -197,6 +197,11 @@ def check_controller(s: Scenario) -> None:
             f"0 or, times 1 + K_PF (the seek's push), above "
             f"controller.contact_force_threshold = {c.contact_force_threshold} N (the ramp "
             "starts when the push is measured)")
+    require(finite(s.task.repass_force_min)
+            and s.task.repass_force_min > c.contact_force_threshold,
+            "task.repass_force_min", s.task.repass_force_min,
+            f"above controller.contact_force_threshold = {c.contact_force_threshold:g} N "
+            "(lighter, the removal estimate does not count the contact)")
     beside = s.task.force_beside
     require(beside is None or (finite(beside) and beside > c.contact_force_threshold),
             "task.force_beside", beside, "null or above controller.contact_force_threshold "

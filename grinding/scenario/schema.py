@@ -276,6 +276,13 @@ class Task:
     passes over the cells the controller's removal estimate finds short of
     ``target_depth``, until none is or this runs out; 0: none; null: half the raster's
     planned time."""
+    repass_force_min: float = 20.0
+    """N: the least force a round of re-passes runs at (``force`` if that is less). A round
+    asks the force at which its passes, as predicted on the map, give the short cells what
+    they lack (and a tenth of the target more), at most ``force``: cells one pass short by
+    little get a light pass, not a whole pass's depth over the cells round them. Lighter,
+    the disc bears less evenly: tilted theta on the pad, its centre of pressure lies
+    theta R^2 K / (4 F) off centre (the walls and areas guide)."""
     planner: str = "map"
     """With an area: ``map``, scan the area with the radars at stand-off, then plan the
     passes on the surface seen (``grinding.planning.scan``, ``grinding.planning.

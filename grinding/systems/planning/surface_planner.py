@@ -10,7 +10,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem
 
 from grinding.planning.height_map import Grid, HeightMap
-from grinding.planning.repass import legs_time, plan_round
+from grinding.planning.repass import GIVE_UP, legs_time, plan_round
 from grinding.planning.surface_raster import SurfacePlan, plan
 from grinding.systems.arguments import number
 
@@ -18,9 +18,6 @@ AT_SCAN_END = 1.0
 """TrajectorySource's ``stage`` at the scan's end, waiting for the plan."""
 AT_ROUND_END = 3.0
 """TrajectorySource's ``stage`` at the end of a round of the plan, waiting for the next."""
-GIVE_UP = 0.1
-"""A cell a round's pass aimed at that deepened by less than this share of the target
-depth is given up: the disc cannot reach it."""
 
 
 class SurfacePlanner(LeafSystem):
@@ -53,11 +50,13 @@ class SurfacePlanner(LeafSystem):
     stage, the next round (``repass.plan_round``): passes over the cells whose estimated
     depth is short of ``task.target_depth``, from where the last round ended, as many as
     fit in the budget left: ``task.repass_budget_s`` (null: half the raster's legs' time,
-    ``repass.legs_time``) less the time since the raster's end, but the cells given up:
-    those a round aimed at (its bands' short cells) that its passes deepened by less than
-    ``GIVE_UP`` of the target (the disc cannot reach them: an arris it cannot follow, a
-    trough it bridges). A round with no legs (none short, or no time left) is final: the
-    path ends. State: the plan; [the raster's end (s, NaN before), the budget (s),
+    ``repass.legs_time``) less the time since the raster's end, at the force they need
+    (``repass.round_force``: the plan's ``force``; a round with no legs keeps the last
+    one's, the disc standing where it ended), but the cells given up: those a round
+    aimed at (its bands' short cells) that its passes deepened by less than
+    ``repass.GIVE_UP`` of the target (the disc cannot reach them: an arris it cannot
+    follow, a trough it bridges). A round with no legs (none short, or no time left) is
+    final: the path ends. State: the plan; [the raster's end (s, NaN before), the budget (s),
     whether the stage was 3 at the last period]; per cell, the depth when the last round
     was planned, the cells it aimed at, the cells given up.
 
@@ -82,6 +81,7 @@ class SurfacePlanner(LeafSystem):
             preston_k=number(preston_k, "preston_k", above=0.0, unit="1/Pa"),
             radar_uv=radar_uv, stand_off=number(stand_off, "stand_off", above=0.0, unit="m"),
             overhang=number(overhang, "overhang", minimum=0.0, below=radius, unit="m"))
+        self._process = {k: self._args[k] for k in ("stiffness", "omega", "preston_k")}
         self._map = self.DeclareAbstractInputPort(
             "height_map", AbstractValue.Make(HeightMap.empty(grid)))
         self._stage = self.DeclareVectorInputPort("stage", 1)
@@ -124,13 +124,14 @@ class SurfacePlanner(LeafSystem):
                 gained = depth - context.get_discrete_state(self._before).get_value()
                 left |= ((context.get_discrete_state(self._aimed).get_value() > 0.5)
                          & (gained < GIVE_UP * self._task.target_depth))
-            legs, aimed = plan_round(
+            legs, aimed, force = plan_round(
                 self._map.Eval(context), depth.reshape(self._grid.shape), self._task,
-                radius=self._args["radius"], start_W=made.legs[-1][0][-1],
-                time_left_s=budget - (t - t_end), skip=left.reshape(self._grid.shape),
-                within=made.within, span=made.span)
-            state.get_mutable_abstract_state(self._plan).set_value(
-                dc.replace(made, legs=legs, round=made.round + 1, final=not legs))
+                radius=self._args["radius"], process=self._process,
+                start_W=made.legs[-1][0][-1], time_left_s=budget - (t - t_end),
+                skip=left.reshape(self._grid.shape), within=made.within, span=made.span)
+            state.get_mutable_abstract_state(self._plan).set_value(dc.replace(
+                made, legs=legs, round=made.round + 1, final=not legs,
+                force=force if legs else made.force))
             for index, value in ((self._before, depth), (self._aimed, aimed.ravel()),
                                  (self._left, left)):
                 state.get_mutable_discrete_state(index).set_value(value.astype(float))
