@@ -18,7 +18,6 @@ import argparse
 import dataclasses as dc
 import json
 import math
-import multiprocessing
 import sys
 import tempfile
 import time
@@ -109,9 +108,11 @@ def main():
     out.mkdir(parents=True, exist_ok=True)
     jobs = [(sensors, period, not args.no_margins) for sensors in SENSORS
             for period in args.periods]
-    with multiprocessing.get_context("spawn").Pool(args.workers) as pool:
+    from grinding.analysis.sweep_run import executor
+
+    with executor(max(1, min(args.workers, len(jobs)))) as (pool, _):
         rows = []
-        for row in pool.imap(case, jobs):
+        for row in pool.map(case, jobs):  # in the order asked
             rows.append(row)
             print(f"{row['sensors']} at {row['period_ms']:g} ms: run {row['run_s']:.0f} s",
                   file=sys.stderr, flush=True)

@@ -86,6 +86,7 @@ def test_exponent_without_sign_is_a_float():
     ("task: {pass_spacing: 0.0}", ["task.pass_spacing", "positive"]),
     ("task: {coverage_target: 0.0}", ["task.coverage_target", "(0, 1]"]),
     ("task: {repass_budget_s: -1.0}", ["task.repass_budget_s", "non-negative"]),
+    ("task: {repass_force_min: 0.5}", ["task.repass_force_min", "contact_force_threshold"]),
     ("task: {planner: mesh}", ["task.planner", "'map' or 'plane'"]),
     ("task: {force_beside: 0.5}", ["task.force_beside", "contact_force_threshold = 1 N"]),
     ("task: {force_beside: .inf}", ["task.force_beside", "finite"]),
