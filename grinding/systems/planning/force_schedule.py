@@ -82,7 +82,8 @@ class ForceSchedule(LeafSystem):
         self.DeclareVectorOutputPort("f_task", 1, self._calc)
 
     def force_at(self, r_d) -> float:
-        """N: ``f_task`` at the reference position ``r_d`` (m, in W)."""
+        """N: the schedule's force at the reference position ``r_d`` (m, in W): ``f_task``
+        but for a round's ceiling."""
         if self._along is None:
             return self._force
         a = float((np.asarray(r_d, float) - self._origin) @ self._along)
