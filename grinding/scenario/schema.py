@@ -282,7 +282,7 @@ class Task:
     they lack (and a tenth of the target more), at most ``force``: cells one pass short by
     little get a light pass, not a whole pass's depth over the cells round them. Lighter,
     the disc bears less evenly: tilted theta on the pad, its centre of pressure lies
-    theta R^2 K / (4 F) off centre (the walls and areas guide)."""
+    theta R^2 K / (4 F) off centre (the results page: the depth beside the area)."""
     planner: str = "map"
     """With an area: ``map``, scan the area with the radars at stand-off, then plan the
     passes on the surface seen (``grinding.planning.scan``, ``grinding.planning.
