@@ -2,6 +2,7 @@
 
 import pytest
 
+from grinding.bridge import transport
 from grinding.bridge.wiring import periods
 from grinding.cli import main
 from grinding.scenario import ScenarioError, load_scenario
@@ -59,7 +60,14 @@ def test_a_cycle_of_whole_plant_steps_is_the_robots_cycle():
     (["robot", "--lcm", "tcpq://127.0.0.1:7700"], ["Java hub"]),
     (["run", "--lcm", "zmq://127.0.0.1:7000", "--out", "OUT"], ["memq:// only"]),
 ])
-def test_the_cli_refuses_a_bad_url_in_one_line(argv, words, tmp_path, capsys):
+def test_the_cli_refuses_a_bad_url_in_one_line(argv, words, tmp_path, capsys, monkeypatch):
+    # Refused before any bus exists: nothing is sent anywhere (0.0.0.0 and 10.0.0.1 here
+    # are only text to refuse).
+    def no_socket(*args, **kwargs):
+        raise AssertionError(f"a bus was opened for {argv!r}")
+
+    monkeypatch.setattr(transport, "LcmBus", no_socket)
+    monkeypatch.setattr(transport, "ZmqBus", no_socket)
     argv = [str(tmp_path / "out") if a == "OUT" else a for a in argv]
     assert main(argv) == 2
     err = capsys.readouterr().err.strip()
